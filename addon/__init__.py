@@ -1,0 +1,36 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Strata: see inside layered cultural-heritage artifacts, browse their aging, and export
+colour 3D-print files with transparent windows into the inner layers."""
+
+bl_info = {
+    "name": "Strata",
+    "author": "Strata developers",
+    "version": (0, 1, 0),
+    "blender": (3, 4, 0),
+    "location": "3D View > Sidebar > Strata",
+    "description": "Multi-layer view of nested material layers and transparent print export",
+    "category": "3D View",
+}
+
+if "bpy" in locals():  # script reload: reload submodules in dependency order
+    import importlib
+
+    for _name in ("properties", "bridge", "layers", "operators", "ui"):
+        if _name in locals():
+            importlib.reload(locals()[_name])
+
+import bpy  # noqa: E402
+
+from . import bridge, layers, operators, properties, ui  # noqa: E402
+
+_modules = (properties, operators, ui)
+
+
+def register():
+    for module in _modules:
+        module.register()
+
+
+def unregister():
+    for module in reversed(_modules):
+        module.unregister()

@@ -1,0 +1,48 @@
+// Strata core: images as Blender holds them, borrowed without copying.
+//
+// Image.pixels gives float32 RGBA, 4 values per pixel, rows from the *bottom* of the image up
+// (row 0 = v in [0, 1/height)), values in the image's own colour space: for an sRGB byte image
+// they are the stored bytes / 255 (not linearized). `srgb` says whether the values are sRGB
+// encoded (base colour) or linear data (normal, roughness, metallic, occlusion maps).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "strata/status.hpp"
+
+namespace strata {
+
+struct ImageView {
+  const float* rgba = nullptr;  // width * height * 4 floats, bottom row first; null = no image
+  int width = 0;
+  int height = 0;
+  bool srgb = true;
+
+  bool empty() const { return !rgba || width <= 0 || height <= 0; }
+  std::size_t pixel_count() const { return static_cast<std::size_t>(width) * static_cast<std::size_t>(height); }
+  const float* texel(int x, int y) const { return rgba + (static_cast<std::size_t>(y) * width + x) * 4; }
+};
+
+// an owned 8-bit RGBA image, bottom row first like ImageView (writers flip to top-first)
+struct ImageRGBA8 {
+  int width = 0;
+  int height = 0;
+  std::vector<uint8_t> pixels;  // width * height * 4
+
+  uint8_t* texel(int x, int y) { return pixels.data() + (static_cast<std::size_t>(y) * width + x) * 4; }
+  const uint8_t* texel(int x, int y) const {
+    return pixels.data() + (static_cast<std::size_t>(y) * width + x) * 4;
+  }
+};
+
+// largest image side and pixel count Strata accepts (checked before allocating)
+constexpr int max_image_side = 32768;
+constexpr std::size_t max_image_pixels = std::size_t(1) << 28;  // 268M pixels = 1 GiB at RGBA8
+
+// refuses sizes <= 0 or beyond the limits with a message naming `what` and the memory needed
+Status check_image_size(int width, int height, const std::string& what);
+
+}  // namespace strata

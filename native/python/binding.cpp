@@ -1,0 +1,326 @@
+// Buffer checking, mesh parsing, errors and GIL release shared by every binding file.
+#include "binding.hpp"
+
+#include <cstring>
+
+namespace strata::py {
+
+ModuleState* state(PyObject* module) { return static_cast<ModuleState*>(PyModule_GetState(module)); }
+
+void raise_error(PyObject* module, const std::string& message) {
+  PyErr_SetString(module ? state(module)->error : PyExc_ValueError, message.c_str());
+}
+
+void raise_status(PyObject* module, const strata::Status& status) {
+  if (status.code() == strata::StatusCode::cancelled && module) {
+    PyErr_SetString(state(module)->cancelled, status.message().c_str());
+    return;
+  }
+  raise_error(module, status.message());
+}
+
+Buffer::Buffer(Buffer&& other) noexcept { *this = std::move(other); }
+
+Buffer& Buffer::operator=(Buffer&& other) noexcept {
+  if (this != &other) {
+    release();
+    view_ = other.view_;
+    held_ = other.held_;
+    aligned_copy_ = std::move(other.aligned_copy_);
+    data_ = aligned_copy_.empty() ? other.data_ : aligned_copy_.data();
+    count_ = other.count_;
+    components_ = other.components_;
+    other.held_ = false;
+    other.data_ = nullptr;
+    other.count_ = 0;
+  }
+  return *this;
+}
+
+Buffer::~Buffer() { release(); }
+
+void Buffer::release() {
+  if (held_) PyBuffer_Release(&view_);
+  held_ = false;
+  data_ = nullptr;
+  aligned_copy_.clear();
+}
+
+namespace {
+
+const char* element_name(Element element) {
+  switch (element) {
+    case Element::float32: return "float32 ('f')";
+    case Element::int32: return "int32 ('i')";
+    case Element::uint8: return "uint8 ('B')";
+  }
+  return "?";
+}
+
+// the struct-module format of one item, without byte-order prefix when it is native
+std::string plain_format(const char* format) {
+  std::string f = format ? format : "B";
+  if (!f.empty() && (f[0] == '@' || f[0] == '=' || f[0] == '<')) f.erase(0, 1);
+  return f;
+}
+
+bool format_matches(const std::string& f, Py_ssize_t itemsize, Element element) {
+  switch (element) {
+    case Element::float32: return f == "f" && itemsize == 4;
+    case Element::int32: return (f == "i" || f == "l" || f == "I") && itemsize == 4;  // l is 4 bytes on Windows
+    case Element::uint8: return (f == "B" || f == "b" || f == "c") && itemsize == 1;
+  }
+  return false;
+}
+
+}  // namespace
+
+bool Buffer::acquire(PyObject* module, PyObject* object, const char* name, Element element, int components,
+                     bool writable) {
+  release();
+  components_ = components;
+  if (PyObject_CheckBuffer(object) == 0) {
+    PyObject* type_name = PyType_GetName(Py_TYPE(object));
+    PyErr_Format(state(module)->error, "%s must be a buffer of %s (array.array, bytearray, memoryview or numpy), got %S",
+                 name, element_name(element), type_name ? type_name : Py_None);
+    Py_XDECREF(type_name);
+    return false;
+  }
+  int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT;
+  if (writable) flags |= PyBUF_WRITABLE;
+  if (PyObject_GetBuffer(object, &view_, flags) != 0) {
+    PyErr_Clear();
+    PyErr_Format(state(module)->error, "%s must be a C-contiguous%s buffer of %s", name,
+                 writable ? ", writable" : "", element_name(element));
+    return false;
+  }
+  held_ = true;
+  const std::string f = plain_format(view_.format);
+  const bool raw_bytes = format_matches(f, view_.itemsize, Element::uint8);
+  const std::size_t element_size = element == Element::uint8 ? 1 : 4;
+  if (!format_matches(f, view_.itemsize, element) && !raw_bytes) {
+    PyErr_Format(state(module)->error, "%s must hold %s values, got format '%s' (%zd bytes per item)", name,
+                 element_name(element), f.c_str(), view_.itemsize);
+    release();
+    return false;
+  }
+  const std::size_t bytes = static_cast<std::size_t>(view_.len);
+  const std::size_t items = bytes / element_size;
+  if (bytes % element_size != 0 || items % static_cast<std::size_t>(components) != 0) {
+    PyErr_Format(state(module)->error, "%s has %zu values, which is not a whole number of %d-value elements",
+                 name, bytes / element_size, components);
+    release();
+    return false;
+  }
+  if (!raw_bytes && view_.ndim == 2 && view_.shape && view_.shape[1] != components) {
+    PyErr_Format(state(module)->error, "%s has shape (%zd, %zd) but must have shape (n, %d)", name, view_.shape[0],
+                 view_.shape[1], components);
+    release();
+    return false;
+  }
+  if (!raw_bytes && view_.ndim > 2) {
+    PyErr_Format(state(module)->error, "%s must be 1- or 2-dimensional, got %d dimensions", name, view_.ndim);
+    release();
+    return false;
+  }
+  data_ = view_.buf;
+  if (reinterpret_cast<std::uintptr_t>(data_) % element_size != 0) {
+    if (writable) {
+      PyErr_Format(state(module)->error, "%s must be %zu-byte aligned to be written into", name, element_size);
+      release();
+      return false;
+    }
+    aligned_copy_.resize(bytes + element_size);
+    // vector storage comes from operator new: aligned for any fundamental type
+    std::memcpy(aligned_copy_.data(), view_.buf, bytes);
+    data_ = aligned_copy_.data();
+  }
+  count_ = items / static_cast<std::size_t>(components);
+  return true;
+}
+
+namespace {
+
+const char* const mesh_keys[] = {"positions", "tri_vertices", "tri_loops", "loop_uvs", "loop_normals",
+                                 "loop_tangents", "tri_materials", "material_count"};
+
+bool known_mesh_key(PyObject* key) {
+  if (!PyUnicode_Check(key)) return false;
+  for (const char* k : mesh_keys)
+    if (PyUnicode_CompareWithASCIIString(key, k) == 0) return true;
+  return false;
+}
+
+// borrowed item or null (no exception) when absent or None
+PyObject* optional_item(PyObject* mapping, const char* key) {
+  PyObject* item = PyMapping_GetItemString(mapping, key);
+  if (!item) {
+    PyErr_Clear();
+    return nullptr;
+  }
+  Py_DECREF(item);  // the mapping still holds it
+  return item == Py_None ? nullptr : item;
+}
+
+}  // namespace
+
+bool parse_mesh(PyObject* module, PyObject* mapping, const std::string& what, MeshBuffers& out) {
+  if (!PyDict_Check(mapping)) {
+    PyErr_Format(state(module)->error, "%s must be a dict of mesh arrays", what.c_str());
+    return false;
+  }
+  PyObject *key = nullptr, *value = nullptr;
+  Py_ssize_t pos = 0;
+  while (PyDict_Next(mapping, &pos, &key, &value)) {
+    if (!known_mesh_key(key)) {
+      PyObject* text = PyObject_Str(key);
+      const char* k = text ? PyUnicode_AsUTF8AndSize(text, nullptr) : "?";
+      PyErr_Format(state(module)->error,
+                   "%s: unknown key '%s' (expected positions, tri_vertices, tri_loops, loop_uvs, loop_normals, "
+                   "loop_tangents, tri_materials, material_count)",
+                   what.c_str(), k ? k : "?");
+      Py_XDECREF(text);
+      return false;
+    }
+  }
+  struct Spec {
+    const char* key;
+    Buffer* buffer;
+    Element element;
+    int components;
+    bool required;
+  };
+  const Spec specs[] = {
+      {"positions", &out.positions, Element::float32, 3, true},
+      {"tri_vertices", &out.tri_vertices, Element::int32, 3, true},
+      {"tri_loops", &out.tri_loops, Element::int32, 3, false},
+      {"loop_uvs", &out.loop_uvs, Element::float32, 2, false},
+      {"loop_normals", &out.loop_normals, Element::float32, 3, false},
+      {"loop_tangents", &out.loop_tangents, Element::float32, 4, false},
+      {"tri_materials", &out.tri_materials, Element::int32, 1, false},
+  };
+  for (const Spec& spec : specs) {
+    PyObject* item = optional_item(mapping, spec.key);
+    const std::string name = what + " " + spec.key;
+    if (!item) {
+      if (spec.required) {
+        PyErr_Format(state(module)->error, "%s is missing", name.c_str());
+        return false;
+      }
+      continue;
+    }
+    if (!spec.buffer->acquire(module, item, name.c_str(), spec.element, spec.components)) return false;
+  }
+  MeshView& v = out.view;
+  v = MeshView{};
+  v.positions = out.positions.floats();
+  v.vertex_count = out.positions.count();
+  v.tri_vertices = out.tri_vertices.ints();
+  v.triangle_count = out.tri_vertices.count();
+  // loop arrays must agree with each other on the number of corners
+  std::size_t loops = 0;
+  const char* loops_from = nullptr;
+  for (const Spec& spec : specs) {
+    if (spec.buffer == &out.positions || spec.buffer == &out.tri_vertices || spec.buffer == &out.tri_loops ||
+        spec.buffer == &out.tri_materials || !spec.buffer->held())
+      continue;
+    if (loops_from && spec.buffer->count() != loops) {
+      PyErr_Format(state(module)->error, "%s %s has %zu corners but %s has %zu", what.c_str(), spec.key,
+                   spec.buffer->count(), loops_from, loops);
+      return false;
+    }
+    loops = spec.buffer->count();
+    loops_from = spec.key;
+  }
+  if (out.tri_loops.held()) {
+    if (out.tri_loops.count() != v.triangle_count) {
+      PyErr_Format(state(module)->error, "%s tri_loops has %zu triangles but tri_vertices has %zu", what.c_str(),
+                   out.tri_loops.count(), v.triangle_count);
+      return false;
+    }
+    v.tri_loops = out.tri_loops.ints();
+  }
+  v.loop_count = loops;
+  if (out.loop_uvs.held()) v.loop_uvs = out.loop_uvs.floats();
+  if (out.loop_normals.held()) v.loop_normals = out.loop_normals.floats();
+  if (out.loop_tangents.held()) v.loop_tangents = out.loop_tangents.floats();
+  if (out.tri_materials.held()) {
+    if (out.tri_materials.count() != v.triangle_count) {
+      PyErr_Format(state(module)->error, "%s tri_materials has %zu values but there are %zu triangles",
+                   what.c_str(), out.tri_materials.count(), v.triangle_count);
+      return false;
+    }
+    v.tri_materials = out.tri_materials.ints();
+  }
+  if (PyObject* count = optional_item(mapping, "material_count")) {
+    const long n = PyLong_AsLong(count);
+    if (n == -1 && PyErr_Occurred()) {
+      PyErr_Clear();
+      PyErr_Format(state(module)->error, "%s material_count must be an integer", what.c_str());
+      return false;
+    }
+    if (n < 0 || n > INT32_MAX) {
+      PyErr_Format(state(module)->error, "%s material_count must be >= 0, got %ld", what.c_str(), n);
+      return false;
+    }
+    v.material_count = static_cast<int32_t>(n);
+  }
+  const strata::Status valid = v.validate(what);
+  if (!valid.ok()) {
+    raise_status(module, valid);
+    return false;
+  }
+  return true;
+}
+
+bool parse_progress(PyObject* module, PyObject* object, strata::Progress** out) {
+  *out = nullptr;
+  if (!object || object == Py_None) return true;
+  if (!PyObject_TypeCheck(object, reinterpret_cast<PyTypeObject*>(state(module)->progress_type))) {
+    PyErr_SetString(PyExc_TypeError, "progress must be a strata.Progress or None");
+    return false;
+  }
+  *out = &reinterpret_cast<ProgressObject*>(object)->progress;
+  return true;
+}
+
+strata::Status run_without_gil(PyObject* progress_object, const std::function<strata::Status()>& work) {
+  Py_XINCREF(progress_object);
+  strata::Status status;
+  Py_BEGIN_ALLOW_THREADS
+  try {
+    status = work();
+  } catch (const std::bad_alloc&) {
+    status = strata::Status::memory("out of memory");
+  } catch (const std::exception& e) {
+    status = strata::Status::invalid(std::string("internal error: ") + e.what());
+  } catch (...) {
+    status = strata::Status::invalid("internal error: unknown exception");
+  }
+  Py_END_ALLOW_THREADS
+  Py_XDECREF(progress_object);
+  return status;
+}
+
+bool set_item(PyObject* dict, const char* key, PyObject* value) {
+  if (!value) return false;
+  const int rc = PyDict_SetItemString(dict, key, value);
+  Py_DECREF(value);
+  return rc == 0;
+}
+
+PyObject* float_tuple(const float* values, int count) {
+  PyObject* tuple = PyTuple_New(count);
+  if (!tuple) return nullptr;
+  for (int i = 0; i < count; ++i) {
+    PyObject* item = PyFloat_FromDouble(values[i]);
+    if (!item) {
+      Py_DECREF(tuple);
+      return nullptr;
+    }
+    PyTuple_SetItem(tuple, i, item);
+  }
+  return tuple;
+}
+
+}  // namespace strata::py
