@@ -32,6 +32,8 @@ struct ImageRGBA8 {
   int height = 0;
   std::vector<uint8_t> pixels;  // width * height * 4
 
+  std::size_t pixel_count_bytes() const { return static_cast<std::size_t>(width) * height * 4; }
+
   uint8_t* texel(int x, int y) { return pixels.data() + (static_cast<std::size_t>(y) * width + x) * 4; }
   const uint8_t* texel(int x, int y) const {
     return pixels.data() + (static_cast<std::size_t>(y) * width + x) * 4;

@@ -1,0 +1,141 @@
+// Image files through OpenImageIO: the only place Strata touches image file formats.
+#include "strata/image_io.hpp"
+
+#include <OpenImageIO/imageio.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <memory>
+
+namespace strata {
+namespace {
+
+namespace OIIO = OIIO_NAMESPACE;
+
+std::string extension_of(const std::string& path) {
+  const std::size_t slash = path.find_last_of("/\\");
+  const std::size_t dot = path.find_last_of('.');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return "";
+  std::string ext = path.substr(dot + 1);
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return ext;
+}
+
+Status open_input(const std::string& path, std::unique_ptr<OIIO::ImageInput>& in, ImageFile& out) {
+  in = OIIO::ImageInput::open(path);
+  if (!in) {
+    std::string why = OIIO::geterror();
+    if (why.empty()) why = "unknown format or unreadable file";
+    return Status::io("cannot read image '" + path + "': " + why);
+  }
+  const OIIO::ImageSpec& spec = in->spec();
+  out.width = spec.width;
+  out.height = spec.height;
+  out.channels = spec.nchannels;
+  out.bits_per_channel = static_cast<int>(spec.format.size() * 8);
+  out.is_float = spec.format.is_floating_point();
+  out.color_space = spec.get_string_attribute("oiio:ColorSpace");
+  out.format_name = in->format_name();
+  if (out.channels < 1) return Status::io("image '" + path + "' has no channels");
+  return check_image_size(out.width, out.height, "image '" + path + "'");
+}
+
+std::unique_ptr<OIIO::ImageOutput> create_output(const std::string& path, const std::string& format,
+                                                 Status& status) {
+  const std::string ext = format.empty() ? extension_of(path) : format;
+  auto out = OIIO::ImageOutput::create(ext.empty() ? path : "x." + ext);
+  if (!out) status = Status::io("cannot write image '" + path + "': no writer for format '" + ext + "'");
+  return out;
+}
+
+Status finish(OIIO::ImageOutput& out, const std::string& path, bool wrote) {
+  const bool closed = out.close();
+  if (!wrote || !closed) {
+    std::string why = out.geterror();
+    if (why.empty()) why = "write failed (disk full or folder not writable?)";
+    return Status::io("cannot write image '" + path + "': " + why);
+  }
+  return {};
+}
+
+}  // namespace
+
+Status read_image_info(const std::string& path, ImageFile& out) {
+  out = ImageFile{};
+  std::unique_ptr<OIIO::ImageInput> in;
+  return open_input(path, in, out);
+}
+
+Status read_image(const std::string& path, ImageFile& out) {
+  out = ImageFile{};
+  std::unique_ptr<OIIO::ImageInput> in;
+  STRATA_TRY(open_input(path, in, out));
+  const int w = out.width, h = out.height, nc = out.channels;
+  std::vector<float> file_pixels(static_cast<std::size_t>(w) * h * nc);
+  if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, file_pixels.data())) {
+    std::string why = in->geterror();
+    return Status::io("cannot read image '" + path + "': " + (why.empty() ? "truncated or corrupt data" : why));
+  }
+  out.rgba.assign(static_cast<std::size_t>(w) * h * 4, 1.0f);
+  for (int y = 0; y < h; ++y) {
+    const float* src_row = file_pixels.data() + static_cast<std::size_t>(h - 1 - y) * w * nc;  // file is top first
+    float* dst_row = out.rgba.data() + static_cast<std::size_t>(y) * w * 4;
+    for (int x = 0; x < w; ++x) {
+      const float* s = src_row + static_cast<std::size_t>(x) * nc;
+      float* d = dst_row + static_cast<std::size_t>(x) * 4;
+      if (nc <= 2) {
+        d[0] = d[1] = d[2] = s[0];
+        if (nc == 2) d[3] = s[1];
+      } else {
+        d[0] = s[0];
+        d[1] = s[1];
+        d[2] = s[2];
+        if (nc >= 4) d[3] = s[3];
+      }
+    }
+  }
+  return {};
+}
+
+Status write_image_rgba8(const std::string& path, const ImageRGBA8& image, const std::string& format) {
+  STRATA_TRY(check_image_size(image.width, image.height, "image '" + path + "'"));
+  if (image.pixels.size() != image.pixel_count_bytes())
+    return Status::invalid("image '" + path + "': pixel buffer does not match its size");
+  Status status;
+  auto out = create_output(path, format, status);
+  if (!out) return status;
+  OIIO::ImageSpec spec(image.width, image.height, 4, OIIO::TypeDesc::UINT8);
+  spec.attribute("oiio:ColorSpace", "sRGB");
+  if (!out->open(path, spec)) return finish(*out, path, false);
+  // bottom row first in memory: write with a negative row stride, starting at the top row
+  const OIIO::stride_t row = static_cast<OIIO::stride_t>(image.width) * 4;
+  const uint8_t* top = image.pixels.data() + static_cast<std::size_t>(image.height - 1) * row;
+  const bool wrote = out->write_image(OIIO::TypeDesc::UINT8, top, 4, -row);
+  return finish(*out, path, wrote);
+}
+
+Status write_image_float(const std::string& path, const float* rgba, int width, int height,
+                         const std::string& format) {
+  STRATA_TRY(check_image_size(width, height, "image '" + path + "'"));
+  if (!rgba) return Status::invalid("image '" + path + "': no pixels");
+  Status status;
+  auto out = create_output(path, format, status);
+  if (!out) return status;
+  const std::string ext = format.empty() ? extension_of(path) : format;
+  const bool keep_float = ext == "exr" || ext == "hdr" || ext == "tif" || ext == "tiff";
+  OIIO::ImageSpec spec(width, height, 4, keep_float ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::UINT8);
+  if (!out->open(path, spec)) return finish(*out, path, false);
+  const std::size_t n = static_cast<std::size_t>(width) * height * 4;
+  std::vector<float> clean(rgba, rgba + n);
+  for (float& v : clean) {
+    if (!std::isfinite(v)) v = 0.0f;
+    if (!keep_float) v = std::clamp(v, 0.0f, 1.0f);
+  }
+  const OIIO::stride_t row = static_cast<OIIO::stride_t>(width) * 4 * sizeof(float);
+  const float* top = clean.data() + static_cast<std::size_t>(height - 1) * width * 4;
+  const bool wrote = out->write_image(OIIO::TypeDesc::FLOAT, top, 4 * sizeof(float), -row);
+  return finish(*out, path, wrote);
+}
+
+}  // namespace strata

@@ -1,0 +1,62 @@
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "strata/image_io.hpp"
+
+namespace {
+
+std::filesystem::path temp_file(const std::string& name) {
+  auto dir = std::filesystem::temp_directory_path() / "strata_image_io_test";
+  std::filesystem::create_directories(dir);
+  return dir / name;
+}
+
+TEST(ImageIO, PngRoundTripKeepsBytesAlphaAndBottomRowFirstOrder) {
+  strata::ImageRGBA8 image;
+  image.width = 3;
+  image.height = 2;
+  image.pixels.assign(3 * 2 * 4, 0);
+  image.texel(0, 0)[0] = 255;  // bottom-left red, opaque
+  image.texel(0, 0)[3] = 255;
+  image.texel(2, 1)[1] = 200;  // top-right green, alpha 7
+  image.texel(2, 1)[3] = 7;
+  const auto path = temp_file("round trip.png").string();
+  ASSERT_TRUE(strata::write_image_rgba8(path, image).ok());
+
+  strata::ImageFile file;
+  ASSERT_TRUE(strata::read_image(path, file).ok());
+  EXPECT_EQ(file.width, 3);
+  EXPECT_EQ(file.height, 2);
+  EXPECT_EQ(file.channels, 4);
+  EXPECT_EQ(file.bits_per_channel, 8);
+  EXPECT_FLOAT_EQ(file.rgba[0], 1.0f);
+  EXPECT_FLOAT_EQ(file.rgba[3], 1.0f);
+  const float* top_right = file.rgba.data() + (1 * 3 + 2) * 4;
+  EXPECT_NEAR(top_right[1] * 255.0f, 200.0f, 1e-3);
+  EXPECT_NEAR(top_right[3] * 255.0f, 7.0f, 1e-3);
+}
+
+TEST(ImageIO, CorruptPngIsAClearIoErrorNotACrash) {
+  const auto path = temp_file("corrupt.png").string();
+  {
+    std::ofstream f(path, std::ios::binary);
+    f << "\x89PNG\r\n\x1a\n" << "this is not a png body";
+  }
+  strata::ImageFile file;
+  const strata::Status s = strata::read_image(path, file);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.code(), strata::StatusCode::io_error);
+  EXPECT_NE(s.message().find("corrupt.png"), std::string::npos) << s.message();
+}
+
+TEST(ImageIO, RefusesEmptyAndAbsurdSizesBeforeAllocating) {
+  EXPECT_EQ(strata::check_image_size(0, 5, "x").code(), strata::StatusCode::invalid_input);
+  const strata::Status s = strata::check_image_size(65536, 65536, "texture");
+  EXPECT_EQ(s.code(), strata::StatusCode::out_of_memory);
+  EXPECT_NE(s.message().find("16.0 GiB"), std::string::npos) << s.message();
+}
+
+}  // namespace
