@@ -23,7 +23,10 @@ std::string extension_of(const std::string& path) {
 }
 
 Status open_input(const std::string& path, std::unique_ptr<OIIO::ImageInput>& in, ImageFile& out) {
-  in = OIIO::ImageInput::open(path);
+  // straight alpha as stored: a (255,255,255,0) texel must stay white, not become black
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);
+  in = OIIO::ImageInput::open(path, &config);
   if (!in) {
     std::string why = OIIO::geterror();
     if (why.empty()) why = "unknown format or unreadable file";
@@ -107,6 +110,7 @@ Status write_image_rgba8(const std::string& path, const ImageRGBA8& image, const
   if (!out) return status;
   OIIO::ImageSpec spec(image.width, image.height, 4, OIIO::TypeDesc::UINT8);
   spec.attribute("oiio:ColorSpace", "sRGB");
+  spec.attribute("oiio:UnassociatedAlpha", 1);  // our alpha is straight: write the bytes unchanged
   if (!out->open(path, spec)) return finish(*out, path, false);
   // bottom row first in memory: write with a negative row stride, starting at the top row
   const OIIO::stride_t row = static_cast<OIIO::stride_t>(image.width) * 4;
@@ -125,6 +129,7 @@ Status write_image_float(const std::string& path, const float* rgba, int width, 
   const std::string ext = format.empty() ? extension_of(path) : format;
   const bool keep_float = ext == "exr" || ext == "hdr" || ext == "tif" || ext == "tiff";
   OIIO::ImageSpec spec(width, height, 4, keep_float ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::UINT8);
+  spec.attribute("oiio:UnassociatedAlpha", 1);
   if (!out->open(path, spec)) return finish(*out, path, false);
   const std::size_t n = static_cast<std::size_t>(width) * height * 4;
   std::vector<float> clean(rgba, rgba + n);

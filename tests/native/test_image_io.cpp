@@ -14,7 +14,7 @@ std::filesystem::path temp_file(const std::string& name) {
   return dir / name;
 }
 
-TEST(ImageIO, PngRoundTripKeepsBytesAlphaAndBottomRowFirstOrder) {
+TEST(ImageIO, PngRoundTripKeepsStraightAlphaBytesAndBottomRowFirstOrder) {
   strata::ImageRGBA8 image;
   image.width = 3;
   image.height = 2;
@@ -37,6 +37,15 @@ TEST(ImageIO, PngRoundTripKeepsBytesAlphaAndBottomRowFirstOrder) {
   const float* top_right = file.rgba.data() + (1 * 3 + 2) * 4;
   EXPECT_NEAR(top_right[1] * 255.0f, 200.0f, 1e-3);
   EXPECT_NEAR(top_right[3] * 255.0f, 7.0f, 1e-3);
+
+  // a fully transparent white texel (the print export's window colour) stays white
+  image.pixels.assign(3 * 2 * 4, 255);
+  image.texel(1, 0)[3] = 0;
+  ASSERT_TRUE(strata::write_image_rgba8(path, image).ok());
+  ASSERT_TRUE(strata::read_image(path, file).ok());
+  const float* window = file.rgba.data() + 1 * 4;
+  EXPECT_FLOAT_EQ(window[0], 1.0f);
+  EXPECT_FLOAT_EQ(window[3], 0.0f);
 }
 
 TEST(ImageIO, CorruptPngIsAClearIoErrorNotACrash) {
