@@ -15,15 +15,15 @@ bl_info = {
 if "bpy" in locals():  # script reload: reload submodules in dependency order
     import importlib
 
-    for _name in ("properties", "bridge", "layers", "operators", "ui"):
+    for _name in ("layers", "properties", "bridge", "materials", "operators", "sample", "ui"):
         if _name in locals():
             importlib.reload(locals()[_name])
 
 import bpy  # noqa: E402
 
-from . import bridge, layers, operators, properties, ui  # noqa: E402
+from . import bridge, layers, materials, operators, properties, sample, ui  # noqa: E402
 
-_modules = (properties, operators, ui)
+_modules = (properties, operators, sample, ui)
 
 
 def register():

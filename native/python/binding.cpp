@@ -323,4 +323,15 @@ PyObject* float_tuple(const float* values, int count) {
   return tuple;
 }
 
+PyObject* typed_memoryview(const void* data, std::size_t bytes, const char* format) {
+  PyObject* storage = PyByteArray_FromStringAndSize(static_cast<const char*>(data), static_cast<Py_ssize_t>(bytes));
+  if (!storage) return nullptr;
+  PyObject* raw = PyMemoryView_FromObject(storage);
+  Py_DECREF(storage);  // the memoryview keeps it alive
+  if (!raw) return nullptr;
+  PyObject* typed = PyObject_CallMethod(raw, "cast", "s", format);
+  Py_DECREF(raw);
+  return typed;
+}
+
 }  // namespace strata::py

@@ -94,6 +94,13 @@ strata::Status run_without_gil(PyObject* progress_object, const std::function<st
 // dict helpers that return false with an exception set
 bool set_item(PyObject* dict, const char* key, PyObject* value);  // steals value
 PyObject* float_tuple(const float* values, int count);
+// a copy of `bytes` bytes as a writable memoryview of `format` ("f" float32, "i" int32, "B" uint8),
+// which array.array, foreach_set and numpy.frombuffer all accept
+PyObject* typed_memoryview(const void* data, std::size_t bytes, const char* format);
+template <class T>
+PyObject* vector_view(const std::vector<T>& values, const char* format) {
+  return typed_memoryview(values.data(), values.size() * sizeof(T), format);
+}
 
 // runs an entry point's body; a C++ exception (bad_alloc from a vector, say) becomes
 // strata.Error instead of terminating Blender
@@ -113,5 +120,6 @@ PyObject* guarded(PyObject* module, F&& body) {
 
 // each area of the binding adds its functions to the module
 int add_mesh_functions(PyObject* module);
+int add_sample_functions(PyObject* module);
 
 }  // namespace strata::py

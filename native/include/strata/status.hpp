@@ -39,10 +39,13 @@ private:
 };
 
 // evaluate an expression returning Status; return it from the caller when it failed
-#define STRATA_TRY(expr)                    \
-  do {                                      \
-    ::strata::Status strata_status_ = (expr); \
-    if (!strata_status_.ok()) return strata_status_; \
+#define STRATA_TRY(expr) STRATA_TRY_IMPL(expr, STRATA_CONCAT(strata_status_, __LINE__))
+#define STRATA_CONCAT(a, b) STRATA_CONCAT_IMPL(a, b)
+#define STRATA_CONCAT_IMPL(a, b) a##b
+#define STRATA_TRY_IMPL(expr, name)          \
+  do {                                       \
+    ::strata::Status name = (expr);          \
+    if (!name.ok()) return name;             \
   } while (0)
 
 }  // namespace strata

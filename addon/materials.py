@@ -1,0 +1,131 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""What a layer's materials look like, read from their Principled BSDF.
+
+For each material slot: the image (if any) and the factor of base colour, normal map,
+roughness, metallic and occlusion, and a bump/height image. Image pixels are read with
+``foreach_get`` as float32 RGBA, bottom row first, values as Blender stores them (sRGB
+bytes / 255 for 8-bit sRGB images; linear for float images).
+"""
+
+from array import array
+
+DEFAULT_BASE_COLOR = (0.8, 0.8, 0.8, 1.0)
+
+# node types that only pass a colour through
+_PASS_THROUGH = {"REROUTE"}
+_SEPARATE = {"SEPRGB", "SEPARATE_COLOR", "SEPARATE_RGB"}
+_CHANNEL_OF_SOCKET = {"R": 0, "Red": 0, "G": 1, "Green": 1, "B": 2, "Blue": 2}
+
+
+def principled_node(material):
+    """The Principled BSDF that feeds the active material output, or the first one found."""
+    if material is None or not material.use_nodes or material.node_tree is None:
+        return None
+    nodes = material.node_tree.nodes
+    for node in nodes:
+        if node.type == "OUTPUT_MATERIAL" and node.is_active_output:
+            surface = node.inputs.get("Surface")
+            if surface is not None and surface.is_linked:
+                source = surface.links[0].from_node
+                if source.type == "BSDF_PRINCIPLED":
+                    return source
+    return next((n for n in nodes if n.type == "BSDF_PRINCIPLED"), None)
+
+
+def linked_image(socket):
+    """(image, channel) feeding ``socket`` through reroutes and an optional Separate RGB/Color;
+    channel is None for a full colour, 0/1/2 for one channel. (None, None) when no image."""
+    channel = None
+    for _ in range(16):  # bounded walk: node trees can be cyclic through groups
+        if socket is None or not socket.is_linked:
+            return None, None
+        link = socket.links[0]
+        node = link.from_node
+        if node.type == "TEX_IMAGE":
+            return node.image, channel
+        if node.type in _SEPARATE:
+            channel = _CHANNEL_OF_SOCKET.get(link.from_socket.name, 0)
+            socket = node.inputs[0]
+        elif node.type in _PASS_THROUGH:
+            socket = node.inputs[0]
+        else:
+            return None, None
+    return None, None
+
+
+def _input(node, name):
+    return node.inputs.get(name) if node is not None else None
+
+
+def material_maps(material):
+    """The maps of one material as a plain dict (see module docstring)."""
+    node = principled_node(material)
+    maps = {
+        "name": material.name if material is not None else "",
+        "base_color": None,
+        "base_color_factor": DEFAULT_BASE_COLOR,
+        "normal": None,
+        "normal_strength": 1.0,
+        "roughness": None,
+        "roughness_factor": 0.5,
+        "metallic": None,
+        "metallic_factor": 0.0,
+        "occlusion": None,
+        "height": None,
+        "height_strength": 0.0,
+    }
+    if node is None:
+        if material is not None:
+            maps["base_color_factor"] = tuple(material.diffuse_color)
+        return maps
+    base = _input(node, "Base Color")
+    if base is not None:
+        maps["base_color_factor"] = tuple(base.default_value)
+        maps["base_color"], _ = linked_image(base)
+    for key in ("roughness", "metallic"):
+        socket = _input(node, key.capitalize())
+        if socket is not None:
+            maps[key + "_factor"] = float(socket.default_value)
+            maps[key], _ = linked_image(socket)
+    normal = _input(node, "Normal")
+    if normal is not None and normal.is_linked:
+        source = normal.links[0].from_node
+        if source.type == "NORMAL_MAP":
+            maps["normal"], _ = linked_image(source.inputs.get("Color"))
+            maps["normal_strength"] = float(source.inputs["Strength"].default_value)
+        elif source.type == "BUMP":
+            maps["height"], _ = linked_image(source.inputs.get("Height"))
+            maps["height_strength"] = float(source.inputs["Strength"].default_value)
+            inner = source.inputs.get("Normal")
+            if inner is not None and inner.is_linked and inner.links[0].from_node.type == "NORMAL_MAP":
+                maps["normal"], _ = linked_image(inner.links[0].from_node.inputs.get("Color"))
+    # occlusion has no Principled input: glTF keeps it in a "glTF Settings"/"glTF Material Output" group
+    for group in material.node_tree.nodes:
+        if group.type == "GROUP" and group.node_tree is not None and group.node_tree.name.startswith("glTF"):
+            maps["occlusion"], _ = linked_image(group.inputs.get("Occlusion"))
+    return maps
+
+
+def layer_materials(obj):
+    """One maps dict per material slot of ``obj`` (at least one: a default material)."""
+    slots = [slot.material for slot in obj.material_slots] or [None]
+    return [material_maps(m) for m in slots]
+
+
+def is_srgb(image):
+    """True when the image's pixels are sRGB-encoded colour (not data, not float linear)."""
+    if image.is_float:
+        return False
+    return image.colorspace_settings.name not in {"Non-Color", "Raw", "Linear", "Linear Rec.709"}
+
+
+def image_pixels(image):
+    """(pixels, width, height): float32 RGBA, bottom row first. Raises ValueError with a clear
+    message when the image has no pixels (missing file, failed load)."""
+    width, height = image.size  # reading the size loads the image if needed
+    if width == 0 or height == 0:
+        where = image.filepath or image.name
+        raise ValueError(f"image '{image.name}' has no pixels (file missing or unreadable: {where})")
+    pixels = array("f", [0.0]) * (width * height * 4)
+    image.pixels.foreach_get(pixels)
+    return pixels, width, height

@@ -1,0 +1,126 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Operators of the layer model: make layers, reorder them, add a window."""
+
+import bpy
+from bpy.props import EnumProperty
+from mathutils import Vector
+
+from . import bridge, layers
+
+
+class STRATA_OT_make_layers(bpy.types.Operator):
+    """Make the selected meshes the layers of one artifact, ordered outermost first"""
+
+    bl_idname = "strata.make_layers"
+    bl_label = "Make Layers from Selection"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        return any(o.type == "MESH" for o in context.selected_objects)
+
+    def execute(self, context):
+        selected = [o for o in context.selected_objects if o.type == "MESH"]
+        if not selected:
+            self.report({"ERROR"}, "Select the mesh objects that make up the artifact's layers")
+            return {"CANCELLED"}
+        if len(selected) > layers.MAX_LAYERS:
+            self.report({"ERROR"}, f"{len(selected)} meshes selected; Strata supports up to {layers.MAX_LAYERS} layers")
+            return {"CANCELLED"}
+        released = [o for o in bridge.layer_objects(context.scene) if o not in selected]
+        for obj in released:
+            obj.strata.is_layer = False
+        order = layers.order_outermost_first([bridge.oriented_volume(o) for o in selected])
+        for index, position in enumerate(order):
+            settings = selected[position].strata
+            settings.is_layer = True
+            settings.layer_index = index
+            if tuple(settings.tint) == (1.0, 1.0, 1.0):
+                settings.tint = layers.default_tint(index)
+        names = ", ".join(selected[p].name for p in order)
+        note = f"; {len(released)} earlier layer(s) released" if released else ""
+        self.report({"INFO"}, f"{len(selected)} layers, outermost first: {names}{note}")
+        return {"FINISHED"}
+
+
+class STRATA_OT_move_layer(bpy.types.Operator):
+    """Move the active layer one step outward or inward"""
+
+    bl_idname = "strata.move_layer"
+    bl_label = "Move Layer"
+    bl_options = {"REGISTER", "UNDO"}
+
+    direction: EnumProperty(
+        name="Direction",
+        description="Outward swaps with the layer outside it, inward with the one inside it",
+        items=(("OUTWARD", "Outward", "Towards layer 0"), ("INWARD", "Inward", "Towards the core")),
+        default="OUTWARD",
+    )
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.active_object
+        return obj is not None and obj.strata.is_layer
+
+    def execute(self, context):
+        ordered = bridge.layer_objects(context.scene)
+        current = context.active_object
+        position = ordered.index(current)
+        target = position - 1 if self.direction == "OUTWARD" else position + 1
+        if not 0 <= target < len(ordered):
+            self.report({"INFO"}, f"'{current.name}' is already the {'outermost' if target < 0 else 'innermost'} layer")
+            return {"CANCELLED"}
+        ordered[position], ordered[target] = ordered[target], ordered[position]
+        for index, obj in enumerate(ordered):  # renumber 0..k-1: indices stay dense
+            obj.strata.layer_index = index
+        return {"FINISHED"}
+
+
+class STRATA_OT_add_window(bpy.types.Operator):
+    """Add a transparent print window: a cube empty that reaches from the front of the
+    selection (or of the layers) halfway into it"""
+
+    bl_idname = "strata.add_window"
+    bl_label = "Add Window"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        targets = [o for o in context.selected_objects if o.type == "MESH"] or bridge.layer_objects(context.scene)
+        if targets:
+            corners = [o.matrix_world @ Vector(c) for o in targets for c in o.bound_box]
+            lo = Vector(min(c[i] for c in corners) for i in range(3))
+            hi = Vector(max(c[i] for c in corners) for i in range(3))
+        else:
+            lo = context.scene.cursor.location - Vector((1, 1, 1))
+            hi = context.scene.cursor.location + Vector((1, 1, 1))
+        size = hi - lo
+        # Blender's front view looks along +Y: the window opens the -Y side down to the middle
+        centre = Vector(((lo.x + hi.x) / 2, lo.y, (lo.z + hi.z) / 2))
+        half = Vector((max(size.x, 1e-3) / 4, max(size.y, 1e-3) / 2, max(size.z, 1e-3) / 4))
+
+        window = bpy.data.objects.new("Strata Window", None)
+        window.empty_display_type = "CUBE"
+        window.empty_display_size = 1.0
+        window.location = centre
+        window.scale = half
+        window.strata.is_window = True
+        context.collection.objects.link(window)
+        for obj in context.selected_objects:
+            obj.select_set(False)
+        window.select_set(True)
+        context.view_layer.objects.active = window
+        self.report({"INFO"}, f"Added '{window.name}': move and scale it to choose what becomes transparent")
+        return {"FINISHED"}
+
+
+classes = (STRATA_OT_make_layers, STRATA_OT_move_layer, STRATA_OT_add_window)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)

@@ -1,0 +1,172 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Strata's settings on objects (``Object.strata``) and scenes (``Scene.strata``).
+
+The names here are public (docs and scripts use them): see docs/architecture.md §9.
+"""
+
+import bpy
+from bpy.props import (
+    BoolProperty,
+    EnumProperty,
+    FloatProperty,
+    FloatVectorProperty,
+    IntProperty,
+    PointerProperty,
+    StringProperty,
+)
+from bpy.types import PropertyGroup
+
+from . import layers
+
+MAX_LAYERS = layers.MAX_LAYERS
+
+
+def _redraw_views(_self, context):
+    # settings that the layer view reads take effect on the next redraw
+    screen = getattr(context, "screen", None)
+    if screen is None:
+        return
+    for area in screen.areas:
+        if area.type == "VIEW_3D":
+            area.tag_redraw()
+
+
+class StrataObjectSettings(PropertyGroup):
+    is_layer: BoolProperty(
+        name="Layer",
+        description="This mesh is one material layer of the artifact",
+        default=False,
+        update=_redraw_views,
+    )
+    layer_index: IntProperty(
+        name="Layer Index",
+        description="Position of the layer: 0 is the outermost, higher numbers lie further inside",
+        default=0,
+        min=0,
+        max=MAX_LAYERS - 1,
+        update=_redraw_views,
+    )
+    highlight: BoolProperty(
+        name="Highlight",
+        description="Highlighted layers get the share v\u03b1 of the layer view's weight",
+        default=False,
+        update=_redraw_views,
+    )
+    tint: FloatVectorProperty(
+        name="Tint",
+        description="Colour that marks this layer in the layer view (used with Tint Strength)",
+        subtype="COLOR",
+        size=3,
+        min=0.0,
+        max=1.0,
+        default=(1.0, 1.0, 1.0),
+        update=_redraw_views,
+    )
+    tint_strength: FloatProperty(
+        name="Tint Strength",
+        description="0 shows the layer's own material, 1 shows its tint colour lit by the headlight",
+        default=0.0,
+        min=0.0,
+        max=1.0,
+        subtype="FACTOR",
+        update=_redraw_views,
+    )
+    is_window: BoolProperty(
+        name="Window",
+        description="This cube empty is a transparent window of the print export",
+        default=False,
+    )
+
+
+class StrataSceneSettings(PropertyGroup):
+    view_mode: EnumProperty(
+        name="Mode",
+        description="How the layers are combined in the layer view and in renders",
+        items=(
+            ("LAYERS", "Layers", "Nearest front-facing fragment of every layer, weighted by highlight and v\u03b1"),
+            ("ALPHA_BLEND", "Alpha Blend", "Plain alpha blending of all fragments, for comparison (the paper's Figure 3)"),
+        ),
+        default="LAYERS",
+        update=_redraw_views,
+    )
+    shading: EnumProperty(
+        name="Shading",
+        description="How each layer's surface is shaded",
+        items=(
+            ("GEOMETRY", "Geometry", "Base colour lit by the headlight, geometric normals only"),
+            ("NORMAL", "Normal Map", "Geometry plus the material's normal map"),
+            ("PBR", "PBR", "Full metallic-roughness shading with every texture map"),
+        ),
+        default="PBR",
+        update=_redraw_views,
+    )
+    v_alpha: FloatProperty(
+        name="v\u03b1",
+        description=(
+            "Share of the weight given to highlighted layers: 1 shows only highlighted layers, "
+            "0 only the others"
+        ),
+        default=0.5,
+        min=0.0,
+        max=1.0,
+        subtype="FACTOR",
+        update=_redraw_views,
+    )
+    blend_opacity: FloatProperty(
+        name="Blend Opacity",
+        description="Opacity of every fragment in the Alpha Blend comparison mode",
+        default=0.5,
+        min=0.0,
+        max=1.0,
+        subtype="FACTOR",
+        update=_redraw_views,
+    )
+    epoch: FloatProperty(
+        name="Epoch",
+        description="Point in the artifact's history that is shown (keyframe it to animate aging)",
+        default=0.0,
+        options={"ANIMATABLE"},
+        update=_redraw_views,
+    )
+    export_dir: StringProperty(
+        name="Export Folder",
+        description="Folder that the transparent print export writes into",
+        default="//print/",
+        subtype="DIR_PATH",
+    )
+    inset: FloatProperty(
+        name="Inset per Layer",
+        description="Each inner layer's window is smaller by this much on every side, so the print shows a stepped opening",
+        default=0.02,
+        min=0.0,
+        soft_max=1.0,
+        subtype="DISTANCE",
+        unit="LENGTH",
+    )
+    export_stl: BoolProperty(name="STL", description="Write one binary STL per layer (millimetres)", default=True)
+    export_png: BoolProperty(name="PNG", description="Write the rewritten RGBA textures", default=True)
+    export_obj: BoolProperty(name="OBJ", description="Write an OBJ + MTL of the whole artifact", default=True)
+    export_3mf: BoolProperty(name="3MF", description="Write a textured 3MF of the whole artifact", default=True)
+    active_layer_index: IntProperty(
+        name="Active Layer",
+        description="Row of the layer list that is selected",
+        default=0,
+        min=0,
+    )
+
+
+classes = (StrataObjectSettings, StrataSceneSettings)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+    bpy.types.Object.strata = PointerProperty(type=StrataObjectSettings)
+    bpy.types.Scene.strata = PointerProperty(type=StrataSceneSettings)
+
+
+def unregister():
+    del bpy.types.Scene.strata
+    del bpy.types.Object.strata
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)

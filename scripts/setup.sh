@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# Strata's one set-up step, run by `make demo` and `make test` (and so by CI on a fresh clone):
+# installs the Debian and PyPI packages the project needs, then configures and builds.
+# Idempotent: what is already there is not installed again; a second run only rebuilds.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+# Debian packages: toolchain, the core's libraries, Blender 3.4 + a virtual X server for the
+# viewport tests, and the third-party programs the tests check our files with.
+APT_PACKAGES=(
+  build-essential ninja-build pkg-config python3-dev python3-venv
+  libopenimageio-dev openimageio-tools libglm-dev libcgal-dev libgmp-dev libmpfr-dev
+  lib3mf-dev libzip-dev libgtest-dev libgmock-dev libbenchmark-dev libembree-dev
+  blender xvfb xauth libgl1-mesa-dri
+  admesh
+)
+# PyPI packages for the project venv (.venv): Blender 4.5 LTS as a module for the second test run
+PIP_PACKAGES=(
+  "bpy==4.5.*"
+)
+
+as_root() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }
+
+missing=()
+for package in "${APT_PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed" || missing+=("$package")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing Debian packages: ${missing[*]}"
+  as_root apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive as_root apt-get install -y -q --no-install-recommends "${missing[@]}"
+fi
+
+# cmake >= 3.20 (Debian's is 3.25; the pip one works too)
+command -v cmake >/dev/null || DEBIAN_FRONTEND=noninteractive as_root apt-get install -y -q cmake
+
+# the venv must be CPython 3.11: bpy 4.5 is built for it, and so is the abi3 module's minimum
+python311=""
+for candidate in python3.11 python3 /usr/bin/python3.11; do
+  if command -v "$candidate" >/dev/null && "$candidate" -c 'import sys; sys.exit(sys.version_info[:2] != (3, 11))'; then
+    python311=$(command -v "$candidate"); break
+  fi
+done
+[ -n "$python311" ] || { echo "setup: CPython 3.11 is needed (apt-get install python3.11 python3.11-venv)" >&2; exit 1; }
+stamp=".venv/.strata-packages"
+wanted="${PIP_PACKAGES[*]}"
+if [ ! -x .venv/bin/python ] || [ "$(cat "$stamp" 2>/dev/null)" != "$wanted" ]; then
+  echo "setup: preparing the Python venv (.venv): ${wanted}"
+  [ -x .venv/bin/python ] || "$python311" -m venv .venv
+  .venv/bin/python -m pip install -q --disable-pip-version-check "${PIP_PACKAGES[@]}"
+  echo "$wanted" > "$stamp"
+fi
+
+# configure once, then build (incremental)
+build_dir=${STRATA_BUILD_DIR:-build}
+if [ ! -f "$build_dir/build.ninja" ]; then
+  cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=Release -DPython3_EXECUTABLE="$python311"
+fi
+cmake --build "$build_dir"

@@ -1,0 +1,47 @@
+"""Shared fixtures for the Blender-side tests."""
+
+import os
+import tempfile
+
+import bpy
+
+
+def reset_scene():
+    """An empty scene with no objects, meshes, materials or images left from earlier tests."""
+    for collection in (bpy.data.objects, bpy.data.meshes, bpy.data.materials, bpy.data.images,
+                       bpy.data.cameras, bpy.data.lights):
+        for item in list(collection):
+            collection.remove(item)
+    scene = bpy.context.scene
+    for child in list(scene.collection.children):
+        bpy.data.collections.remove(child)
+    return scene
+
+
+def add_cube(name, size=2.0, location=(0.0, 0.0, 0.0), layer_index=None):
+    """A cube mesh object (Blender's own primitive) linked to the scene, optionally a layer."""
+    bpy.ops.mesh.primitive_cube_add(size=size, location=location)
+    obj = bpy.context.active_object
+    obj.name = name
+    obj.data.name = name
+    if layer_index is not None:
+        obj.strata.is_layer = True
+        obj.strata.layer_index = layer_index
+    return obj
+
+
+def select_only(objects):
+    for obj in bpy.context.view_layer.objects:
+        obj.select_set(False)
+    for obj in objects:
+        obj.select_set(True)
+    if objects:
+        bpy.context.view_layer.objects.active = objects[0]
+
+
+def temp_dir(prefix):
+    return tempfile.mkdtemp(prefix=f"strata_{prefix}_")
+
+
+def build_dir():
+    return os.environ.get("STRATA_BUILD_DIR", "build")

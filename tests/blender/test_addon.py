@@ -1,0 +1,213 @@
+"""The add-on registers cleanly, its settings exist with their documented names, and the
+layer model operators do what the panel promises."""
+
+import unittest
+from array import array
+
+import addon_utils
+import bpy
+
+import helpers
+from strata import _strata, bridge, layers
+
+
+class RegistrationTest(unittest.TestCase):
+    def test_unregister_then_register_leaves_no_classes_or_properties_behind(self):
+        addon_utils.disable("strata", default_set=True)
+        self.assertFalse(hasattr(bpy.types, "STRATA_PT_main"))
+        self.assertFalse(hasattr(bpy.types, "STRATA_OT_make_layers"))
+        self.assertFalse(hasattr(bpy.types.Object, "strata"))
+        self.assertFalse(hasattr(bpy.types.Scene, "strata"))
+        addon_utils.enable("strata", default_set=True)
+        self.assertTrue(hasattr(bpy.types, "STRATA_PT_main"))
+        self.assertTrue(hasattr(bpy.types.Object, "strata"))
+
+    def test_documented_settings_exist_with_their_defaults(self):
+        scene = helpers.reset_scene()
+        settings = scene.strata
+        self.assertEqual(settings.view_mode, "LAYERS")
+        self.assertEqual(settings.shading, "PBR")
+        self.assertAlmostEqual(settings.v_alpha, 0.5)
+        for name in ("epoch", "export_dir", "inset", "export_stl", "export_png", "export_obj", "export_3mf"):
+            self.assertTrue(hasattr(settings, name), name)
+        obj = helpers.add_cube("Probe")
+        for name in ("is_layer", "layer_index", "highlight", "tint", "tint_strength", "is_window"):
+            self.assertTrue(hasattr(obj.strata, name), name)
+
+    def test_native_module_reports_version_matching_bl_info_and_manifest(self):
+        import strata
+
+        self.assertEqual(_strata.__version__, ".".join(map(str, strata.bl_info["version"])))
+        manifest = open(f"{helpers.build_dir()}/strata/blender_manifest.toml", encoding="utf-8").read()
+        self.assertIn(f'version = "{_strata.__version__}"', manifest)
+        self.assertEqual(_strata.build_flags["limited_api"], "3.11")
+
+
+class MakeLayersTest(unittest.TestCase):
+    def setUp(self):
+        helpers.reset_scene()
+
+    def test_selected_meshes_become_layers_ordered_outermost_first(self):
+        small = helpers.add_cube("Small", size=1.0)
+        large = helpers.add_cube("Large", size=3.0)
+        middle = helpers.add_cube("Middle", size=2.0)
+        helpers.select_only([small, large, middle])
+        self.assertEqual(bpy.ops.strata.make_layers(), {"FINISHED"})
+        ordered = bridge.layer_objects(bpy.context.scene)
+        self.assertEqual([o.name for o in ordered], ["Large", "Middle", "Small"])
+        self.assertEqual([o.strata.layer_index for o in ordered], [0, 1, 2])
+        self.assertEqual(len({tuple(round(c, 3) for c in o.strata.tint) for o in ordered}), 3, "tints are distinct")
+
+    def test_a_scaled_object_is_ordered_by_its_world_size(self):
+        a = helpers.add_cube("LooksSmall", size=1.0)
+        a.scale = (4.0, 4.0, 4.0)
+        b = helpers.add_cube("LooksLarge", size=2.0)
+        helpers.select_only([b, a])
+        bpy.ops.strata.make_layers()
+        self.assertEqual([o.name for o in bridge.layer_objects(bpy.context.scene)], ["LooksSmall", "LooksLarge"])
+
+    def test_make_layers_without_a_mesh_selected_fails_with_a_message(self):
+        bpy.ops.object.empty_add()
+        with self.assertRaises(RuntimeError):
+            bpy.ops.strata.make_layers()
+
+    def test_move_layer_swaps_with_the_neighbour_and_keeps_indices_dense(self):
+        objs = [helpers.add_cube(n, size=s) for n, s in (("A", 3), ("B", 2), ("C", 1))]
+        helpers.select_only(objs)
+        bpy.ops.strata.make_layers()
+        bpy.context.view_layer.objects.active = objs[2]
+        self.assertEqual(bpy.ops.strata.move_layer(direction="OUTWARD"), {"FINISHED"})
+        self.assertEqual([o.name for o in bridge.layer_objects(bpy.context.scene)], ["A", "C", "B"])
+        self.assertEqual(sorted(o.strata.layer_index for o in objs), [0, 1, 2])
+
+
+class AddWindowTest(unittest.TestCase):
+    def test_window_is_a_marked_cube_empty_opening_the_front_of_the_selection(self):
+        helpers.reset_scene()
+        cube = helpers.add_cube("Body", size=2.0)
+        helpers.select_only([cube])
+        self.assertEqual(bpy.ops.strata.add_window(), {"FINISHED"})
+        window = bpy.context.active_object
+        self.assertEqual(window.type, "EMPTY")
+        self.assertEqual(window.empty_display_type, "CUBE")
+        self.assertTrue(window.strata.is_window)
+        self.assertEqual(bridge.window_objects(bpy.context.scene), [window])
+        # the box reaches from in front of the cube (y = -2) to its middle (y = 0)
+        matrix = bridge.window_matrix(window)
+        front = matrix @ __import__("mathutils").Vector((0, -1, 0))
+        back = matrix @ __import__("mathutils").Vector((0, 1, 0))
+        self.assertAlmostEqual(front.y, -2.0, places=5)
+        self.assertAlmostEqual(back.y, 0.0, places=5)
+
+
+class BridgeTest(unittest.TestCase):
+    def setUp(self):
+        helpers.reset_scene()
+
+    def test_bridge_arrays_equal_blenders_own_data_for_a_moved_cube(self):
+        cube = helpers.add_cube("Cube", size=2.0, location=(10.0, 0.0, 0.0))
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        data = bridge.mesh_arrays(cube, depsgraph, uvs=True, normals=True, tangents=True)
+        self.assertEqual(len(data["positions"]), 8 * 3)
+        self.assertEqual(len(data["tri_vertices"]), 12 * 3)
+        self.assertEqual(len(data["loop_uvs"]), 24 * 2)
+        self.assertEqual(len(data["loop_tangents"]), 24 * 4)
+        # world space: the cube spans x 9..11
+        xs = data["positions"][0::3]
+        self.assertAlmostEqual(min(xs), 9.0, places=5)
+        self.assertAlmostEqual(max(xs), 11.0, places=5)
+        # the same corners Blender stores, in the same order
+        for i, vertex in enumerate(cube.data.vertices):
+            world = cube.matrix_world @ vertex.co
+            self.assertAlmostEqual(data["positions"][3 * i], world.x, places=5)
+            self.assertAlmostEqual(data["positions"][3 * i + 2], world.z, places=5)
+        # UVs are Blender's own (v measured from the bottom of the image)
+        expected_uv = [c for loop in cube.data.uv_layers.active.data for c in loop.uv]
+        self.assertEqual(list(data["loop_uvs"]), array("f", expected_uv).tolist())
+        check = _strata.mesh_check(**data)
+        self.assertEqual(check["triangle_count"], 12)
+        self.assertEqual(check["degenerate_triangles"], 0)
+        self.assertEqual(check["bbox_min"], (9.0, -1.0, -1.0))
+
+    def test_modifiers_are_applied_and_a_mirrored_object_stays_outward(self):
+        cube = helpers.add_cube("Cube", size=2.0)
+        cube.modifiers.new("Subdivision", "SUBSURF").levels = 1
+        cube.scale = (-1.0, 1.0, 1.0)
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        data = bridge.mesh_arrays(cube, depsgraph, uvs=False, normals=True)
+        self.assertEqual(len(data["tri_vertices"]) // 3, 24 * 2, "subdivided once: 24 quads -> 48 triangles")
+        # signed volume > 0 means triangles are counter-clockwise seen from outside
+        p, t = data["positions"], data["tri_vertices"]
+        volume = 0.0
+        for i in range(0, len(t), 3):
+            a, b, c = (p[3 * t[i + k] : 3 * t[i + k] + 3] for k in range(3))
+            volume += (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+                       + a[2] * (b[0] * c[1] - b[1] * c[0])) / 6.0
+        self.assertGreater(volume, 0.0)
+        # split normals point outward too: the corner normals of the +z face are +z
+        self.assertGreater(max(data["loop_normals"][2::3]), 0.9)
+
+
+class MeshCheckBoundaryTest(unittest.TestCase):
+    """Every bad buffer raises strata.Error naming the argument; nothing crashes Blender."""
+
+    positions = array("f", [0, 0, 0, 1, 0, 0, 0, 1, 0])
+    triangles = array("i", [0, 1, 2])
+
+    def assert_error(self, message_part, *args, **kwargs):
+        with self.assertRaises(_strata.Error) as caught:
+            _strata.mesh_check(*args, **kwargs)
+        self.assertIn(message_part, str(caught.exception))
+        self.assertIsInstance(caught.exception, ValueError)
+
+    def test_wrong_dtype_names_the_argument(self):
+        self.assert_error("positions must hold float32", array("d", [0.0] * 9), self.triangles)
+        self.assert_error("tri_vertices must hold int32", self.positions, array("q", [0, 1, 2]))
+
+    def test_wrong_length_and_out_of_range_index_are_refused(self):
+        self.assert_error("not a whole number of 3-value elements", array("f", [0.0] * 7), self.triangles)
+        self.assert_error("uses vertex 3", self.positions, array("i", [0, 1, 3]))
+        self.assert_error("uses vertex -1", self.positions, array("i", [0, -1, 2]))
+        self.assert_error("loop_normals has 3 corners but loop_uvs has 2", self.positions, self.triangles, loop_uvs=array("f", [0.0] * 4),
+                          loop_normals=array("f", [0.0] * 9))
+
+    def test_non_buffers_and_unknown_arguments_are_refused(self):
+        self.assert_error("must be a buffer", [0.0] * 9, self.triangles)
+        with self.assertRaises(TypeError):
+            _strata.mesh_check(self.positions, self.triangles, colours=None)
+
+    def test_bytearray_and_memoryview_inputs_are_accepted(self):
+        result = _strata.mesh_check(bytearray(self.positions.tobytes()), memoryview(self.triangles))
+        self.assertEqual(result["triangle_count"], 1)
+        self.assertEqual(result["bbox_max"], (1.0, 1.0, 0.0))
+
+    def test_numpy_arrays_are_accepted_when_numpy_is_present(self):
+        try:
+            import numpy
+        except ImportError:
+            self.skipTest("numpy is not installed in this Blender")
+        p = numpy.array(self.positions, dtype=numpy.float32).reshape(-1, 3)
+        t = numpy.array(self.triangles, dtype=numpy.int32).reshape(-1, 3)
+        self.assertEqual(_strata.mesh_check(p, t)["vertex_count"], 3)
+        self.assert_error("shape (1, 9)", p.reshape(1, 9), t)
+        self.assert_error("C-contiguous", numpy.asfortranarray(numpy.zeros((3, 3), numpy.float32)).T[:, :2].T, t)
+
+
+class LayersLogicTest(unittest.TestCase):
+    """The bpy-free weight rule mirrors ARCHITECTURE.md §4."""
+
+    def test_weights_sum_to_one_and_follow_v_alpha(self):
+        w = layers.weights([True, False, False], 0.7)
+        self.assertAlmostEqual(sum(w), 1.0)
+        self.assertAlmostEqual(w[0], 0.7)
+        self.assertAlmostEqual(w[1], 0.15)
+        self.assertEqual(layers.weights([False, False], 0.9), [0.5, 0.5])
+
+    def test_v_alpha_one_without_a_highlighted_layer_present_is_uncovered(self):
+        w = layers.weights([True, False], 1.0)
+        self.assertIsNone(layers.composite([(1, 0, 0), (0, 1, 0)], [False, True], w))
+        self.assertEqual(layers.composite([(1, 0, 0), (0, 1, 0)], [True, True], w), (1.0, 0.0, 0.0))
+
+
+if __name__ == "__main__":
+    unittest.main()
