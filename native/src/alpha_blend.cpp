@@ -1,0 +1,46 @@
+// The comparison mode (the paper's Figure 3): plain alpha blending of every fragment of every
+// layer, both facings, in submission order (layer 0 first, triangles in order), with each
+// layer's Rule weight as its opacity. No sorting, no selection: this is what the layer view
+// improves on, and it is shaded per fragment, so it costs more with depth complexity.
+#include "render_internal.hpp"
+
+namespace strata::render_internal {
+
+Status alpha_blend_tile(const Scene& scene, int tile, TileScratch& scratch, RenderResult& out) {
+  const TileTarget r = tile_rect(scene, tile);
+  const std::size_t n = std::size_t(r.w) * r.h;
+  scratch.accum.assign(n * 4, 0.0f);  // premultiplied linear rgb, alpha
+  float* accum = scratch.accum.data();
+  const int tx1 = r.x0 + r.w - 1, ty1 = r.y0 + r.h - 1;
+  for_each_in_tile(scene, tile, [&](const Setup& s) {
+    const float a = scene.layers[s.layer].weight;
+    if (a <= 0.0f) return;
+    rasterize(s, r.x0, r.y0, tx1, ty1, [&](int px, int py, float, float l0, float l1, float l2) {
+      Hit hit{s.tri, 0, 0};
+      source_barycentrics(s, l0, l1, l2, hit.b1, hit.b2);
+      const shading::Vec3 c = shade_fragment(scene, s.layer, hit, s.front != 0);
+      float* d = accum + (std::size_t(py - r.y0) * r.w + (px - r.x0)) * 4;
+      // "over": the later fragment on top
+      d[0] = c.x * a + d[0] * (1.0f - a);
+      d[1] = c.y * a + d[1] * (1.0f - a);
+      d[2] = c.z * a + d[2] * (1.0f - a);
+      d[3] = a + d[3] * (1.0f - a);
+    });
+  });
+  for (int y = 0; y < r.h; ++y)
+    for (int x = 0; x < r.w; ++x) {
+      const float* d = accum + (std::size_t(y) * r.w + x) * 4;
+      const std::size_t o = std::size_t(r.y0 + y) * scene.width + (r.x0 + x);
+      float* px = out.rgba.data() + o * 4;
+      if (d[3] <= 0.0f) {
+        px[0] = px[1] = px[2] = px[3] = 0.0f;
+        continue;
+      }
+      const float inv = 1.0f / d[3];  // straight alpha
+      write_pixel(shading::Vec3{d[0] * inv, d[1] * inv, d[2] * inv}, d[3], px);
+    }
+  if (scene.settings->diagnostics) nearest_diagnostics_tile(scene, tile, scratch, out);
+  return {};
+}
+
+}  // namespace strata::render_internal

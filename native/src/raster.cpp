@@ -1,0 +1,193 @@
+// Triangle setup for the multi-layer renderer: clip-space transform, frustum clipping
+// (Sutherland-Hodgman in homogeneous coordinates, so nothing behind the camera wraps around),
+// snapping to fixed point, facing, the top-left fill rule and binning into screen tiles.
+#include <algorithm>
+#include <cmath>
+
+#include "render_internal.hpp"
+
+namespace strata::render_internal {
+namespace {
+
+struct ClipVertex {
+  float c[4];       // clip x, y, z, w
+  float b1, b2;     // position in the source triangle
+};
+
+// signed distance to frustum plane p (inside >= 0): w + x, w - x, w + y, w - y, w + z, w - z
+inline float plane_distance(const ClipVertex& v, int p) {
+  const float s = (p & 1) ? -1.0f : 1.0f;
+  return v.c[3] + s * v.c[p >> 1];
+}
+
+inline unsigned outcode(const float* c) {
+  unsigned code = 0;
+  for (int p = 0; p < 6; ++p) {
+    const float s = (p & 1) ? -1.0f : 1.0f;
+    if (!(c[3] + s * c[p >> 1] >= 0.0f)) code |= 1u << p;  // NaN counts as outside
+  }
+  return code;
+}
+
+// canonical order (inside vertex first): an edge shared by two triangles splits at one point
+inline ClipVertex intersect(const ClipVertex& inside, const ClipVertex& outside, float d_in, float d_out) {
+  const float t = d_in / (d_in - d_out);
+  ClipVertex r;
+  for (int i = 0; i < 4; ++i) r.c[i] = inside.c[i] + t * (outside.c[i] - inside.c[i]);
+  r.b1 = inside.b1 + t * (outside.b1 - inside.b1);
+  r.b2 = inside.b2 + t * (outside.b2 - inside.b2);
+  return r;
+}
+
+// clips the polygon against the planes in `planes`; returns the vertex count (0: gone)
+int clip_polygon(ClipVertex* poly, int n, unsigned planes) {
+  ClipVertex tmp[12];
+  for (int p = 0; p < 6 && n > 0; ++p) {
+    if (!(planes & (1u << p))) continue;
+    int m = 0;
+    for (int i = 0; i < n; ++i) {
+      const ClipVertex& a = poly[i];
+      const ClipVertex& b = poly[(i + 1) % n];
+      const float da = plane_distance(a, p), db = plane_distance(b, p);
+      const bool ain = da >= 0, bin = db >= 0;
+      if (ain) tmp[m++] = a;
+      if (ain != bin) tmp[m++] = ain ? intersect(a, b, da, db) : intersect(b, a, db, da);
+    }
+    n = m;
+    std::copy(tmp, tmp + n, poly);
+  }
+  return n;
+}
+
+inline int32_t floor_div(int64_t a, int64_t b) {
+  int64_t q = a / b;
+  if ((a % b != 0) && ((a < 0) != (b < 0))) --q;
+  return static_cast<int32_t>(q);
+}
+
+// one clipped triangle -> a Setup, or nothing when it covers no pixel centre
+void emit_setup(const Scene& scene, const ClipVertex& v0, const ClipVertex& v1, const ClipVertex& v2,
+                uint32_t tri, uint16_t layer, std::vector<Setup>& out) {
+  const ClipVertex* v[3] = {&v0, &v1, &v2};
+  Setup s;
+  const double w_scale = double(scene.width) * 0.5 * subpixel_one;
+  const double h_scale = double(scene.height) * 0.5 * subpixel_one;
+  const double max_x = double(scene.width) * subpixel_one, max_y = double(scene.height) * subpixel_one;
+  for (int i = 0; i < 3; ++i) {
+    const float w = v[i]->c[3];
+    if (!(w > 1e-30f)) return;  // only the eye point itself; no area to draw
+    const double inv = 1.0 / double(w);
+    const double x = std::clamp((double(v[i]->c[0]) * inv + 1.0) * w_scale, 0.0, max_x);
+    const double y = std::clamp((double(v[i]->c[1]) * inv + 1.0) * h_scale, 0.0, max_y);
+    s.x[i] = static_cast<int32_t>(std::lrint(x));
+    s.y[i] = static_cast<int32_t>(std::lrint(y));
+    s.z[i] = std::clamp(float((double(v[i]->c[2]) * inv) * 0.5 + 0.5), 0.0f, 1.0f);
+    s.inv_w[i] = float(inv);
+    s.b1[i] = v[i]->b1;
+    s.b2[i] = v[i]->b2;
+  }
+  int64_t area = (int64_t(s.x[1]) - s.x[0]) * (int64_t(s.y[2]) - s.y[0]) -
+                 (int64_t(s.x[2]) - s.x[0]) * (int64_t(s.y[1]) - s.y[0]);
+  if (area == 0) return;  // degenerate after snapping: no fragments
+  s.front = area > 0 ? 1 : 0;
+  if (area < 0) {  // make it counter-clockwise; the facing is kept in `front`
+    std::swap(s.x[1], s.x[2]);
+    std::swap(s.y[1], s.y[2]);
+    std::swap(s.z[1], s.z[2]);
+    std::swap(s.inv_w[1], s.inv_w[2]);
+    std::swap(s.b1[1], s.b1[2]);
+    std::swap(s.b2[1], s.b2[2]);
+    area = -area;
+  }
+  s.inv_area = float(1.0 / double(area));
+  for (int e = 0; e < 3; ++e) {
+    const int i = (e + 1) % 3, j = (e + 2) % 3;
+    const int64_t dx = int64_t(s.x[j]) - s.x[i], dy = int64_t(s.y[j]) - s.y[i];
+    // top-left rule in y-up window coordinates: left edges run down, top edges run right to left
+    const bool owns = dy < 0 || (dy == 0 && dx < 0);
+    s.bias[e] = owns ? 0 : -1;
+  }
+  const int64_t min_x = std::min({s.x[0], s.x[1], s.x[2]}), max_xf = std::max({s.x[0], s.x[1], s.x[2]});
+  const int64_t min_y = std::min({s.y[0], s.y[1], s.y[2]}), max_yf = std::max({s.y[0], s.y[1], s.y[2]});
+  const int64_t half = subpixel_one / 2;
+  s.px0 = std::max(0, floor_div(min_x - half + subpixel_one - 1, subpixel_one));
+  s.px1 = std::min(scene.width - 1, floor_div(max_xf - half, subpixel_one));
+  s.py0 = std::max(0, floor_div(min_y - half + subpixel_one - 1, subpixel_one));
+  s.py1 = std::min(scene.height - 1, floor_div(max_yf - half, subpixel_one));
+  if (s.px0 > s.px1 || s.py0 > s.py1) return;  // between pixel centres
+  s.tri = tri;
+  s.layer = layer;
+  out.push_back(s);
+}
+
+}  // namespace
+
+std::size_t total_triangles(const Scene& scene) {
+  std::size_t n = 0;
+  for (const PreparedLayer& l : scene.layers) n += l.view->mesh.triangle_count;
+  return n;
+}
+
+void transform_vertices(const Scene& scene, std::size_t layer, std::size_t first, std::size_t count,
+                        float* clip) {
+  const MeshView& mesh = scene.layers[layer].view->mesh;
+  const float* m = scene.clip_from_world;
+  for (std::size_t v = first; v < first + count; ++v) {
+    const float* p = mesh.position(v);
+    float* c = clip + v * 4;
+    for (int r = 0; r < 4; ++r) c[r] = m[r * 4 + 0] * p[0] + m[r * 4 + 1] * p[1] + m[r * 4 + 2] * p[2] + m[r * 4 + 3];
+  }
+}
+
+void build_chunk(const Scene& scene, std::size_t first, std::size_t count, Chunk& out) {
+  out.setups.clear();
+  out.setups.reserve(count);
+  std::size_t layer_begin = 0;
+  for (std::size_t l = 0; l < scene.layers.size(); ++l) {
+    const MeshView& mesh = scene.layers[l].view->mesh;
+    const std::size_t layer_end = layer_begin + mesh.triangle_count;
+    const std::size_t lo = std::max(first, layer_begin), hi = std::min(first + count, layer_end);
+    const float* clip = scene.clip_positions[l].data();
+    for (std::size_t g = lo; g < hi; ++g) {
+      const std::size_t t = g - layer_begin;
+      ClipVertex poly[12];
+      unsigned codes[3];
+      for (int c = 0; c < 3; ++c) {
+        const float* cp = clip + mesh.vertex(t, c) * 4;
+        std::copy(cp, cp + 4, poly[c].c);
+        codes[c] = outcode(cp);
+      }
+      poly[0].b1 = 0, poly[0].b2 = 0;
+      poly[1].b1 = 1, poly[1].b2 = 0;
+      poly[2].b1 = 0, poly[2].b2 = 1;
+      if (codes[0] & codes[1] & codes[2]) continue;  // outside one plane: not visible
+      const uint32_t tri = static_cast<uint32_t>(t);
+      const uint16_t layer = static_cast<uint16_t>(l);
+      const unsigned crossing = codes[0] | codes[1] | codes[2];
+      if (!crossing) {
+        emit_setup(scene, poly[0], poly[1], poly[2], tri, layer, out.setups);
+        continue;
+      }
+      const int n = clip_polygon(poly, 3, crossing);
+      for (int i = 1; i + 1 < n; ++i) emit_setup(scene, poly[0], poly[i], poly[i + 1], tri, layer, out.setups);
+    }
+    layer_begin = layer_end;
+  }
+  // bins: counting sort of the setups by tile, ascending setup index within a tile
+  const int tiles = scene.tiles_x * scene.tiles_y;
+  out.tile_start.assign(std::size_t(tiles) + 1, 0);
+  for (const Setup& s : out.setups)
+    for (int ty = s.py0 / tile_size; ty <= s.py1 / tile_size; ++ty)
+      for (int tx = s.px0 / tile_size; tx <= s.px1 / tile_size; ++tx) ++out.tile_start[ty * scene.tiles_x + tx + 1];
+  for (int t = 0; t < tiles; ++t) out.tile_start[t + 1] += out.tile_start[t];
+  out.tile_items.resize(out.tile_start[tiles]);
+  std::vector<uint32_t> fill(out.tile_start.begin(), out.tile_start.end() - 1);
+  for (std::size_t i = 0; i < out.setups.size(); ++i) {
+    const Setup& s = out.setups[i];
+    for (int ty = s.py0 / tile_size; ty <= s.py1 / tile_size; ++ty)
+      for (int tx = s.px0 / tile_size; tx <= s.px1 / tile_size; ++tx)
+        out.tile_items[fill[ty * scene.tiles_x + tx]++] = static_cast<uint32_t>(i);
+  }
+}
+
+}  // namespace strata::render_internal

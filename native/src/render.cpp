@@ -1,0 +1,265 @@
+// The multi-layer renderer's entry point: checks every input before any work, prepares the
+// scene (matrices, camera, weights, decoded textures), then runs three parallel phases on
+// std::threads: vertex transform, triangle setup + binning, and the tiles of the chosen path.
+// Each phase writes disjoint results, so the image does not depend on the thread count.
+#include <algorithm>
+#include <atomic>
+#include <cctype>
+#include <cmath>
+#include <limits>
+#include <thread>
+
+#include "render_internal.hpp"
+#include "strata/image_io.hpp"
+
+namespace strata {
+namespace {
+
+using namespace render_internal;
+
+bool all_finite(const float* values, std::size_t count) {
+  if (!values) return true;
+  for (std::size_t i = 0; i < count; ++i)
+    if (!std::isfinite(values[i])) return false;
+  return true;
+}
+
+std::size_t first_non_finite(const float* values, std::size_t count) {
+  for (std::size_t i = 0; i < count; ++i)
+    if (!std::isfinite(values[i])) return i;
+  return count;
+}
+
+Status check_map(const ImageView& image, const std::string& what) {
+  if (!image.rgba) return {};
+  return check_image_size(image.width, image.height, what);
+}
+
+Status check_material(const MaterialView& m, const std::string& what) {
+  STRATA_TRY(check_map(m.base_color, what + " base_color"));
+  STRATA_TRY(check_map(m.normal, what + " normal"));
+  STRATA_TRY(check_map(m.roughness, what + " roughness"));
+  STRATA_TRY(check_map(m.metallic, what + " metallic"));
+  STRATA_TRY(check_map(m.occlusion, what + " occlusion"));
+  const float factors[] = {m.base_color_factor[0], m.base_color_factor[1], m.base_color_factor[2],
+                           m.base_color_factor[3], m.normal_strength,      m.roughness_factor,
+                           m.metallic_factor};
+  if (!all_finite(factors, sizeof factors / sizeof factors[0]))
+    return Status::invalid(what + ": a factor (base_color_factor, normal_strength, roughness_factor or "
+                                  "metallic_factor) is not a finite number");
+  const int channels[] = {m.roughness_channel, m.metallic_channel, m.occlusion_channel};
+  for (int c : channels)
+    if (c < 0 || c > 3) return Status::invalid(what + ": a map channel must be 0 (R) to 3 (A), got " + std::to_string(c));
+  return {};
+}
+
+Status check_layer(const LayerView& layer, std::size_t index) {
+  std::string what = "layers[" + std::to_string(index) + "]";
+  if (!layer.name.empty()) what += " ('" + layer.name + "')";
+  const MeshView& mesh = layer.mesh;
+  STRATA_TRY(mesh.validate(what));
+  if (mesh.triangle_count >= no_triangle)
+    return Status::invalid(what + ": " + std::to_string(mesh.triangle_count) + " triangles, more than one layer may have");
+  const std::size_t bad = first_non_finite(mesh.positions, mesh.vertex_count * 3);
+  if (mesh.positions && bad < mesh.vertex_count * 3)
+    return Status::invalid(what + ": vertex " + std::to_string(bad / 3) +
+                           " has a non-finite coordinate (NaN or infinity); fix the mesh before rendering");
+  if (!all_finite(mesh.loop_uvs, mesh.loop_count * 2)) return Status::invalid(what + ": a UV coordinate is not finite");
+  if (!all_finite(mesh.loop_normals, mesh.loop_count * 3)) return Status::invalid(what + ": a normal is not finite");
+  if (!all_finite(mesh.loop_tangents, mesh.loop_count * 4)) return Status::invalid(what + ": a tangent is not finite");
+  for (std::size_t m = 0; m < layer.materials.size(); ++m)
+    STRATA_TRY(check_material(layer.materials[m], what + " materials[" + std::to_string(m) + "]"));
+  if (layer.has_tint && (!all_finite(layer.tint, 3) || !std::isfinite(layer.tint_strength)))
+    return Status::invalid(what + ": tint and tint_strength must be finite numbers");
+  return {};
+}
+
+Status check_settings(const RenderSettings& s, std::size_t layer_count) {
+  STRATA_TRY(check_image_size(s.width, s.height, "render size"));
+  if (!all_finite(s.view, 16)) return Status::invalid("view_matrix has a non-finite value");
+  if (!all_finite(s.projection, 16)) return Status::invalid("projection_matrix has a non-finite value");
+  if (!(s.v_alpha >= 0.0f && s.v_alpha <= 1.0f))
+    return Status::invalid("v_alpha must be between 0 and 1, got " + std::to_string(s.v_alpha));
+  if (layer_count > max_render_layers)
+    return Status::invalid("layers: " + std::to_string(layer_count) + " layers, at most " +
+                           std::to_string(max_render_layers) + " can be rendered together");
+  if (s.threads < 0) return Status::invalid("threads must be >= 0");
+  const std::size_t pixels = std::size_t(s.width) * std::size_t(s.height);
+  if (s.diagnostics && pixels * std::max<std::size_t>(layer_count, 1) > (std::size_t(1) << 30))
+    return Status::memory("diagnostics: per-layer depth maps of " + std::to_string(layer_count) + " layers at " +
+                          std::to_string(s.width) + " x " + std::to_string(s.height) +
+                          " would need more than 4 GiB; render smaller or without diagnostics");
+  return {};
+}
+
+void multiply(const float* a, const float* b, float* out) {  // row-major 4x4: out = a * b
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) {
+      double v = 0;
+      for (int i = 0; i < 4; ++i) v += double(a[r * 4 + i]) * b[i * 4 + c];
+      out[r * 4 + c] = float(v);
+    }
+}
+
+// inverse of a row-major 4x4 (Gauss-Jordan, partial pivoting); false when singular
+bool invert(const float* m, double* inv) {
+  double a[4][8];
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 8; ++c) a[r][c] = c < 4 ? m[r * 4 + c] : (c - 4 == r ? 1.0 : 0.0);
+  for (int c = 0; c < 4; ++c) {
+    int pivot = c;
+    for (int r = c + 1; r < 4; ++r)
+      if (std::fabs(a[r][c]) > std::fabs(a[pivot][c])) pivot = r;
+    if (std::fabs(a[pivot][c]) < 1e-300) return false;
+    for (int i = 0; i < 8; ++i) std::swap(a[c][i], a[pivot][i]);
+    const double d = a[c][c];
+    for (int i = 0; i < 8; ++i) a[c][i] /= d;
+    for (int r = 0; r < 4; ++r)
+      if (r != c) {
+        const double f = a[r][c];
+        for (int i = 0; i < 8; ++i) a[r][i] -= f * a[c][i];
+      }
+  }
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) inv[r * 4 + c] = a[r][c + 4];
+  return true;
+}
+
+// runs body(item) for items [0, count) on `threads` threads; the first failed item's Status wins
+template <class F>
+Status parallel_for(int threads, std::size_t count, Progress* progress, double from, double to, F&& body) {
+  std::atomic<std::size_t> next{0}, done{0};
+  std::atomic<bool> stop{false};
+  std::vector<Status> errors(static_cast<std::size_t>(threads));
+  std::vector<std::size_t> error_item(std::size_t(threads), std::numeric_limits<std::size_t>::max());
+  auto work = [&](int worker) {
+    for (;;) {
+      if (stop.load(std::memory_order_relaxed)) return;
+      const std::size_t item = next.fetch_add(1);
+      if (item >= count) return;
+      Status s = body(item, worker);
+      if (!s.ok()) {
+        errors[worker] = std::move(s);
+        error_item[worker] = item;
+        stop = true;
+        return;
+      }
+      const std::size_t finished = done.fetch_add(1) + 1;
+      if (!Progress::step(progress, from + (to - from) * double(finished) / double(count))) {
+        stop = true;
+        return;
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work, t);
+  work(0);
+  for (std::thread& t : pool) t.join();
+  std::size_t best = std::numeric_limits<std::size_t>::max();
+  Status result;
+  for (int t = 0; t < threads; ++t)
+    if (error_item[t] < best) {
+      best = error_item[t];
+      result = errors[t];
+    }
+  if (result.ok() && Progress::cancelled(progress)) return Status::cancelled();
+  return result;
+}
+
+}  // namespace
+
+Status render(const std::vector<LayerView>& layers, const RenderSettings& settings, RenderResult& out,
+              Progress* progress) {
+  out = RenderResult{};
+  STRATA_TRY(check_settings(settings, layers.size()));
+  for (std::size_t i = 0; i < layers.size(); ++i) STRATA_TRY(check_layer(layers[i], i));
+  if (Progress::cancelled(progress)) return Status::cancelled();
+
+  Scene scene;
+  scene.settings = &settings;
+  scene.width = settings.width;
+  scene.height = settings.height;
+  scene.tiles_x = (settings.width + tile_size - 1) / tile_size;
+  scene.tiles_y = (settings.height + tile_size - 1) / tile_size;
+  multiply(settings.projection, settings.view, scene.clip_from_world);
+  scene.perspective = std::fabs(settings.projection[14]) > 1e-12f;
+  double inv_view[16];
+  if (!invert(settings.view, inv_view)) return Status::invalid("view_matrix is singular (not invertible)");
+  scene.camera_position = {float(inv_view[3]), float(inv_view[7]), float(inv_view[11])};
+  scene.camera_back = shading::normalize({float(inv_view[2]), float(inv_view[6]), float(inv_view[10])});
+
+  std::size_t highlighted = 0;
+  for (const LayerView& l : layers) highlighted += l.highlight ? 1 : 0;
+  scene.layers.resize(layers.size());
+  for (std::size_t i = 0; i < layers.size(); ++i) {
+    PreparedLayer& p = scene.layers[i];
+    p.view = &layers[i];
+    p.highlight = layers[i].highlight;
+    p.weight = layer_weight(p.highlight, highlighted, layers.size(), settings.v_alpha);
+  }
+
+  const int threads = settings.threads > 0 ? settings.threads : std::max(1u, std::thread::hardware_concurrency());
+  const std::size_t pixels = std::size_t(settings.width) * settings.height;
+  out.width = settings.width;
+  out.height = settings.height;
+  out.rgba.assign(pixels * 4, 0.0f);
+  if (settings.diagnostics) {
+    out.fragment_count.assign(pixels, 0);
+    out.front_layer.assign(pixels, -1);
+    out.layer_depth.assign(pixels * layers.size(), 1.0f);
+  }
+
+  // phase 0: materials and clip-space vertices, one job per layer
+  for (std::size_t i = 0; i < layers.size(); ++i) scene.clip_positions.emplace_back(layers[i].mesh.vertex_count * 4);
+  STRATA_TRY(parallel_for(threads, layers.size(), progress, 0.0, 0.05, [&](std::size_t i, int) -> Status {
+    PreparedLayer& p = scene.layers[i];
+    const std::vector<MaterialView>& views = layers[i].materials;
+    p.materials.resize(std::max<std::size_t>(views.size(), 1));
+    for (std::size_t m = 0; m < views.size(); ++m) {
+      Status prepared = prepare_material(views[m], p.materials[m]);
+      if (!prepared.ok()) return prepared;
+    }
+    transform_vertices(scene, i, 0, layers[i].mesh.vertex_count, scene.clip_positions[i].data());
+    return {};
+  }));
+
+  // phase 1: clipping, setup and binning in chunks of source triangles (submission order)
+  constexpr std::size_t chunk_triangles = 16384;
+  const std::size_t triangles = total_triangles(scene);
+  scene.chunks.resize((triangles + chunk_triangles - 1) / chunk_triangles);
+  STRATA_TRY(parallel_for(threads, scene.chunks.size(), progress, 0.05, 0.25, [&](std::size_t c, int) -> Status {
+    build_chunk(scene, c * chunk_triangles, std::min(chunk_triangles, triangles - c * chunk_triangles),
+                scene.chunks[c]);
+    return {};
+  }));
+
+  // phase 2: tiles
+  const int tiles = scene.tiles_x * scene.tiles_y;
+  std::vector<TileScratch> scratch(static_cast<std::size_t>(threads));
+  STRATA_TRY(parallel_for(threads, std::size_t(tiles), progress, 0.25, 1.0, [&](std::size_t t, int worker) {
+    TileScratch& s = scratch[std::size_t(worker)];
+    if (settings.mode == ViewMode::alpha_blend) return alpha_blend_tile(scene, int(t), s, out);
+    if (settings.path == RenderPath::abuffer) return abuffer_tile(scene, int(t), s, out);
+    return layer_pass_tile(scene, int(t), s, out);
+  }));
+  if (settings.diagnostics)
+    for (uint32_t c : out.fragment_count) out.fragments += c;
+  return {};
+}
+
+Status write_render_image(const std::string& path, const float* rgba, int width, int height) {
+  STRATA_TRY(check_image_size(width, height, "image"));
+  std::string ext = path.substr(path.find_last_of('.') == std::string::npos ? path.size() : path.find_last_of('.') + 1);
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  if (ext == "png") return write_image_float(path, rgba, width, height, "png");
+  if (ext == "exr") {
+    // EXR holds linear light: decode the sRGB colour, keep alpha
+    std::vector<float> linear(std::size_t(width) * height * 4);
+    for (std::size_t i = 0; i < linear.size(); ++i)
+      linear[i] = (i % 4 == 3) ? rgba[i] : shading::srgb_to_linear(rgba[i]);
+    return write_image_float(path, linear.data(), width, height, "exr");
+  }
+  return Status::invalid("filepath '" + path + "' must end in .png or .exr");
+}
+
+}  // namespace strata

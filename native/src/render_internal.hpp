@@ -1,0 +1,204 @@
+// Private pieces of the multi-layer renderer shared by its files (not a public header).
+//
+//   raster.cpp      transform, frustum clipping, triangle setup, binning into screen tiles
+//   layer_pass.cpp  per-layer nearest fragments of one tile (the fast path)
+//   abuffer.cpp     all fragments of one tile, counted, stored, sorted (the reference path)
+//   alpha_blend.cpp plain alpha blending in submission order (the comparison mode)
+//   material.cpp    textures decoded once, surface attributes at a fragment
+//   resolve.cpp     the selection rule's weights and the composite of one pixel
+//   render.cpp      input checks, threads over tiles, progress, results
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "strata/render.hpp"
+#include "strata/shading.hpp"
+
+namespace strata::render_internal {
+
+constexpr int tile_size = 64;       // pixels per tile side
+constexpr int subpixel_bits = 8;    // fixed-point window coordinates: 1/256 pixel
+constexpr int subpixel_one = 1 << subpixel_bits;
+constexpr uint32_t no_triangle = 0xffffffffu;
+
+// one screen-space triangle after clipping, counter-clockwise (front facing or swapped to be)
+struct Setup {
+  int32_t x[3], y[3];       // window position, fixed point (1/256 pixel), y up
+  float z[3];               // window depth in [0, 1]
+  float inv_w[3];           // 1 / clip w, for perspective-correct attributes
+  float b1[3], b2[3];       // barycentric coordinates in the source triangle (clipping moves them)
+  float inv_area;           // 1 / (twice the fixed-point area)
+  int32_t bias[3];          // top-left fill rule: 0 for an edge that owns its pixels, -1 otherwise
+  int32_t px0, py0, px1, py1;  // pixel-centre bounding box, inclusive, inside the image
+  uint32_t tri;             // source triangle index in its layer
+  uint16_t layer;
+  uint8_t front;            // 1 when the source triangle faces the camera
+};
+
+// the setups of a run of source triangles, with their bins (CSR: tile -> setup indices)
+struct Chunk {
+  std::vector<Setup> setups;
+  std::vector<uint32_t> tile_start;  // tiles + 1
+  std::vector<uint32_t> tile_items;  // setup indices, ascending (= submission order)
+};
+
+struct Texture {
+  int width = 0, height = 0, channels = 0;
+  std::vector<float> texels;  // linear values, bottom row first
+  bool empty() const { return texels.empty(); }
+};
+
+struct PreparedMaterial {
+  Texture base_color, normal, roughness, metallic, occlusion;  // 3, 3, 1, 1, 1 channels
+  shading::Vec3 base_color_factor{0.8f, 0.8f, 0.8f};
+  float normal_strength = 1, roughness_factor = 0.5f, metallic_factor = 0;
+};
+
+struct PreparedLayer {
+  const LayerView* view = nullptr;
+  std::vector<PreparedMaterial> materials;  // never empty (a default material when none given)
+  float weight = 0;                         // the Rule's alpha
+  bool highlight = false;
+};
+
+// everything a tile needs, read-only while tiles run
+struct Scene {
+  const RenderSettings* settings = nullptr;
+  std::vector<PreparedLayer> layers;
+  float clip_from_world[16];  // projection * view, row-major
+  bool perspective = true;
+  shading::Vec3 camera_position;  // perspective cameras
+  shading::Vec3 camera_back;      // orthographic cameras: unit vector towards the viewer
+  int width = 0, height = 0, tiles_x = 0, tiles_y = 0;
+  std::vector<std::vector<float>> clip_positions;  // per layer: x, y, z, w per vertex
+  std::vector<Chunk> chunks;      // in submission order: layer 0 first, triangles ascending
+};
+
+// a layer's nearest fragment at one pixel (what the resolve needs to shade it)
+struct Hit {
+  uint32_t tri = no_triangle;
+  float b1 = 0, b2 = 0;
+};
+
+// a stored fragment of the A-buffer
+struct Fragment {
+  float depth;
+  uint32_t tri;
+  float b1, b2;
+  uint16_t layer;
+  uint8_t front;
+};
+
+// per-tile output buffers owned by one thread
+struct TileTarget {
+  int x0, y0, w, h;  // the tile's pixels in the image
+};
+
+// --- raster.cpp
+// clip-space positions of layer vertices [first, first + count)
+void transform_vertices(const Scene& scene, std::size_t layer, std::size_t first, std::size_t count,
+                        float* clip);
+// builds a chunk from source triangles [first, first + count) numbered over the layers in order
+void build_chunk(const Scene& scene, std::size_t first, std::size_t count, Chunk& out);
+// the triangles of all layers, numbered in submission order
+std::size_t total_triangles(const Scene& scene);
+
+// calls emit(px, py, depth, l0, l1, l2) for every covered pixel centre of `s` inside the tile
+// [tx0, tx1] x [ty0, ty1] (inclusive), rows bottom-up, left to right; l are the screen-space
+// barycentrics. Shared by every path, so all of them see bit-identical fragments.
+template <class Emit>
+inline void rasterize(const Setup& s, int tx0, int ty0, int tx1, int ty1, Emit&& emit) {
+  const int x0 = s.px0 > tx0 ? s.px0 : tx0, x1 = s.px1 < tx1 ? s.px1 : tx1;
+  const int y0 = s.py0 > ty0 ? s.py0 : ty0, y1 = s.py1 < ty1 ? s.py1 : ty1;
+  if (x0 > x1 || y0 > y1) return;
+  int64_t a[3], b[3], row[3];
+  const int64_t cx = int64_t(x0) * subpixel_one + subpixel_one / 2;
+  const int64_t cy = int64_t(y0) * subpixel_one + subpixel_one / 2;
+  for (int e = 0; e < 3; ++e) {
+    // edge opposite vertex e, from vertex (e+1)%3 to (e+2)%3: positive inside
+    const int i = (e + 1) % 3, j = (e + 2) % 3;
+    const int64_t dx = int64_t(s.x[j]) - s.x[i], dy = int64_t(s.y[j]) - s.y[i];
+    a[e] = -dy;
+    b[e] = dx;
+    row[e] = dx * (cy - s.y[i]) - dy * (cx - s.x[i]) + s.bias[e];
+  }
+  for (int py = y0; py <= y1; ++py) {
+    int64_t e0 = row[0], e1 = row[1], e2 = row[2];
+    for (int px = x0; px <= x1; ++px) {
+      if ((e0 | e1 | e2) >= 0) {
+        const float l0 = float(e0 - s.bias[0]) * s.inv_area, l1 = float(e1 - s.bias[1]) * s.inv_area;
+        const float l2 = 1.0f - l0 - l1;
+        emit(px, py, l0 * s.z[0] + l1 * s.z[1] + l2 * s.z[2], l0, l1, l2);
+      }
+      e0 += a[0] * subpixel_one;
+      e1 += a[1] * subpixel_one;
+      e2 += a[2] * subpixel_one;
+    }
+    row[0] += b[0] * subpixel_one;
+    row[1] += b[1] * subpixel_one;
+    row[2] += b[2] * subpixel_one;
+  }
+}
+
+// perspective-correct position of the fragment in its source triangle
+inline void source_barycentrics(const Setup& s, float l0, float l1, float l2, float& b1, float& b2) {
+  const float q0 = l0 * s.inv_w[0], q1 = l1 * s.inv_w[1], q2 = l2 * s.inv_w[2];
+  const float inv = 1.0f / (q0 + q1 + q2);
+  b1 = (q0 * s.b1[0] + q1 * s.b1[1] + q2 * s.b1[2]) * inv;
+  b2 = (q0 * s.b2[0] + q1 * s.b2[1] + q2 * s.b2[2]) * inv;
+}
+
+// --- material.cpp
+Status prepare_material(const MaterialView& view, PreparedMaterial& out);
+// the surface of layer `layer` at a fragment (front: seen from outside), in linear rgb
+shading::Vec3 shade_fragment(const Scene& scene, std::size_t layer, const Hit& hit, bool front);
+
+// --- resolve.cpp
+// the composite of the present layers (bit i of `present` = layer i, hits[i] its fragment):
+// writes sRGB straight-alpha rgba, (0, 0, 0, 0) when uncovered
+void resolve_pixel(const Scene& scene, uint64_t present, const Hit* hits, float* rgba);
+// encodes a linear colour with coverage alpha into the output pixel
+void write_pixel(shading::Vec3 linear, float alpha, float* rgba);
+
+// --- layer_pass.cpp, abuffer.cpp, alpha_blend.cpp: one tile each, into the result
+// per-thread memory reused from tile to tile
+struct TileScratch {
+  std::vector<float> depth;       // layer-major nearest depth (per-layer pass)
+  std::vector<Hit> hits;          // layer-major nearest fragment
+  std::vector<uint8_t> front;     // layer-major facing of the nearest fragment
+  std::vector<uint32_t> counts;   // fragments per pixel
+  std::vector<uint32_t> offsets;  // A-buffer prefix sums
+  std::vector<Fragment> fragments;
+  std::vector<float> accum;       // alpha blending: premultiplied rgb + alpha
+};
+Status layer_pass_tile(const Scene& scene, int tile, TileScratch& scratch, RenderResult& out);
+Status abuffer_tile(const Scene& scene, int tile, TileScratch& scratch, RenderResult& out);
+Status alpha_blend_tile(const Scene& scene, int tile, TileScratch& scratch, RenderResult& out);
+// diagnostics only (alpha blending fills them this way): nearest fragments, counts, front layer
+Status nearest_diagnostics_tile(const Scene& scene, int tile, TileScratch& scratch, RenderResult& out);
+// writes the tile's diagnostic maps from the nearest-fragment buffers in `scratch`
+void write_nearest_diagnostics(const Scene& scene, const TileTarget& r, const TileScratch& scratch,
+                               RenderResult& out);
+
+// the tile's pixel rectangle
+inline TileTarget tile_rect(const Scene& scene, int tile) {
+  TileTarget t;
+  t.x0 = (tile % scene.tiles_x) * tile_size;
+  t.y0 = (tile / scene.tiles_x) * tile_size;
+  t.w = scene.width - t.x0 < tile_size ? scene.width - t.x0 : tile_size;
+  t.h = scene.height - t.y0 < tile_size ? scene.height - t.y0 : tile_size;
+  return t;
+}
+
+// calls f(setup) for every setup binned into `tile`, in submission order
+template <class F>
+inline void for_each_in_tile(const Scene& scene, int tile, F&& f) {
+  for (const Chunk& c : scene.chunks) {
+    if (c.tile_start.empty()) continue;
+    for (uint32_t i = c.tile_start[tile]; i < c.tile_start[tile + 1]; ++i) f(c.setups[c.tile_items[i]]);
+  }
+}
+
+}  // namespace strata::render_internal

@@ -1,0 +1,180 @@
+// The shading model of the layer view: analytic PBR values and the normal map convention.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "strata/render.hpp"
+#include "strata/shading.hpp"
+#include "test_render_scenes.hpp"
+
+namespace {
+
+using namespace render_test;
+using strata::shading::Vec3;
+
+// a quad covering x, y in [-1, 1] at z = 0 facing +z, uv = ((x + 1) / 2, (y + 1) / 2), or the uv
+// turned a quarter (u along +y) when `rotated`; per-corner data (loop = 3 * tri + corner)
+struct Quad {
+  std::vector<float> positions{-1, -1, 0, 1, -1, 0, 1, 1, 0, -1, 1, 0};
+  std::vector<int32_t> triangles{0, 1, 2, 0, 2, 3};
+  std::vector<float> uvs, tangents;
+  explicit Quad(bool rotated = false) {
+    for (int32_t v : triangles) {
+      const float x = positions[std::size_t(v) * 3], y = positions[std::size_t(v) * 3 + 1];
+      if (rotated) uvs.insert(uvs.end(), {(y + 1) / 2, (1 - x) / 2});
+      else uvs.insert(uvs.end(), {(x + 1) / 2, (y + 1) / 2});
+    }
+  }
+  strata::MeshView view() const {
+    strata::MeshView v;
+    v.positions = positions.data();
+    v.vertex_count = 4;
+    v.tri_vertices = triangles.data();
+    v.triangle_count = 2;
+    v.loop_uvs = uvs.data();
+    v.loop_count = 6;
+    if (!tangents.empty()) v.loop_tangents = tangents.data();
+    return v;
+  }
+};
+
+double srgb_decode(double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); }
+double srgb_encode(double c) {
+  c = std::min(std::max(c, 0.0), 1.0);
+  return c <= 0.0031308 ? c * 12.92 : 1.055 * std::pow(c, 1 / 2.4) - 0.055;
+}
+
+// the model face-on (n = v = l = h, n.z = 1), written out from the formulas of docs/renderer.md
+double expected_face_on(double base, double roughness, double metallic, double occlusion, int channel) {
+  namespace sh = strata::shading;
+  const double r = std::max(roughness, double(sh::min_roughness));
+  const double a2 = std::pow(r * r, 2);
+  const double f0 = 0.04 * (1 - metallic) + base * metallic;
+  const double albedo = base * (1 - metallic);
+  const double d = 1 / (3.14159265358979 * a2);  // GGX at n.h = 1
+  const double vis = 0.25;                       // height-correlated Smith at n.l = n.v = 1
+  const double direct = ((1 - f0) * albedo / 3.14159265358979 + f0 * d * vis) * sh::headlight_intensity;
+  const float sky[3] = {sh::sky_color.x, sh::sky_color.y, sh::sky_color.z};  // n.z = 1: all sky
+  return direct + double(sky[channel]) * (albedo + f0) * occlusion;
+}
+
+std::vector<float> image(int w, int h, float (*value)(int x, int y, int c)) {
+  std::vector<float> px(std::size_t(w) * h * 4);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < 4; ++c) px[(std::size_t(y) * w + x) * 4 + c] = value(x, y, c);
+  return px;
+}
+
+strata::RenderSettings face_on_camera(int size, strata::ShadingMode shading) {
+  strata::RenderSettings s;
+  set_camera(s, look_at({0, 0, 3}, {0, 0, 0}, {0, 1, 0}), ortho(-1, 1, -1, 1, 0.1f, 10));
+  s.width = s.height = size;
+  s.shading = shading;
+  return s;
+}
+
+TEST(RenderPbr, ATexturedQuadGivesTheAnalyticColourOfEveryTexelWithin1Over255) {
+  // 4 x 4 maps rendered at 4 x 4: each pixel centre is a texel centre, so no filtering
+  constexpr int n = 4;
+  const std::vector<float> base = image(n, n, [](int x, int y, int c) {
+    return c == 3 ? 1.0f : float((37 * x + 53 * y + 91 * c) % 200 + 30) / 255.0f;
+  });
+  const std::vector<float> rough = image(n, n, [](int x, int y, int) { return 0.6f + 0.1f * float((x + y) % 4); });
+  const std::vector<float> metal = image(n, n, [](int x, int y, int) { return 0.1f * float((x * 3 + y) % 4); });
+  const std::vector<float> occl = image(n, n, [](int x, int y, int) { return 1.0f - 0.15f * float((x + 2 * y) % 4); });
+  strata::MaterialView m;
+  m.base_color = {base.data(), n, n, true};
+  m.base_color_factor[0] = 0.9f, m.base_color_factor[1] = 1.0f, m.base_color_factor[2] = 0.8f;
+  m.roughness = {rough.data(), n, n, false};
+  m.roughness_factor = 1.0f;
+  m.metallic = {metal.data(), n, n, false};
+  m.metallic_factor = 1.0f;
+  m.occlusion = {occl.data(), n, n, false};
+  const Quad quad;
+  std::vector<strata::LayerView> layers(1);
+  layers[0].mesh = quad.view();
+  layers[0].materials = {m};
+  strata::RenderResult r;
+  ASSERT_TRUE(strata::render(layers, face_on_camera(n, strata::ShadingMode::pbr), r).ok());
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      const std::size_t t = (std::size_t(y) * n + x) * 4;
+      for (int c = 0; c < 3; ++c) {
+        const double b = srgb_decode(base[t + c]) * m.base_color_factor[c];
+        const double linear = expected_face_on(b, rough[t], metal[t], occl[t], c);
+        ASSERT_LT(linear, 1.0) << "the test would hit clamping";
+        EXPECT_NEAR(pixel(r, x, y)[c], srgb_encode(linear), 1.0 / 255.0) << x << ", " << y << " channel " << c;
+        EXPECT_NEAR(pixel(r, x, y)[c], srgb_encode(linear), 1e-4) << "much closer than 1/255 in fact";
+      }
+      EXPECT_EQ(pixel(r, x, y)[3], 1.0f);
+    }
+  // geometry-only shading ignores every texture: the factors alone
+  ASSERT_TRUE(strata::render(layers, face_on_camera(n, strata::ShadingMode::geometry), r).ok());
+  EXPECT_NEAR(pixel(r, 1, 2)[0], srgb_encode(expected_face_on(0.9, 1.0, 1.0, 1.0, 0)), 1e-4);
+}
+
+TEST(RenderNormalMap, TangentSpaceFollowsBlendersConventionRedAlongUGreenAlongV) {
+  using strata::shading::perturb_normal;
+  const float s = std::sin(0.5f), c = std::cos(0.5f);
+  const float red[3] = {0.5f + 0.5f * s, 0.5f, 0.5f + 0.5f * c};
+  const float green[3] = {0.5f, 0.5f + 0.5f * s, 0.5f + 0.5f * c};
+  const Vec3 n{0, 0, 1}, t{1, 0, 0};
+  const Vec3 a = perturb_normal(n, t, 1.0f, red, 1.0f);
+  EXPECT_NEAR(a.x, s, 1e-5f);
+  EXPECT_NEAR(a.y, 0, 1e-5f);
+  EXPECT_NEAR(a.z, c, 1e-5f);
+  const Vec3 b = perturb_normal(n, t, 1.0f, green, 1.0f);  // green = +V = cross(n, t)
+  EXPECT_NEAR(b.y, s, 1e-5f);
+  const Vec3 mirrored = perturb_normal(n, t, -1.0f, green, 1.0f);  // mirrored UVs flip the bitangent
+  EXPECT_NEAR(mirrored.y, -s, 1e-5f);
+  const Vec3 flat_map = perturb_normal(n, t, 1.0f, red, 0.0f);  // strength 0: the mesh normal
+  EXPECT_NEAR(flat_map.z, 1.0f, 1e-6f);
+}
+
+// centre pixel brightness of the quad with a uniform normal map tilted towards +u (sign +1)
+// or -u (sign -1), seen from `eye`
+float tilted_brightness(const Quad& quad, float sign, Vec3 eye) {
+  const std::vector<float> map = image(2, 2, [](int, int, int c) { return c == 3 ? 1.0f : 0.0f; });
+  std::vector<float> nm = map;
+  for (std::size_t i = 0; i < nm.size(); i += 4) {
+    nm[i] = 0.5f + 0.5f * std::sin(0.6f) * sign;
+    nm[i + 1] = 0.5f;
+    nm[i + 2] = 0.5f + 0.5f * std::cos(0.6f);
+  }
+  strata::MaterialView m = flat(0.7f, 0.7f, 0.7f, 0.7f);
+  m.normal = {nm.data(), 2, 2, false};
+  std::vector<strata::LayerView> layers(1);
+  layers[0].mesh = quad.view();
+  layers[0].materials = {m};
+  strata::RenderSettings s;
+  set_camera(s, look_at(eye, {0, 0, 0}, {0, 0, 1}), perspective(0.5f, 1.0f, 0.1f, 20.0f));
+  s.width = s.height = 16;
+  s.shading = strata::ShadingMode::normal_map;
+  strata::RenderResult r;
+  EXPECT_TRUE(strata::render(layers, s, r).ok());
+  return pixel(r, 8, 8)[0];
+}
+
+TEST(RenderNormalMap, ABumpTiltedAlongUFacesACameraOnThatSideInEveryTangentSource) {
+  // uv u along +x, tangents derived from the uv map
+  const Quad plain;
+  EXPECT_GT(tilted_brightness(plain, +1, {3, 0.01f, 4}), tilted_brightness(plain, -1, {3, 0.01f, 4}) + 0.1f);
+  // uv turned a quarter: u runs along +y, so the same map tilts towards +y
+  const Quad rotated(true);
+  EXPECT_GT(tilted_brightness(rotated, +1, {0.01f, 3, 4}), tilted_brightness(rotated, -1, {0.01f, 3, 4}) + 0.1f);
+  // Blender's tangents (xyz + bitangent sign per corner) give the same result as derived ones
+  Quad given(true);
+  for (int corner = 0; corner < 6; ++corner) given.tangents.insert(given.tangents.end(), {0, 1, 0, 1});
+  EXPECT_NEAR(tilted_brightness(given, +1, {0.01f, 3, 4}), tilted_brightness(rotated, +1, {0.01f, 3, 4}), 1e-5f);
+}
+
+TEST(RenderShading, SrgbTransferRoundTripsAndHitsTheStandardPoints) {
+  using namespace strata::shading;
+  EXPECT_FLOAT_EQ(linear_to_srgb(0.0f), 0.0f);
+  EXPECT_FLOAT_EQ(linear_to_srgb(1.0f), 1.0f);
+  EXPECT_NEAR(srgb_to_linear(0.5f), 0.21404f, 1e-5f);
+  for (float v = 0; v <= 1.0f; v += 0.01f) EXPECT_NEAR(linear_to_srgb(srgb_to_linear(v)), v, 1e-5f);
+}
+
+}  // namespace
