@@ -323,15 +323,21 @@ PyObject* float_tuple(const float* values, int count) {
   return tuple;
 }
 
-PyObject* typed_memoryview(const void* data, std::size_t bytes, const char* format) {
-  PyObject* storage = PyByteArray_FromStringAndSize(static_cast<const char*>(data), static_cast<Py_ssize_t>(bytes));
-  if (!storage) return nullptr;
-  PyObject* raw = PyMemoryView_FromObject(storage);
-  Py_DECREF(storage);  // the memoryview keeps it alive
-  if (!raw) return nullptr;
-  PyObject* typed = PyObject_CallMethod(raw, "cast", "s", format);
-  Py_DECREF(raw);
-  return typed;
+PyObject* typed_array(const void* data, std::size_t bytes, const char* typecode) {
+  PyObject* array_module = PyImport_ImportModule("array");
+  if (!array_module) return nullptr;
+  PyObject* result = PyObject_CallMethod(array_module, "array", "s", typecode);
+  Py_DECREF(array_module);
+  if (!result) return nullptr;
+  PyObject* raw = PyBytes_FromStringAndSize(static_cast<const char*>(data), static_cast<Py_ssize_t>(bytes));
+  PyObject* done = raw ? PyObject_CallMethod(result, "frombytes", "O", raw) : nullptr;
+  Py_XDECREF(raw);
+  if (!done) {
+    Py_DECREF(result);
+    return nullptr;
+  }
+  Py_DECREF(done);
+  return result;
 }
 
 }  // namespace strata::py

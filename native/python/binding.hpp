@@ -94,12 +94,12 @@ strata::Status run_without_gil(PyObject* progress_object, const std::function<st
 // dict helpers that return false with an exception set
 bool set_item(PyObject* dict, const char* key, PyObject* value);  // steals value
 PyObject* float_tuple(const float* values, int count);
-// a copy of `bytes` bytes as a writable memoryview of `format` ("f" float32, "i" int32, "B" uint8),
-// which array.array, foreach_set and numpy.frombuffer all accept
-PyObject* typed_memoryview(const void* data, std::size_t bytes, const char* format);
+// a copy of `bytes` bytes as an array.array of `typecode` ("f" float32, "i" int32, "B" uint8):
+// Blender's foreach_set (3.4 refuses memoryviews), numpy.frombuffer and struct all accept it
+PyObject* typed_array(const void* data, std::size_t bytes, const char* typecode);
 template <class T>
-PyObject* vector_view(const std::vector<T>& values, const char* format) {
-  return typed_memoryview(values.data(), values.size() * sizeof(T), format);
+PyObject* vector_array(const std::vector<T>& values, const char* typecode) {
+  return typed_array(values.data(), values.size() * sizeof(T), typecode);
 }
 
 // runs an entry point's body; a C++ exception (bad_alloc from a vector, say) becomes

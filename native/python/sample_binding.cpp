@@ -9,10 +9,10 @@ namespace {
 PyObject* poly_mesh_dict(const PolyMesh& mesh) {
   PyObject* result = PyDict_New();
   if (!result) return nullptr;
-  const bool ok = set_item(result, "positions", vector_view(mesh.positions, "f")) &&
-                  set_item(result, "loop_vertices", vector_view(mesh.loop_vertices, "i")) &&
-                  set_item(result, "face_sizes", vector_view(mesh.face_sizes, "i")) &&
-                  set_item(result, "loop_uvs", vector_view(mesh.loop_uvs, "f")) &&
+  const bool ok = set_item(result, "positions", vector_array(mesh.positions, "f")) &&
+                  set_item(result, "loop_vertices", vector_array(mesh.loop_vertices, "i")) &&
+                  set_item(result, "face_sizes", vector_array(mesh.face_sizes, "i")) &&
+                  set_item(result, "loop_uvs", vector_array(mesh.loop_uvs, "f")) &&
                   set_item(result, "triangle_count", PyLong_FromSize_t(mesh.triangle_count()));
   if (!ok) {
     Py_DECREF(result);
@@ -86,7 +86,7 @@ PyObject* sample_texture(PyObject* module, PyObject* args, PyObject* kwargs) {
     std::vector<float> rgba;
     const Status status = run_without_gil(nullptr, [&] { return sample_vessel_texture(which, width, height, rgba); });
     if (!status.ok()) return raise_status(module, status), nullptr;
-    return vector_view(rgba, "f");
+    return vector_array(rgba, "f");
   });
 }
 

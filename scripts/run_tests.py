@@ -1,0 +1,119 @@
+#!/usr/bin/env python3
+"""Strata's whole test suite: every runner, one summary line.
+
+1. C++ unit tests (GoogleTest through CTest)
+2. tests/blender/ in Debian's Blender 3.4 (--background --factory-startup)
+3. tests/blender/ in the bpy 4.5 LTS module (.venv)
+4. tests/viewport/ in a real Blender 3.4 window under xvfb-run
+5. tests/python/ (code that needs no Blender) with plain Python, when present
+
+Each runner's counts are collected; the last line is "N passed, N failed[, N skipped]".
+Exits 1 when anything failed or a runner could not report. Run scripts/setup.sh first
+(`make test` does).
+"""
+
+import json
+import os
+import subprocess
+import sys
+import time
+import xml.etree.ElementTree as ET
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BUILD = os.path.join(ROOT, os.environ.get("STRATA_BUILD_DIR", "build"))
+RESULTS = os.path.join(ROOT, "out", "test-results")
+BLENDER = os.environ.get("STRATA_BLENDER", "blender")
+VENV_PYTHON = os.path.join(ROOT, ".venv", "bin", "python")
+
+
+def run(name, command, timeout):
+    print(f"\n=== {name}: {' '.join(command)}", flush=True)
+    started = time.monotonic()
+    try:
+        code = subprocess.run(command, cwd=ROOT, timeout=timeout).returncode
+    except subprocess.TimeoutExpired:
+        print(f"=== {name}: timed out after {timeout} s", flush=True)
+        code = -1
+    print(f"=== {name}: exit {code} in {time.monotonic() - started:.1f} s", flush=True)
+    return code
+
+
+def from_json(path, code):
+    try:
+        with open(path, encoding="utf-8") as handle:
+            data = json.load(handle)
+        counts = (data["passed"], data["failed"], data.get("skipped", 0))
+    except (OSError, ValueError, KeyError):
+        return (0, 1, 0)  # the runner died before reporting: that is a failure
+    if code != 0 and counts[1] == 0:
+        return (counts[0], 1, counts[2])  # it reported success but exited badly
+    return counts
+
+
+def ctest():
+    junit = os.path.join(RESULTS, "ctest.xml")
+    code = run("C++ unit tests", ["ctest", "--test-dir", BUILD, "--output-on-failure", "--output-junit", junit,
+                                  "--timeout", "600"], 1800)
+    try:
+        suite = ET.parse(junit).getroot()
+    except (OSError, ET.ParseError):
+        return (0, 1, 0)
+    total = int(suite.get("tests", 0))
+    failed = int(suite.get("failures", 0)) + int(suite.get("errors", 0))
+    skipped = int(suite.get("skipped", 0) or suite.get("disabled", 0) or 0)
+    if code != 0 and failed == 0:
+        failed = 1
+    return (total - failed - skipped, failed, skipped)
+
+
+def blender_tests(name, command_prefix, results_name, timeout=1800):
+    path = os.path.join(RESULTS, results_name)
+    if os.path.exists(path):
+        os.remove(path)
+    code = run(name, command_prefix + ["--build", BUILD, "--results", path], timeout)
+    return from_json(path, code)
+
+
+def plain_python_tests():
+    folder = os.path.join(ROOT, "tests", "python")
+    if not os.path.isdir(folder):
+        return (0, 0, 0)
+    path = os.path.join(RESULTS, "python.json")
+    if os.path.exists(path):
+        os.remove(path)
+    code = run("plain Python tests", [sys.executable, os.path.join(folder, "runner.py"), "--build", BUILD,
+                                      "--results", path], 600)
+    return from_json(path, code)
+
+
+def main():
+    os.makedirs(RESULTS, exist_ok=True)
+    blender_script = ["--python-exit-code", "1", "--python", "tests/blender/runner.py", "--"]
+    viewport_script = ["--python-exit-code", "1", "--python", "tests/viewport/runner.py", "--"]
+    suites = [
+        ("C++ (CTest)", ctest),
+        ("Blender 3.4 background", lambda: blender_tests(
+            "Blender 3.4 background", [BLENDER, "--background", "--factory-startup"] + blender_script,
+            "blender34.json")),
+        ("bpy 4.5 module", lambda: blender_tests(
+            "bpy 4.5 module", [VENV_PYTHON, "tests/blender/runner.py"], "bpy45.json")),
+        ("Blender 3.4 window (xvfb)", lambda: blender_tests(
+            "Blender 3.4 window (xvfb)", ["xvfb-run", "-a", "-s", "-screen 0 1280x1024x24", BLENDER,
+                                          "--factory-startup"] + viewport_script, "viewport.json")),
+        ("plain Python", plain_python_tests),
+    ]
+    totals = [0, 0, 0]
+    rows = []
+    for name, suite in suites:
+        counts = suite()
+        rows.append((name, counts))
+        totals = [t + c for t, c in zip(totals, counts)]
+    print("\n=== summary")
+    for name, (passed, failed, skipped) in rows:
+        print(f"  {name:28s} {passed:5d} passed, {failed:3d} failed, {skipped:3d} skipped")
+    print(f"{totals[0]} passed, {totals[1]} failed, {totals[2]} skipped", flush=True)
+    return 1 if totals[1] else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,88 @@
+"""Runs the real-window tests (tests/viewport/test_*.py) in a Blender with a window.
+
+    xvfb-run -a -s "-screen 0 1280x1024x24" blender --factory-startup --python-exit-code 1 \
+        --python tests/viewport/runner.py -- [--build DIR] [--results FILE] [-k SUBSTRING] [--screenshots DIR]
+
+The window must exist and have drawn before a test can look at it, so the tests run from a
+timer once Blender's event loop is up; `viewport_helpers.redraw()` forces a synchronous draw.
+Blender quits with exit code 1 when a test fails or errors (and 0 otherwise).
+"""
+
+import argparse
+import json
+import os
+import sys
+import traceback
+import unittest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def parse_args():
+    argv = sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else []
+    parser = argparse.ArgumentParser(prog="runner.py")
+    parser.add_argument("--build", default=os.path.join(HERE, "..", "..", "build"))
+    parser.add_argument("--results", default=None)
+    parser.add_argument("-k", dest="pattern", default=None)
+    parser.add_argument("--screenshots", default=os.path.join(HERE, "..", "..", "out", "screenshots"))
+    return parser.parse_args(argv)
+
+
+ARGS = parse_args()
+
+
+def selected(suite, pattern):
+    for test in suite:
+        if isinstance(test, unittest.TestSuite):
+            yield from selected(test, pattern)
+        elif pattern is None or pattern in test.id():
+            yield test
+
+
+def run_tests():
+    import bpy
+
+    exit_code = 1
+    try:
+        os.environ["STRATA_BUILD_DIR"] = os.path.abspath(ARGS.build)
+        os.environ["STRATA_SCREENSHOTS"] = os.path.abspath(ARGS.screenshots)
+        os.makedirs(ARGS.screenshots, exist_ok=True)
+        sys.path.insert(0, HERE)
+        sys.path.insert(0, os.path.abspath(ARGS.build))
+        import addon_utils
+
+        if addon_utils.enable("strata", default_set=True) is None:
+            raise RuntimeError("the strata add-on failed to enable")
+        print(f"viewport runner: Blender {bpy.app.version_string}, background={bpy.app.background}")
+        loader = unittest.TestLoader()
+        suite = unittest.TestSuite(selected(loader.discover(HERE, pattern="test_*.py", top_level_dir=HERE),
+                                            ARGS.pattern))
+        result = unittest.TextTestRunner(verbosity=2, stream=sys.stdout).run(suite)
+        failed = len(result.failures) + len(result.errors) + len(result.unexpectedSuccesses)
+        skipped = len(result.skipped)
+        passed = result.testsRun - failed - skipped
+        print(f"viewport runner: {passed} passed, {failed} failed, {skipped} skipped")
+        if ARGS.results:
+            with open(ARGS.results, "w", encoding="utf-8") as handle:
+                json.dump({"passed": passed, "failed": failed, "skipped": skipped,
+                           "blender": bpy.app.version_string}, handle)
+        exit_code = 0 if failed == 0 and result.testsRun > 0 else 1
+    except Exception:  # the runner itself broke: say why, then fail
+        traceback.print_exc()
+    sys.stdout.flush()
+    # quit from outside the timer: os._exit keeps Blender from asking to save
+    os._exit(exit_code)
+
+
+def main():
+    import bpy
+
+    if bpy.app.background:
+        print("viewport runner: needs a window (run under xvfb-run without --background)")
+        sys.exit(1)
+    # scripts run before Blender decides to show its splash screen, which would cover the 3D View
+    bpy.context.preferences.view.show_splash = False
+    bpy.app.timers.register(run_tests, first_interval=1.0)
+
+
+main()
