@@ -119,6 +119,26 @@ Status write_image_rgba8(const std::string& path, const ImageRGBA8& image, const
   return finish(*out, path, wrote);
 }
 
+Status write_png_rgba8(const std::string& path, const ImageRGBA8& image, int compression_level) {
+  STRATA_TRY(check_image_size(image.width, image.height, "image '" + path + "'"));
+  if (image.pixels.size() != image.pixel_count_bytes())
+    return Status::invalid("image '" + path + "': pixel buffer does not match its size");
+  const int level = std::clamp(compression_level, 0, 9);
+  Status status;
+  auto out = create_output(path, "png", status);
+  if (!out) return status;
+  OIIO::ImageSpec spec(image.width, image.height, 4, OIIO::TypeDesc::UINT8);
+  spec.attribute("oiio:ColorSpace", "sRGB");
+  spec.attribute("oiio:UnassociatedAlpha", 1);
+  spec.attribute("compression", "zip:" + std::to_string(level));
+  spec.attribute("png:compressionLevel", level);
+  if (!out->open(path, spec)) return finish(*out, path, false);
+  const OIIO::stride_t row = static_cast<OIIO::stride_t>(image.width) * 4;
+  const uint8_t* top = image.pixels.data() + static_cast<std::size_t>(image.height - 1) * row;
+  const bool wrote = out->write_image(OIIO::TypeDesc::UINT8, top, 4, -row);
+  return finish(*out, path, wrote);
+}
+
 Status write_image_float(const std::string& path, const float* rgba, int width, int height,
                          const std::string& format) {
   STRATA_TRY(check_image_size(width, height, "image '" + path + "'"));

@@ -33,6 +33,8 @@ Status read_image(const std::string& path, ImageFile& out);
 // temporary name and rename; see print export).
 // 8-bit RGBA: PNG keeps the bytes exactly (alpha straight, as colour printers read it).
 Status write_image_rgba8(const std::string& path, const ImageRGBA8& image, const std::string& format = "");
+// 8-bit RGBA PNG with a zlib level (0..9; 1 is fast and what the print export uses)
+Status write_png_rgba8(const std::string& path, const ImageRGBA8& image, int compression_level);
 // float RGBA: PNG quantises to 8 bits (values clamped to [0, 1], rounded); EXR keeps half floats
 Status write_image_float(const std::string& path, const float* rgba, int width, int height,
                          const std::string& format = "");
