@@ -15,15 +15,15 @@ bl_info = {
 if "bpy" in locals():  # script reload: reload submodules in dependency order
     import importlib
 
-    for _name in ("layers", "properties", "bridge", "materials", "operators", "sample", "ui"):
+    for _name in ("layers", "properties", "bridge", "materials", "operators", "sample", "gpu_shaders", "viewport", "ui"):
         if _name in locals():
             importlib.reload(locals()[_name])
 
 import bpy  # noqa: E402
 
-from . import bridge, layers, materials, operators, properties, sample, ui  # noqa: E402
+from . import bridge, layers, materials, operators, properties, sample, ui, viewport  # noqa: E402
 
-_modules = (properties, operators, sample, ui)
+_modules = (properties, operators, sample, viewport, ui)
 
 
 def register():

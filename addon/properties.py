@@ -76,6 +76,19 @@ class StrataObjectSettings(PropertyGroup):
         description="This cube empty is a transparent window of the print export",
         default=False,
     )
+    # the layer view hides the layer objects' own drawing; these keep what the user had
+    view_hidden: BoolProperty(
+        name="Hidden by Layer View",
+        description="The layer view hid this object's own drawing and restores it when switched off",
+        default=False,
+        options={"HIDDEN"},
+    )
+    view_saved_hide: BoolProperty(
+        name="Saved Hide State",
+        description="Whether the object was hidden before the layer view hid it",
+        default=False,
+        options={"HIDDEN"},
+    )
 
 
 class StrataSceneSettings(PropertyGroup):

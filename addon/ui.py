@@ -3,7 +3,7 @@
 
 import bpy
 
-from . import bridge
+from . import bridge, viewport
 
 
 class StrataPanel:
@@ -67,6 +67,7 @@ class STRATA_PT_view(StrataPanel, bpy.types.Panel):
         layout = self.layout
         layout.use_property_split = True
         settings = context.scene.strata
+        viewport.draw_panel(layout, context)
         layout.prop(settings, "view_mode")
         layout.prop(settings, "shading")
         if settings.view_mode == "LAYERS":

@@ -122,5 +122,6 @@ PyObject* guarded(PyObject* module, F&& body) {
 int add_mesh_functions(PyObject* module);
 int add_sample_functions(PyObject* module);
 int add_validate_functions(PyObject* module);
+int add_viewport_functions(PyObject* module);
 
 }  // namespace strata::py

@@ -1,0 +1,631 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The live layer view in Blender's 3D Viewport (ARCHITECTURE.md §4), drawn with the ``gpu``
+module and the shaders in ``shaders/``.
+
+Per redraw, in every 3D View that has the view on (``strata.layer_view_toggle``):
+  1. geometry pass: each layer with an ordinary depth test into its own slice of an array
+     texture (shaded colour, facing, depth), one draw per material;
+  2. resolve pass: the selection rule and the weights, one full-screen triangle, into the
+     composite target (sRGB, straight alpha: the CPU renderer's kind of pixel);
+  3. the composite over the viewport, depth tested against the rest of the scene.
+The comparison mode draws the same layers with plain alpha blending instead of 1 and 2.
+
+Resources (shaders, batches, textures, targets) are made on first draw, kept between
+redraws, resized with the region, and rebuilt only for layers whose evaluated mesh or
+material changed (depsgraph updates): orbiting re-uploads nothing. Python work per frame is
+per layer and per material, never per triangle.
+
+While any 3D View shows the layer view, the layer objects are hidden with ``hide_set`` (their
+evaluated meshes stay available), the user's state saved in ``Object.strata.view_hidden`` /
+``view_saved_hide`` so switching off, unregistering or reloading the file restores it exactly.
+Nothing here touches ``gpu`` in background mode.
+"""
+
+import time
+from array import array
+
+import bpy
+from bpy.app.handlers import persistent
+
+from . import bridge, layers, materials
+
+SHADING_MODES = {"GEOMETRY": 0, "NORMAL": 1, "PBR": 2}
+
+# which spaces (by pointer) show the layer view, the draw handler, the GPU side
+_enabled_spaces = set()
+_handle = None
+_renderer = None
+_frame_ms = {}  # space pointer -> last frame time of the layer view
+_error = None  # one clear message when the GPU path is unavailable
+
+
+def is_enabled(space):
+    return space is not None and space.as_pointer() in _enabled_spaces
+
+
+def frame_time_ms(space):
+    return _frame_ms.get(space.as_pointer()) if space is not None else None
+
+
+def error_message():
+    return _error
+
+
+def renderer():
+    """The live GPU side (None before the first draw): tests read its counters."""
+    return _renderer
+
+
+# --- which objects are layers, and hiding Blender's own drawing of them
+
+
+def _user_visible(obj):
+    """Whether the user shows the object (ignoring our own hiding)."""
+    if obj.strata.view_hidden:
+        return not obj.strata.view_saved_hide
+    try:
+        return obj.visible_get()
+    except RuntimeError:  # not in the view layer
+        return False
+
+
+def visible_layers(scene):
+    """The layer objects the view draws, outermost first: marked as layers and shown by the user."""
+    return [o for o in bridge.layer_objects(scene) if _user_visible(o)]
+
+
+def _set_hidden(obj, hidden):
+    try:
+        obj.hide_set(hidden)
+    except RuntimeError:
+        pass  # not in the active view layer: nothing drawn there to hide
+
+
+def sync_display(scene=None):
+    """Hides every layer object's own drawing while a layer view is on; restores each object's
+    saved state when none is on (or when an object stops being a layer)."""
+    scenes = [scene] if scene is not None else list(bpy.data.scenes)
+    on = bool(_enabled_spaces)
+    for sc in scenes:
+        for obj in sc.objects:
+            settings = obj.strata
+            want = on and obj.type == "MESH" and settings.is_layer
+            if want and not settings.view_hidden:
+                settings.view_saved_hide = obj.hide_get()
+                settings.view_hidden = True
+                _set_hidden(obj, True)
+            elif want and not obj.hide_get():
+                _set_hidden(obj, True)  # e.g. undo brought it back
+            elif not want and settings.view_hidden:
+                _set_hidden(obj, settings.view_saved_hide)
+                settings.view_hidden = False
+
+
+def restore_all():
+    """Every object the layer view hid gets its saved state back (all scenes, all files' objects)."""
+    for obj in bpy.data.objects:
+        if obj.strata.view_hidden:
+            _set_hidden(obj, obj.strata.view_saved_hide)
+            obj.strata.view_hidden = False
+
+
+# --- the GPU side
+
+
+def _key(obj):
+    return getattr(obj, "session_uid", None) or obj.as_pointer()
+
+
+def _shaped(values, components):
+    """A flat float32 array.array as an (n, components) memoryview: GPUVertBuf.attr_fill takes
+    it directly (no per-vertex Python work)."""
+    view = memoryview(values).cast("B")
+    return view.cast("f", (len(values) // components, components))
+
+
+class _LayerGPU:
+    """A layer object's GPU batches (one per material) and material parameters."""
+
+    def __init__(self):
+        self.draws = []  # (batch, material dict)
+        self.geometry_dirty = True
+        self.materials_dirty = True
+        self.material_params = []
+        self.triangles = 0
+
+
+class Renderer:
+    """GPU resources of the layer view, shared by all 3D Views (targets per view)."""
+
+    def __init__(self):
+        import gpu
+
+        from . import gpu_shaders
+
+        self.gpu = gpu
+        self.shaders = gpu_shaders.create_shaders()
+        self.flags = gpu_shaders
+        from gpu_extras.batch import batch_for_shader
+
+        self._batch_for_shader = batch_for_shader
+        self.fullscreen = batch_for_shader(
+            self.shaders["resolve"], "TRIS", {"pos": ((-1.0, -1.0), (3.0, -1.0), (-1.0, 3.0))}
+        )
+        fmt = gpu.types.GPUVertFormat()
+        fmt.attr_add(id="pos", comp_type="F32", len=3, fetch_mode="FLOAT")
+        fmt.attr_add(id="nor", comp_type="F32", len=3, fetch_mode="FLOAT")
+        fmt.attr_add(id="uv", comp_type="F32", len=2, fetch_mode="FLOAT")
+        fmt.attr_add(id="tan", comp_type="F32", len=4, fetch_mode="FLOAT")
+        self.vert_format = fmt
+        self.dummy = gpu.types.GPUTexture((1, 1), format="RGBA8", data=gpu.types.Buffer("FLOAT", 4, [1.0] * 4))
+        self.layers = {}  # object key -> _LayerGPU
+        self.textures = {}  # image pointer -> GPUTexture
+        self.targets = {}  # space pointer -> dict of targets
+        self.weights_array = array("f", [0.0]) * gpu_shaders.WEIGHT_FLOATS
+        self.weights_ubo = gpu.types.GPUUniformBuf(self.weights_array)
+        self.view_ubo = gpu.types.GPUUniformBuf(array("f", [0.0]) * gpu_shaders.VIEW_FLOATS)
+        self.stats = {"batch_builds": 0, "texture_uploads": 0, "frames": 0}
+
+    # resources --------------------------------------------------------------
+
+    def mark_dirty(self, key=None, geometry=True, material=True):
+        items = self.layers.items() if key is None else [(key, self.layers.get(key))]
+        for _k, layer in items:
+            if layer is None:
+                continue
+            layer.geometry_dirty |= geometry
+            layer.materials_dirty |= material
+
+    def drop_textures(self):
+        self.textures.clear()
+        self.mark_dirty(geometry=False, material=True)
+
+    def _texture(self, image):
+        if image is None:
+            return None
+        key = image.as_pointer()
+        tex = self.textures.get(key)
+        if tex is not None:
+            return tex
+        gpu = self.gpu
+        try:
+            pixels, width, height = materials.image_pixels(image)
+        except ValueError:
+            return None  # a missing image reads as no map, like an unlinked socket
+        if materials.is_srgb(image):
+            fmt = "SRGB8_A8"  # texelFetch decodes to linear, exact for 8-bit texels
+        elif image.is_float:
+            fmt = "RGBA32F"
+        else:
+            fmt = "RGBA8"
+        data = gpu.types.Buffer("FLOAT", len(pixels), pixels)
+        tex = gpu.types.GPUTexture((width, height), format=fmt, data=data)
+        self.textures[key] = tex
+        self.stats["texture_uploads"] += 1
+        return tex
+
+    def _material_params(self, obj):
+        params = []
+        for maps in materials.layer_materials(obj):
+            flags = 0
+            textures = {}
+            for bit, name, sampler in (
+                (self.flags.MAP_BASE_COLOR, "base_color", "base_color_tx"),
+                (self.flags.MAP_NORMAL, "normal", "normal_tx"),
+                (self.flags.MAP_ROUGHNESS, "roughness", "roughness_tx"),
+                (self.flags.MAP_METALLIC, "metallic", "metallic_tx"),
+                (self.flags.MAP_OCCLUSION, "occlusion", "occlusion_tx"),
+            ):
+                tex = self._texture(maps[name])
+                if tex is not None:
+                    flags |= bit
+                textures[sampler] = tex if tex is not None else self.dummy
+            params.append({
+                "flags": flags,
+                "textures": textures,
+                "base_color_factor": tuple(maps["base_color_factor"]),
+                "factors": (float(maps["roughness_factor"]), float(maps["metallic_factor"]),
+                            float(maps["normal_strength"]), 0.0),
+            })
+        return params
+
+    def _build_batches(self, obj, depsgraph, layer):
+        from . import _strata
+
+        gpu = self.gpu
+        mesh = bridge.mesh_arrays(obj, depsgraph, uvs=True, normals=True)  # as the CPU renderer reads it
+        corners = _strata.viewport_corners(mesh)
+        draws = []
+        for first, count in corners["materials"]:
+            if count == 0:
+                draws.append(None)
+                continue
+            lo, hi = first * 3, (first + count) * 3
+            vbo = gpu.types.GPUVertBuf(self.vert_format, hi - lo)
+            vbo.attr_fill("pos", _shaped(corners["positions"][lo * 3 : hi * 3], 3))
+            vbo.attr_fill("nor", _shaped(corners["normals"][lo * 3 : hi * 3], 3))
+            vbo.attr_fill("uv", _shaped(corners["uvs"][lo * 2 : hi * 2], 2))
+            vbo.attr_fill("tan", _shaped(corners["tangents"][lo * 4 : hi * 4], 4))
+            draws.append(gpu.types.GPUBatch(type="TRIS", buf=vbo))
+        layer.draws = draws
+        layer.has_uvs = corners["has_uvs"]
+        layer.triangles = corners["corner_count"] // 3
+        layer.geometry_dirty = False
+        self.stats["batch_builds"] += 1
+
+    def layer_gpu(self, obj, depsgraph):
+        key = _key(obj)
+        layer = self.layers.get(key)
+        if layer is None:
+            layer = self.layers[key] = _LayerGPU()
+        if layer.geometry_dirty:
+            self._build_batches(obj, depsgraph, layer)
+        if layer.materials_dirty:
+            layer.material_params = self._material_params(obj)
+            layer.materials_dirty = False
+        return layer
+
+    def forget_missing(self, keys):
+        for key in list(self.layers):
+            if key not in keys:
+                del self.layers[key]
+
+    def _targets(self, space_key, width, height, k):
+        gpu = self.gpu
+        t = self.targets.get(space_key)
+        if t is not None and t["size"] == (width, height) and t["k"] >= k:
+            return t
+        k_alloc = max(k, t["k"] if t is not None and t["size"] == (width, height) else 0, 1)
+        layer_tx = gpu.types.GPUTexture((width, height), layers=k_alloc, format="RGBA32F")
+        depth_tx = gpu.types.GPUTexture((width, height), format="DEPTH_COMPONENT32F")
+        composite_tx = gpu.types.GPUTexture((width, height), format="RGBA32F")
+        composite_depth_tx = gpu.types.GPUTexture((width, height), format="R32F")
+        accum_tx = gpu.types.GPUTexture((width, height), format="RGBA32F")
+        t = {
+            "size": (width, height),
+            "k": k_alloc,
+            "layer_tx": layer_tx,
+            "depth_tx": depth_tx,
+            "layer_fbs": [
+                gpu.types.GPUFrameBuffer(depth_slot=depth_tx, color_slots=({"texture": layer_tx, "layer": i},))
+                for i in range(k_alloc)
+            ],
+            "composite_tx": composite_tx,
+            "composite_depth_tx": composite_depth_tx,
+            "composite_fb": gpu.types.GPUFrameBuffer(color_slots=(composite_tx, composite_depth_tx)),
+            "accum_tx": accum_tx,
+            "accum_fb": gpu.types.GPUFrameBuffer(color_slots=(accum_tx,)),
+        }
+        self.targets[space_key] = t
+        return t
+
+    # drawing ----------------------------------------------------------------
+
+    def _draw_layer(self, shader, layer, obj, opacity):
+        settings = obj.strata
+        tint = tuple(settings.tint) + (float(settings.tint_strength),)
+        for batch, params in zip(layer.draws, layer.material_params + [layer.material_params[-1]] * len(layer.draws)):
+            if batch is None:
+                continue
+            flags = params["flags"] | (self.flags.HAS_UVS if layer.has_uvs else 0)
+            shader.uniform_int("map_info", (flags, 0, 0, 0))
+            shader.uniform_float("base_color_factor", params["base_color_factor"])
+            shader.uniform_float("material_factors", params["factors"][:3] + (opacity,))
+            shader.uniform_float("tint", tint)
+            for sampler, tex in params["textures"].items():
+                shader.uniform_sampler(sampler, tex)
+            batch.draw(shader)
+
+    def render(self, context, space_key, objects, width, height):
+        """Renders the composite of `objects` for the region's view into the space's composite
+        target. Returns the targets (composite_tx holds the image)."""
+        gpu = self.gpu
+        scene = context.scene
+        settings = scene.strata
+        region_data = context.region_data
+        depsgraph = context.evaluated_depsgraph_get()
+        self.forget_missing({_key(o) for o in objects})
+        gpus = [self.layer_gpu(o, depsgraph) for o in objects]
+        k = len(objects)
+        weights = layers.weights([o.strata.highlight for o in objects], settings.v_alpha)
+        t = self._targets(space_key, width, height, k)
+
+        view_matrix = region_data.view_matrix
+        inverse = view_matrix.inverted()
+        camera_position = inverse.translation
+        camera_back = inverse.col[2].xyz.normalized()
+        projection = region_data.window_matrix
+        is_perspective = 1 if abs(projection[3][2]) > 1e-12 else 0
+
+        view_projection = projection @ view_matrix
+        view = array("f", [view_projection[row][col] for col in range(4) for row in range(4)])  # std140: columns
+        view.extend((*camera_position, float(is_perspective), *camera_back,
+                     float(SHADING_MODES.get(settings.shading, 2))))
+        self.view_ubo.update(view)
+        shader = self.shaders["layer"]
+        shader.bind()
+        shader.uniform_block("strata_view", self.view_ubo)
+        gpu.state.face_culling_set("NONE")
+
+        if settings.view_mode == "ALPHA_BLEND":
+            with t["accum_fb"].bind():
+                t["accum_fb"].clear(color=(0.0, 0.0, 0.0, 0.0))
+                gpu.state.depth_test_set("NONE")
+                gpu.state.depth_mask_set(False)
+                gpu.state.blend_set("ALPHA_PREMULT")
+                shader.bind()
+                for obj, layer, w in zip(objects, gpus, weights):
+                    if w > 0.0:
+                        self._draw_layer(shader, layer, obj, w)
+                gpu.state.blend_set("NONE")
+            with t["composite_fb"].bind():
+                blend = self.shaders["blend"]
+                blend.bind()
+                blend.uniform_sampler("accum_tx", t["accum_tx"])
+                self.fullscreen.draw(blend)
+        else:
+            gpu.state.blend_set("NONE")
+            for i, (obj, layer, w) in enumerate(zip(objects, gpus, weights)):
+                fb = t["layer_fbs"][i]
+                with fb.bind():
+                    fb.clear(color=(0.0, 0.0, 0.0, -1.0), depth=1.0)
+                    if w <= 0.0:
+                        continue  # weight 0 never contributes: same image, less work
+                    gpu.state.depth_test_set("LESS")
+                    gpu.state.depth_mask_set(True)
+                    shader.bind()
+                    self._draw_layer(shader, layer, obj, -1.0)
+            gpu.state.depth_test_set("NONE")
+            gpu.state.depth_mask_set(False)
+            self.weights_array[: len(weights)] = array("f", weights)
+            self.weights_ubo.update(self.weights_array)
+            with t["composite_fb"].bind():
+                resolve = self.shaders["resolve"]
+                resolve.bind()
+                resolve.uniform_int("layer_count", k)
+                resolve.uniform_block("strata_weights", self.weights_ubo)
+                resolve.uniform_sampler("layer_color_tx", t["layer_tx"])
+                self.fullscreen.draw(resolve)
+        self.stats["frames"] += 1
+        return t
+
+    def draw_over_viewport(self, t):
+        gpu = self.gpu
+        gpu.state.blend_set("ALPHA")
+        gpu.state.depth_test_set("LESS_EQUAL")
+        gpu.state.depth_mask_set(True)
+        composite = self.shaders["composite"]
+        composite.bind()
+        composite.uniform_sampler("composite_tx", t["composite_tx"])
+        composite.uniform_sampler("composite_depth_tx", t["composite_depth_tx"])
+        self.fullscreen.draw(composite)
+
+    def read_composite(self, space_key):
+        """The last composite of a space as a flat list of sRGB straight-alpha floats (RGBA,
+        bottom row first) and its size, for tests and benchmarks."""
+        t = self.targets.get(space_key)
+        if t is None:
+            return None, 0, 0
+        width, height = t["size"]
+        data = t["composite_tx"].read()
+        try:
+            flat = memoryview(data).cast("B").cast("f")
+        except TypeError:  # a Buffer without the buffer protocol
+            flat = [v for row in data.to_list() for px in row for v in px]
+        return flat, width, height
+
+
+def _draw_callback():
+    """POST_VIEW draw handler of every 3D View; draws only where the view is on."""
+    global _renderer, _error
+    context = bpy.context
+    space = context.space_data
+    if space is None or space.as_pointer() not in _enabled_spaces:
+        return
+    region = context.region
+    if region is None or context.region_data is None or region.width < 1 or region.height < 1:
+        return
+    started = time.perf_counter()
+    gpu = None
+    saved = None
+    try:
+        import gpu
+
+        saved = (
+            gpu.state.blend_get(),
+            gpu.state.depth_test_get(),
+            gpu.state.depth_mask_get(),
+            gpu.state.viewport_get(),
+        )
+        if _error is not None:
+            return
+        if _renderer is None:
+            _renderer = Renderer()
+        objects = visible_layers(context.scene)
+        if not objects:
+            _frame_ms[space.as_pointer()] = 0.0
+            return
+        active = gpu.state.active_framebuffer_get()
+        t = _renderer.render(context, space.as_pointer(), objects, region.width, region.height)
+        gpu.state.viewport_set(*saved[3])
+        with active.bind():
+            _renderer.draw_over_viewport(t)
+            gpu.state.viewport_set(*saved[3])
+        # the frame time includes the GPU's work: wait for it by reading one composite pixel
+        t["composite_fb"].read_color(0, 0, 1, 1, 4, 0, "FLOAT")
+        _frame_ms[space.as_pointer()] = (time.perf_counter() - started) * 1000.0
+    except Exception as error:  # never break the viewport: say why once, stop drawing
+        _error = _describe(error)
+        print(f"Strata layer view: {_error}")
+    finally:
+        if gpu is not None and saved is not None:
+            gpu.state.blend_set(saved[0])
+            gpu.state.depth_test_set(saved[1])
+            gpu.state.depth_mask_set(saved[2])
+            gpu.state.face_culling_set("NONE")
+            gpu.state.viewport_set(*saved[3])
+
+
+def _describe(error):
+    from . import gpu_shaders
+
+    if isinstance(error, gpu_shaders.ShaderError):
+        return str(error)
+    return f"the GPU layer view failed on this GPU ({type(error).__name__}: {error})"
+
+
+def _ensure_handler():
+    global _handle
+    if _handle is None and _enabled_spaces and not bpy.app.background:
+        _handle = bpy.types.SpaceView3D.draw_handler_add(_draw_callback, (), "WINDOW", "POST_VIEW")
+    elif _handle is not None and not _enabled_spaces:
+        bpy.types.SpaceView3D.draw_handler_remove(_handle, "WINDOW")
+        _handle = None
+
+
+def handler_installed():
+    return _handle is not None
+
+
+def _tag_redraw_all():
+    wm = bpy.context.window_manager
+    if wm is None:
+        return
+    for window in wm.windows:
+        for area in window.screen.areas:
+            if area.type == "VIEW_3D":
+                area.tag_redraw()
+
+
+def set_enabled(space, enabled, scene=None):
+    """Switches the layer view of one 3D View's space on or off."""
+    global _error
+    key = space.as_pointer()
+    if enabled:
+        _enabled_spaces.add(key)
+        _error = None  # a new try after a failure
+    else:
+        _enabled_spaces.discard(key)
+        _frame_ms.pop(key, None)
+        if _renderer is not None:
+            _renderer.targets.pop(key, None)
+    _ensure_handler()
+    sync_display(scene)
+    _tag_redraw_all()
+
+
+def disable_all():
+    global _renderer
+    _enabled_spaces.clear()
+    _frame_ms.clear()
+    _ensure_handler()
+    _renderer = None  # frees the GPU resources
+
+
+class STRATA_OT_layer_view_toggle(bpy.types.Operator):
+    """Show the artifact's layers in this 3D View: every layer's nearest surface, weighted by highlight and v\u03b1"""
+
+    bl_idname = "strata.layer_view_toggle"
+    bl_label = "Layer View"
+    bl_options = {"REGISTER"}
+
+    @classmethod
+    def poll(cls, context):
+        return not bpy.app.background and context.space_data is not None and context.space_data.type == "VIEW_3D"
+
+    def execute(self, context):
+        try:
+            set_enabled(context.space_data, not is_enabled(context.space_data), context.scene)
+        except RuntimeError as error:
+            self.report({"ERROR"}, f"Layer view: {error}")
+            return {"CANCELLED"}
+        return {"FINISHED"}
+
+
+def draw_panel(layout, context):
+    """The layer view's rows of STRATA_PT_view: the toggle, its frame time, any error."""
+    space = context.space_data
+    if bpy.app.background or space is None or space.type != "VIEW_3D":
+        return
+    on = is_enabled(space)
+    layout.operator("strata.layer_view_toggle", text="Layer View", icon="HIDE_OFF" if on else "HIDE_ON", depress=on)
+    if _error is not None and on:
+        box = layout.box()
+        box.label(text="Layer view unavailable, showing nothing:", icon="ERROR")
+        box.label(text=_error[:200])
+    elif on:
+        ms = frame_time_ms(space)
+        layout.label(text=f"Frame time: {ms:.1f} ms" if ms is not None else "Frame time: -", icon="TIME")
+
+
+# --- handlers: depsgraph changes, undo, file load
+
+
+@persistent
+def _on_depsgraph_update(scene, depsgraph):
+    if _renderer is not None:
+        for update in depsgraph.updates:
+            data = update.id
+            if isinstance(data, bpy.types.Object):
+                if update.is_updated_geometry or update.is_updated_transform:
+                    _renderer.mark_dirty(_key(data.original), geometry=True, material=True)
+            elif isinstance(data, bpy.types.Mesh):
+                _renderer.mark_dirty(geometry=True, material=False)
+            elif isinstance(data, (bpy.types.Material, bpy.types.NodeTree)):
+                _renderer.mark_dirty(geometry=False, material=True)
+            elif isinstance(data, bpy.types.Image):
+                _renderer.drop_textures()
+    if _enabled_spaces:
+        sync_display(scene)
+
+
+@persistent
+def _on_undo(scene, *_args):
+    if _renderer is not None:
+        _renderer.mark_dirty()
+        _renderer.drop_textures()
+    if _enabled_spaces:
+        sync_display(scene)
+
+
+@persistent
+def _on_load_pre(*_args):
+    disable_all()
+
+
+@persistent
+def _on_load_post(*_args):
+    # the view is off after loading: a file saved while it was on gets its objects back
+    restore_all()
+
+
+_HANDLERS = (
+    ("depsgraph_update_post", _on_depsgraph_update),
+    ("undo_post", _on_undo),
+    ("redo_post", _on_undo),
+    ("load_pre", _on_load_pre),
+    ("load_post", _on_load_post),
+)
+
+classes = (STRATA_OT_layer_view_toggle,)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+    for name, function in _HANDLERS:
+        getattr(bpy.app.handlers, name).append(function)
+
+
+def unregister():
+    for name, function in _HANDLERS:
+        handlers = getattr(bpy.app.handlers, name)
+        if function in handlers:
+            handlers.remove(function)
+    disable_all()
+    try:
+        restore_all()
+    except (AttributeError, RuntimeError):
+        pass  # restricted context (e.g. quitting): the saved state stays in the file
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)
