@@ -11,6 +11,8 @@ from array import array
 
 import bpy
 
+from . import _strata
+
 _HAS_CORNER_NORMALS = "corner_normals" in bpy.types.Mesh.bl_rna.properties  # Blender 4.1+
 
 
@@ -54,67 +56,87 @@ def mesh_arrays(obj, depsgraph, *, uvs=True, normals=True, tangents=False):
     """The evaluated, world-space, triangulated mesh of ``obj`` as a dict of buffers.
 
     Keys: positions, tri_vertices, tri_loops, tri_materials, material_count, and when asked
-    for and available loop_uvs (active UV map), loop_normals (split/corner normals),
-    loop_tangents (xyz + bitangent sign, needs a UV map; skipped if Blender cannot compute them,
-    e.g. for n-gons). The mesh Blender builds for this is freed before returning.
+    for and available loop_uvs (active UV map), loop_normals (split/corner normals, world
+    space), loop_tangents (xyz + bitangent sign, needs a UV map; skipped if Blender cannot
+    compute them, e.g. for n-gons; slow, so off by default: the renderer derives tangents from
+    the UVs). Only Blender's own polygon arrays are read here (foreach_get is a per-item copy,
+    loop triangles and split normals are the slow ones); the native prepare_mesh transforms,
+    triangulates exactly as Blender's loop triangles and computes the corner normals.
     """
     obj_eval = obj.evaluated_get(depsgraph)
-    mesh = obj_eval.to_mesh(preserve_all_data_layers=False, depsgraph=depsgraph)
+    mesh = obj_eval.data  # the evaluated mesh: modifiers applied, nothing copied
+    vertex_count, loop_count, face_count = len(mesh.vertices), len(mesh.loops), len(mesh.polygons)
+    material_count = max(1, len(obj_eval.material_slots))
+    positions = floats(vertex_count * 3)
+    loop_vertices = ints(loop_count)
+    starts, totals, face_materials = ints(face_count), ints(face_count), ints(face_count)
+    mesh.vertices.foreach_get("co", positions)
+    mesh.loops.foreach_get("vertex_index", loop_vertices)
+    mesh.polygons.foreach_get("loop_start", starts)
+    mesh.polygons.foreach_get("loop_total", totals)
+    mesh.polygons.foreach_get("material_index", face_materials)
+    extra = {}
+    if normals:
+        extra.update(_normal_arrays(obj_eval, mesh))
+    out = _strata.prepare_mesh(positions, loop_vertices, starts, totals, matrix=matrix_rows(obj_eval.matrix_world),
+                               face_materials=face_materials, material_count=material_count, normals=normals,
+                               **extra)
+    uv_layer = mesh.uv_layers.active
+    if uvs and uv_layer is not None:
+        out["loop_uvs"] = floats(loop_count * 2)
+        uv_layer.data.foreach_get("uv", out["loop_uvs"])
+    if tangents and uv_layer is not None:
+        packed = _world_tangents(obj_eval, uv_layer.name, loop_count)
+        if packed is not None:
+            out["loop_tangents"] = packed
+    return out
+
+
+def _normal_arrays(obj_eval, mesh):
+    """The normal inputs of prepare_mesh: Blender's corner normals where they are cheap to read
+    (4.1+) or needed (custom / auto-smooth normals in 3.x), else the smooth flags, from which
+    prepare_mesh builds the same corner normals."""
+    loop_count, face_count = len(mesh.loops), len(mesh.polygons)
+    if _HAS_CORNER_NORMALS:
+        corner = floats(loop_count * 3)
+        mesh.corner_normals.foreach_get("vector", corner)
+        return {"corner_normals": corner}
+    if mesh.has_custom_normals or getattr(mesh, "use_auto_smooth", False):
+        copy = obj_eval.to_mesh()
+        try:
+            copy.calc_normals_split()
+            corner = floats(loop_count * 3)
+            copy.loops.foreach_get("normal", corner)
+        finally:
+            obj_eval.to_mesh_clear()
+        return {"corner_normals": corner}
+    # vertex and face normals are computed natively (angle-weighted, as Blender does): reading
+    # Blender's would cost more than computing them
+    smooth = array("b", [0]) * face_count
+    mesh.polygons.foreach_get("use_smooth", smooth)
+    return {"face_smooth": smooth}
+
+
+def _world_tangents(obj_eval, uv_name, loop_count):
+    """Blender's MikkTSpace tangents in world space (xyz + bitangent sign per loop), or None."""
+    copy = obj_eval.to_mesh()
     try:
         matrix = obj_eval.matrix_world
-        mesh.transform(matrix)
+        copy.transform(matrix)
+        try:
+            copy.calc_tangents(uvmap=uv_name)
+        except RuntimeError:
+            return None  # n-gons: the renderer derives tangents from the UVs itself
+        xyz, sign = floats(loop_count * 3), floats(loop_count)
+        copy.loops.foreach_get("tangent", xyz)
+        copy.loops.foreach_get("bitangent_sign", sign)
         if matrix.determinant() < 0.0:
-            mesh.flip_normals()  # a mirrored object keeps its outside outward
-        mesh.calc_loop_triangles()
-        vertex_count, loop_count = len(mesh.vertices), len(mesh.loops)
-        triangle_count = len(mesh.loop_triangles)
-
-        out = {
-            "positions": floats(vertex_count * 3),
-            "tri_vertices": ints(triangle_count * 3),
-            "tri_loops": ints(triangle_count * 3),
-            "tri_materials": ints(triangle_count),
-            "material_count": max(1, len(obj_eval.material_slots)),
-        }
-        mesh.vertices.foreach_get("co", out["positions"])
-        mesh.loop_triangles.foreach_get("vertices", out["tri_vertices"])
-        mesh.loop_triangles.foreach_get("loops", out["tri_loops"])
-        mesh.loop_triangles.foreach_get("material_index", out["tri_materials"])
-        # material slots may have been removed while faces still point at them
-        if len(obj_eval.material_slots) == 0:
-            out["tri_materials"] = ints(triangle_count)
-        else:
-            last = out["material_count"] - 1
-            if triangle_count and max(out["tri_materials"]) > last:
-                out["tri_materials"] = array("i", (min(m, last) for m in out["tri_materials"]))
-
-        uv_layer = mesh.uv_layers.active
-        if uvs and uv_layer is not None:
-            out["loop_uvs"] = floats(loop_count * 2)
-            uv_layer.data.foreach_get("uv", out["loop_uvs"])
-        if tangents and uv_layer is not None:
-            try:
-                mesh.calc_tangents(uvmap=uv_layer.name)
-            except RuntimeError:
-                pass  # n-gons: the renderer derives tangents from the UVs itself
-            else:
-                xyz, sign = floats(loop_count * 3), floats(loop_count)
-                mesh.loops.foreach_get("tangent", xyz)
-                mesh.loops.foreach_get("bitangent_sign", sign)
-                packed = floats(loop_count * 4)
-                for axis in range(3):
-                    packed[axis::4] = xyz[axis::3]
-                packed[3::4] = sign
-                out["loop_tangents"] = packed
-        if normals:
-            out["loop_normals"] = floats(loop_count * 3)
-            if _HAS_CORNER_NORMALS:
-                mesh.corner_normals.foreach_get("vector", out["loop_normals"])
-            else:
-                if not (tangents and "loop_tangents" in out):
-                    mesh.calc_normals_split()
-                mesh.loops.foreach_get("normal", out["loop_normals"])
-        return out
+            sign = array("f", (-s for s in sign))  # a mirror flips the tangent frame's handedness
+        packed = floats(loop_count * 4)
+        for axis in range(3):
+            packed[axis::4] = xyz[axis::3]
+        packed[3::4] = sign
+        return packed
     finally:
         obj_eval.to_mesh_clear()
 

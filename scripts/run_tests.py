@@ -52,7 +52,7 @@ def from_json(path, code):
 
 def ctest():
     junit = os.path.join(RESULTS, "ctest.xml")
-    code = run("C++ unit tests", ["ctest", "--test-dir", BUILD, "--output-on-failure", "--output-junit", junit,
+    code = run("C++ unit tests", ["ctest", "--test-dir", BUILD, "-j", "2", "--output-on-failure", "--output-junit", junit,
                                   "--timeout", "600"], 1800)
     try:
         suite = ET.parse(junit).getroot()

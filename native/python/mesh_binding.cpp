@@ -1,5 +1,6 @@
 // _strata.mesh_check: the first entry point, and the pattern the others follow.
 #include "binding.hpp"
+#include "strata/mesh_prepare.hpp"
 
 namespace strata::py {
 namespace {
@@ -66,9 +67,115 @@ PyObject* mesh_check(PyObject* module, PyObject* args, PyObject* kwargs) {
   });
 }
 
+PyDoc_STRVAR(prepare_mesh_doc,
+             "prepare_mesh(positions, loop_vertices, face_loop_starts, face_loop_totals, *, matrix=None,\n"
+             "             face_materials=None, material_count=1, face_smooth=None, vertex_normals=None,\n"
+             "             face_normals=None, corner_normals=None, normals=True) -> dict\n--\n\n"
+             "Blender's polygon arrays (local space) -> world-space triangles for the other calls.\n\n"
+             "positions/vertex_normals: float32 x 3 per vertex; loop_vertices: int32 per loop;\n"
+             "face_loop_starts/totals/materials: int32 per face; face_smooth: uint8/int8 per face;\n"
+             "face_normals: float32 x 3 per face; corner_normals: float32 x 3 per loop (Blender's own\n"
+             "split normals; when given they are used as they are); matrix: 16 float32 row-major.\n"
+             "Returns positions, tri_vertices, tri_loops, tri_materials and (normals=True)\n"
+             "loop_normals, all world space. Triangles and quads split exactly as Blender's loop\n"
+             "triangles; a mirrored matrix keeps the winding counter-clockwise from outside.");
+
+PyObject* prepare_mesh_entry(PyObject* module, PyObject* args, PyObject* kwargs) {
+  return guarded(module, [&]() -> PyObject* {
+    static const char* keywords[] = {"positions",      "loop_vertices",  "face_loop_starts", "face_loop_totals",
+                                     "matrix",         "face_materials", "material_count",   "face_smooth",
+                                     "vertex_normals", "face_normals",   "corner_normals",   "normals",
+                                     nullptr};
+    PyObject *positions = nullptr, *loop_vertices = nullptr, *starts = nullptr, *totals = nullptr;
+    PyObject *matrix = Py_None, *materials = Py_None, *smooth = Py_None, *vertex_normals = Py_None,
+             *face_normals = Py_None, *corner_normals = Py_None;
+    int material_count = 1, normals = 1;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOOO|$OOiOOOOp:prepare_mesh", const_cast<char**>(keywords),
+                                     &positions, &loop_vertices, &starts, &totals, &matrix, &materials,
+                                     &material_count, &smooth, &vertex_normals, &face_normals, &corner_normals,
+                                     &normals))
+      return nullptr;
+    Buffer b_positions, b_loops, b_starts, b_totals, b_matrix, b_materials, b_smooth, b_vnormals, b_fnormals,
+        b_cnormals;
+    if (!b_positions.acquire(module, positions, "positions", Element::float32, 3) ||
+        !b_loops.acquire(module, loop_vertices, "loop_vertices", Element::int32, 1) ||
+        !b_starts.acquire(module, starts, "face_loop_starts", Element::int32, 1) ||
+        !b_totals.acquire(module, totals, "face_loop_totals", Element::int32, 1))
+      return nullptr;
+    const std::size_t faces = b_starts.count();
+    struct Optional {
+      PyObject* object;
+      Buffer* buffer;
+      const char* name;
+      Element element;
+      int components;
+      std::size_t expected;
+    };
+    const Optional optional[] = {
+        {matrix, &b_matrix, "matrix", Element::float32, 16, 1},
+        {materials, &b_materials, "face_materials", Element::int32, 1, faces},
+        {smooth, &b_smooth, "face_smooth", Element::uint8, 1, faces},
+        {vertex_normals, &b_vnormals, "vertex_normals", Element::float32, 3, b_positions.count()},
+        {face_normals, &b_fnormals, "face_normals", Element::float32, 3, faces},
+        {corner_normals, &b_cnormals, "corner_normals", Element::float32, 3, b_loops.count()},
+    };
+    if (b_totals.count() != faces) {
+      PyErr_Format(state(module)->error, "face_loop_totals has %zu faces but face_loop_starts has %zu",
+                   b_totals.count(), faces);
+      return nullptr;
+    }
+    for (const Optional& o : optional) {
+      if (o.object == Py_None) continue;
+      if (!o.buffer->acquire(module, o.object, o.name, o.element, o.components)) return nullptr;
+      if (o.buffer->count() != o.expected) {
+        PyErr_Format(state(module)->error, "%s has %zu elements but %zu are needed", o.name, o.buffer->count(),
+                     o.expected);
+        return nullptr;
+      }
+    }
+    PolygonMeshView view;
+    view.positions = b_positions.floats();
+    view.vertex_count = b_positions.count();
+    view.loop_vertices = b_loops.ints();
+    view.loop_count = b_loops.count();
+    view.face_loop_starts = b_starts.ints();
+    view.face_loop_totals = b_totals.ints();
+    view.face_count = faces;
+    view.material_count = material_count;
+    if (b_matrix.held()) view.matrix = b_matrix.floats();
+    if (b_materials.held()) view.face_materials = b_materials.ints();
+    if (b_smooth.held()) view.face_smooth = b_smooth.bytes();
+    if (b_vnormals.held()) view.vertex_normals = b_vnormals.floats();
+    if (b_fnormals.held()) view.face_normals = b_fnormals.floats();
+    if (b_cnormals.held()) view.corner_normals = b_cnormals.floats();
+
+    PreparedMesh prepared;
+    const Status status = run_without_gil(nullptr, [&] { return prepare_mesh(view, normals != 0, prepared); });
+    if (!status.ok()) {
+      raise_status(module, status);
+      return nullptr;
+    }
+    PyObject* result = PyDict_New();
+    if (!result) return nullptr;
+    bool ok = set_item(result, "positions", vector_array(prepared.positions, "f")) &&
+              set_item(result, "tri_vertices", vector_array(prepared.tri_vertices, "i")) &&
+              set_item(result, "tri_loops", vector_array(prepared.tri_loops, "i")) &&
+              set_item(result, "tri_materials", vector_array(prepared.tri_materials, "i")) &&
+              set_item(result, "material_count", PyLong_FromLong(material_count));
+    if (ok && normals) ok = set_item(result, "loop_normals", vector_array(prepared.loop_normals, "f"));
+    if (!ok) {
+      Py_DECREF(result);
+      return nullptr;
+    }
+    return result;
+  });
+}
+
 PyMethodDef mesh_methods[] = {
     {"mesh_check", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(mesh_check)),
      METH_VARARGS | METH_KEYWORDS, mesh_check_doc},
+    {"prepare_mesh", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(prepare_mesh_entry)),
+     METH_VARARGS | METH_KEYWORDS, prepare_mesh_doc},
     {nullptr, nullptr, 0, nullptr},
 };
 

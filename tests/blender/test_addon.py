@@ -148,6 +148,45 @@ class BridgeTest(unittest.TestCase):
         self.assertGreater(max(data["loop_normals"][2::3]), 0.9)
 
 
+    def test_triangles_and_corner_normals_match_blenders_own_for_mixed_smooth_and_flat_faces(self):
+        bpy.ops.mesh.primitive_uv_sphere_add(segments=12, ring_count=8, location=(1.0, 2.0, 0.5))
+        sphere = bpy.context.active_object
+        sphere.rotation_euler = (0.3, 0.2, 0.1)
+        sphere.scale = (1.0, 2.0, 0.5)
+        smooth = [i % 3 != 0 for i in range(len(sphere.data.polygons))]
+        sphere.data.polygons.foreach_set("use_smooth", smooth)
+        sphere.data.update()
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        data = bridge.mesh_arrays(sphere, depsgraph)
+
+        # what Blender draws: object-space normals turned by the normal matrix; in 3.x smooth
+        # faces use the vertex normal (no auto smooth), in 4.1+ the corner normals
+        local = sphere.evaluated_get(depsgraph).data
+        local.calc_loop_triangles()
+        loops = [i for tri in local.loop_triangles for i in tri.loops]
+        self.assertEqual(list(data["tri_loops"]), loops, "same triangles, same corner order as Blender")
+        if "corner_normals" in local.bl_rna.properties:
+            expected_local = [n.vector for n in local.corner_normals]
+        else:
+            expected_local = []
+            for polygon in local.polygons:
+                for loop_index in polygon.loop_indices:
+                    vertex = local.loops[loop_index].vertex_index
+                    expected_local.append(local.vertices[vertex].normal if polygon.use_smooth else polygon.normal)
+        normal_matrix = sphere.matrix_world.to_3x3().inverted().transposed()
+        expected = [c for n in expected_local for c in (normal_matrix @ n).normalized()]
+        worst = max(abs(a - b) for a, b in zip(data["loop_normals"], expected))
+        self.assertLess(worst, 2e-3, "corner normals agree with the normals Blender draws")
+
+    def test_ngon_caps_are_triangulated_into_their_full_area(self):
+        bpy.ops.mesh.primitive_cylinder_add(vertices=10, radius=1.0, depth=2.0, end_fill_type="NGON")
+        cylinder = bpy.context.active_object
+        data = bridge.mesh_arrays(cylinder, bpy.context.evaluated_depsgraph_get())
+        self.assertEqual(len(data["tri_vertices"]) // 3, 10 * 2 + 2 * 8)
+        check = _strata.mesh_check(**data)
+        self.assertEqual(check["degenerate_triangles"], 0)
+
+
 class MeshCheckBoundaryTest(unittest.TestCase):
     """Every bad buffer raises strata.Error naming the argument; nothing crashes Blender."""
 
