@@ -69,12 +69,15 @@ def mesh_arrays(obj, depsgraph, *, uvs=True, normals=True, tangents=False):
     material_count = max(1, len(obj_eval.material_slots))
     positions = floats(vertex_count * 3)
     loop_vertices = ints(loop_count)
-    starts, totals, face_materials = ints(face_count), ints(face_count), ints(face_count)
+    starts, totals = ints(face_count), ints(face_count)
     mesh.vertices.foreach_get("co", positions)
     mesh.loops.foreach_get("vertex_index", loop_vertices)
     mesh.polygons.foreach_get("loop_start", starts)
     mesh.polygons.foreach_get("loop_total", totals)
-    mesh.polygons.foreach_get("material_index", face_materials)
+    face_materials = None  # one material (the common case): every face uses slot 0
+    if material_count > 1:
+        face_materials = ints(face_count)
+        mesh.polygons.foreach_get("material_index", face_materials)
     extra = {}
     if normals:
         extra.update(_normal_arrays(obj_eval, mesh))

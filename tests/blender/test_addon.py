@@ -178,6 +178,15 @@ class BridgeTest(unittest.TestCase):
         worst = max(abs(a - b) for a, b in zip(data["loop_normals"], expected))
         self.assertLess(worst, 2e-3, "corner normals agree with the normals Blender draws")
 
+    def test_material_indices_follow_the_faces_material_slots(self):
+        cube = helpers.add_cube("Two Materials")
+        for name in ("Stone", "Paint"):
+            cube.data.materials.append(bpy.data.materials.new(name))
+        cube.data.polygons[2].material_index = 1
+        data = bridge.mesh_arrays(cube, bpy.context.evaluated_depsgraph_get())
+        self.assertEqual(data["material_count"], 2)
+        self.assertEqual(list(data["tri_materials"]), [1 if t // 2 == 2 else 0 for t in range(12)])
+
     def test_ngon_caps_are_triangulated_into_their_full_area(self):
         bpy.ops.mesh.primitive_cylinder_add(vertices=10, radius=1.0, depth=2.0, end_fill_type="NGON")
         cylinder = bpy.context.active_object
