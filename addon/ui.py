@@ -47,6 +47,7 @@ class STRATA_PT_main(StrataPanel, bpy.types.Panel):
         layout.operator("strata.make_layers", icon="MOD_SOLIDIFY")
         if not bridge.layer_objects(scene):
             layout.label(text="Select the layer meshes, then Make Layers", icon="INFO")
+            layout.operator_menu_enum("strata.add_sample_artifact", "kind", text="Add Sample Artifact", icon="ADD")
 
         obj = context.active_object
         if obj is not None and obj.type == "MESH" and obj.strata.is_layer:
