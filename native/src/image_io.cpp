@@ -132,6 +132,7 @@ Status write_png_rgba8(const std::string& path, const ImageRGBA8& image, int com
   spec.attribute("oiio:UnassociatedAlpha", 1);
   spec.attribute("compression", "zip:" + std::to_string(level));
   spec.attribute("png:compressionLevel", level);
+  spec.attribute("png:filter", 32);  // PNG_FILTER_UP: half the time of libpng's adaptive choice, same size here
   if (!out->open(path, spec)) return finish(*out, path, false);
   const OIIO::stride_t row = static_cast<OIIO::stride_t>(image.width) * 4;
   const uint8_t* top = image.pixels.data() + static_cast<std::size_t>(image.height - 1) * row;

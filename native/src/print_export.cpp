@@ -22,11 +22,21 @@
 namespace strata {
 namespace {
 
-using Task = std::function<Status()>;
+struct Task {
+  std::string name;
+  std::function<Status()> run;
+};
 
-// runs tasks on up to `threads` threads; the first failure wins and stops the others early
-Status run_tasks(const std::vector<Task>& tasks, int threads, Progress* progress) {
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// runs tasks on up to `threads` threads; the first failure wins and stops the others early.
+// Each task's wall time is appended to `timings`.
+Status run_tasks(const std::vector<Task>& tasks, int threads, Progress* progress,
+                 std::vector<std::pair<std::string, double>>& timings) {
   if (tasks.empty()) return {};
+  std::vector<double> seconds(tasks.size(), 0.0);
   std::atomic<std::size_t> next{0};
   std::mutex mutex;
   Status first_error;
@@ -40,7 +50,9 @@ Status run_tasks(const std::vector<Task>& tasks, int threads, Progress* progress
         s = Status::cancelled();
       } else {
         try {
-          s = tasks[i]();
+          const auto t0 = std::chrono::steady_clock::now();
+          s = tasks[i].run();
+          seconds[i] = seconds_since(t0);
         } catch (const std::bad_alloc&) {
           s = Status::memory("out of memory during the print export");
         } catch (const std::exception& e) {
@@ -58,6 +70,7 @@ Status run_tasks(const std::vector<Task>& tasks, int threads, Progress* progress
   for (int t = 1; t < n; ++t) pool.emplace_back(worker);
   worker();
   for (auto& t : pool) t.join();
+  for (std::size_t i = 0; i < tasks.size(); ++i) timings.emplace_back(tasks[i].name, seconds[i]);
   return first_error;
 }
 
@@ -329,12 +342,12 @@ Status export_print(const std::vector<PrintLayerInput>& layers, const float* win
     std::vector<Task> tasks;
     std::atomic<std::size_t> done{0};
     for (std::size_t i = 0; i < layers.size(); ++i)
-      tasks.push_back([&, i] {
+      tasks.push_back({"clip + texture, layer " + std::to_string(i), [&, i] {
         STRATA_TRY(prepare_layer(layers[i], i, windows, options, work[i], report.layers[i], progress));
         Progress::step(progress, 0.4 * double(++done) / double(layers.size()));
         return Status{};
-      });
-    STRATA_TRY(run_tasks(tasks, threads, progress));
+      }});
+    STRATA_TRY(run_tasks(tasks, threads, progress, report.timings));
   }
   if (!Progress::step(progress, 0.4)) return Status::cancelled();
 
@@ -401,35 +414,35 @@ Status export_print(const std::vector<PrintLayerInput>& layers, const float* win
     // the 3MF embeds the PNGs, so they go first; the big STL/OBJ writes fill the other threads
     for (std::size_t i = 0; i < layers.size(); ++i) {
       if (need_png)
-        tasks.push_back([&, i] {
+        tasks.push_back({"PNG, layer " + std::to_string(i), [&, i] {
           STRATA_TRY(write_png_rgba8(png_temp[i], work[i].texture, options.png_compression));
           return step();
-        });
+        }});
     }
     if (options.write_obj)
-      tasks.push_back([&] {
+      tasks.push_back({"OBJ + MTL", [&] {
         STRATA_TRY(write_obj(obj_temp, mtl_temp, mtl_name, meshes, png_names));
         return step();
-      });
+      }});
     for (std::size_t i = 0; i < layers.size(); ++i)
       if (options.write_stl)
-        tasks.push_back([&, i] {
+        tasks.push_back({"STL, layer " + std::to_string(i), [&, i] {
           STRATA_TRY(write_stl(stl_temp[i], work[i].mesh));
           return step();
-        });
+        }});
     file_tasks = tasks.size() + (options.write_3mf ? 1 : 0);
     if (options.write_3mf) {
       // start the 3MF as soon as the PNGs exist: run it as the last task of a second wave
       std::vector<Task> first_wave(tasks.begin(), tasks.begin() + (need_png ? long(layers.size()) : 0));
       std::vector<Task> second_wave(tasks.begin() + (need_png ? long(layers.size()) : 0), tasks.end());
-      STRATA_TRY(run_tasks(first_wave, threads, progress));
-      second_wave.insert(second_wave.begin(), [&] {
+      STRATA_TRY(run_tasks(first_wave, threads, progress, report.timings));
+      second_wave.insert(second_wave.begin(), {"3MF", [&] {
         STRATA_TRY(write_3mf(threemf_temp, meshes, png_temp, png_names));
         return step();
-      });
-      STRATA_TRY(run_tasks(second_wave, threads, progress));
+      }});
+      STRATA_TRY(run_tasks(second_wave, threads, progress, report.timings));
     } else {
-      STRATA_TRY(run_tasks(tasks, threads, progress));
+      STRATA_TRY(run_tasks(tasks, threads, progress, report.timings));
     }
   }
   if (Progress::cancelled(progress)) return Status::cancelled();

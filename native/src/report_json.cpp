@@ -65,6 +65,10 @@ std::string report_json(const PrintReport& r) {
   out += "  \"watertight\": " + std::string(r.watertight() ? "true" : "false") + ",\n";
   out += "  \"seconds\": " + number(r.seconds) + ",\n";
   out += "  \"files\": " + strings(r.files) + ",\n";
+  out += "  \"timings_s\": {";
+  for (std::size_t i = 0; i < r.timings.size(); ++i)
+    out += (i ? ", " : "") + quoted(r.timings[i].first) + ": " + number(r.timings[i].second);
+  out += "},\n";
   out += "  \"notes\": " + strings(r.notes) + ",\n";
   out += "  \"layers\": [";
   for (std::size_t i = 0; i < r.layers.size(); ++i) {

@@ -154,10 +154,10 @@ uint8_t encode_srgb(float linear) {
   return uint8_t(std::lround(s * 255.0f));
 }
 
-uint8_t quantise(float v) {
-  if (!std::isfinite(v) || v <= 0.0f) return 0;
-  if (v >= 1.0f) return 255;
-  return uint8_t(std::lround(v * 255.0f));
+// round(v * 255) for v in [0, 1]; NaN and negatives give 0 (the comparison is false for NaN)
+inline uint8_t quantise(float v) {
+  const float c = v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f;
+  return uint8_t(int(c * 255.0f + 0.5f));
 }
 
 }  // namespace
@@ -182,20 +182,19 @@ Status convert_to_rgba8(const ImageView& source, SourceEncoding encoding, bool f
   uint8_t table[4096];  // sRGB encoding of linear values in 1/4095 steps
   if (encoding == SourceEncoding::linear)
     for (int i = 0; i < 4096; ++i) table[i] = encode_srgb(float(i) / 4095.0f);
-  for (std::size_t i = 0; i < n; ++i) {
-    const float* s = source.rgba + i * 4;
-    uint8_t* d = out.pixels.data() + i * 4;
-    for (int c = 0; c < 3; ++c) {
-      if (encoding == SourceEncoding::srgb) {
-        d[c] = quantise(s[c]);
-      } else {
-        const float v = s[c];
-        d[c] = !(v > 0.0f) ? 0 : (v >= 1.0f ? 255 : table[int(v * 4095.0f + 0.5f)]);
-      }
+  const float* src = source.rgba;
+  uint8_t* dst = out.pixels.data();
+  if (encoding == SourceEncoding::srgb) {
+    for (std::size_t i = 0; i < n * 4; ++i) dst[i] = quantise(src[i]);  // vectorises
+  } else {
+    for (std::size_t i = 0; i < n * 4; ++i) {
+      const float v = src[i];
+      dst[i] = (i & 3) == 3 ? quantise(v) : (!(v > 0.0f) ? 0 : (v >= 1.0f ? 255 : table[int(v * 4095.0f + 0.5f)]));
     }
-    const uint8_t a = quantise(s[3]);
-    translucent += a < 255;
-    d[3] = force_opaque ? 255 : a;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    translucent += dst[i * 4 + 3] < 255;
+    if (force_opaque) dst[i * 4 + 3] = 255;
   }
   if (non_opaque) *non_opaque = translucent;
   return {};

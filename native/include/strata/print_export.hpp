@@ -15,6 +15,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "strata/clip.hpp"
@@ -70,6 +71,7 @@ struct PrintReport {
   double inset = 0.0, unit_scale_mm = 1000.0;
   std::vector<std::string> notes;
   double seconds = 0.0;
+  std::vector<std::pair<std::string, double>> timings;  // seconds per stage and per file task
   bool watertight() const {
     for (const auto& l : layers)
       if (!l.after.watertight()) return false;
