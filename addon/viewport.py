@@ -132,6 +132,7 @@ class _LayerGPU:
         self.materials_dirty = True
         self.material_params = []
         self.triangles = 0
+        self.mesh_pointer = 0
 
 
 class Renderer:
@@ -175,6 +176,11 @@ class Renderer:
                 continue
             layer.geometry_dirty |= geometry
             layer.materials_dirty |= material
+
+    def mark_mesh_dirty(self, mesh_pointer):
+        for layer in self.layers.values():
+            if layer.mesh_pointer == mesh_pointer:
+                layer.geometry_dirty = True
 
     def drop_textures(self):
         self.textures.clear()
@@ -248,6 +254,7 @@ class Renderer:
             vbo.attr_fill("tan", _shaped(corners["tangents"][lo * 4 : hi * 4], 4))
             draws.append(gpu.types.GPUBatch(type="TRIS", buf=vbo))
         layer.draws = draws
+        layer.mesh_pointer = obj.data.as_pointer()
         layer.has_uvs = corners["has_uvs"]
         layer.triangles = corners["corner_count"] // 3
         layer.geometry_dirty = False
@@ -570,7 +577,7 @@ def _on_depsgraph_update(scene, depsgraph):
                 if update.is_updated_geometry or update.is_updated_transform:
                     _renderer.mark_dirty(_key(data.original), geometry=True, material=True)
             elif isinstance(data, bpy.types.Mesh):
-                _renderer.mark_dirty(geometry=True, material=False)
+                _renderer.mark_mesh_dirty(data.original.as_pointer())
             elif isinstance(data, (bpy.types.Material, bpy.types.NodeTree)):
                 _renderer.mark_dirty(geometry=False, material=True)
             elif isinstance(data, bpy.types.Image):

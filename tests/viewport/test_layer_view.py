@@ -1,0 +1,291 @@
+"""The live layer view in a real 3D View (Blender 3.4 under Xvfb, Mesa llvmpipe): it draws,
+its settings take effect on the next redraw, Blender's own drawing of the layers is hidden and
+restored exactly, and toggling, resizing, editing, undo, deleting and unregistering leave no
+errors and no handlers behind."""
+
+import os
+import sys
+import tempfile
+import unittest
+
+import bpy
+
+import viewport_helpers as vh
+
+
+def strata_module(name):
+    return sys.modules[f"strata.{name}"]
+
+
+def composite_stats(viewport, space):
+    """(covered pixel count, mean sRGB value of the covered pixels) of the space's last composite."""
+    flat, width, height = viewport.renderer().read_composite(space.as_pointer())
+    alpha = flat[3::4]
+    covered = [i for i, a in enumerate(alpha) if a > 0.0]
+    if not covered:
+        return 0, 0.0
+    mean = sum(flat[i * 4] + flat[i * 4 + 1] + flat[i * 4 + 2] for i in covered) / (3 * len(covered))
+    return len(covered), mean
+
+
+def composite_pixels(viewport, space):
+    flat, _w, _h = viewport.renderer().read_composite(space.as_pointer())
+    return list(flat)
+
+
+class LayerViewTest(unittest.TestCase):
+    """One vessel scene, the layer view switched on in the main 3D View."""
+
+    @classmethod
+    def setUpClass(cls):
+        for obj in list(bpy.data.objects):
+            bpy.data.objects.remove(obj)
+        assert bpy.ops.strata.add_sample_artifact(kind="VESSEL") == {"FINISHED"}
+        cls.window, cls.area, cls.region = vh.view3d_area()
+        cls.space = cls.area.spaces.active
+        with bpy.context.temp_override(window=cls.window, area=cls.area, region=cls.region):
+            bpy.ops.view3d.view_all()
+
+    def setUp(self):
+        self.viewport = strata_module("viewport")
+        self.layers = strata_module("bridge").layer_objects(bpy.context.scene)
+        self.assertEqual(len(self.layers), 3)
+        settings = bpy.context.scene.strata
+        settings.view_mode, settings.shading, settings.v_alpha = "LAYERS", "PBR", 0.5
+        for obj in self.layers:
+            obj.strata.highlight = False
+
+    def tearDown(self):
+        if self.viewport.is_enabled(self.space):
+            self.toggle()
+        self.assertIsNone(self.viewport.error_message())
+
+    def toggle(self):
+        with bpy.context.temp_override(window=self.window, area=self.area, region=self.region):
+            self.assertEqual(bpy.ops.strata.layer_view_toggle(), {"FINISHED"})
+        vh.redraw(1)
+
+    def test_layer_view_draws_the_vessel_and_the_screenshot_is_not_blank(self):
+        self.toggle()
+        self.assertTrue(self.viewport.is_enabled(self.space))
+        self.assertTrue(self.viewport.handler_installed())
+        covered, mean = composite_stats(self.viewport, self.space)
+        self.assertGreater(covered, 0.05 * self.region.width * self.region.height, "the vessel covers the view")
+        self.assertGreater(mean, 0.2)
+        self.assertGreater(self.viewport.frame_time_ms(self.space), 0.0)
+        path = vh.screenshot_area("layer_view_vessel.png")
+        _w, _h, colours, brightness = vh.image_stats(path)
+        self.assertGreater(colours, 20)
+        self.assertGreater(brightness, 0.05)
+
+    def test_switching_on_hides_the_layer_objects_and_off_restores_each_exactly(self):
+        hidden_before = self.layers[1]
+        hidden_before.hide_set(True)
+        self.toggle()
+        for obj in self.layers:
+            self.assertTrue(obj.hide_get(), f"{obj.name} is hidden while the layer view is on")
+            self.assertTrue(obj.strata.view_hidden)
+        # the user's hidden layer is not drawn by the layer view either
+        self.assertEqual([o.name for o in self.viewport.visible_layers(bpy.context.scene)],
+                         [self.layers[0].name, self.layers[2].name])
+        self.toggle()
+        self.assertFalse(self.viewport.handler_installed(), "no handler left when the view is off")
+        self.assertEqual([o.hide_get() for o in self.layers], [False, True, False])
+        self.assertEqual([o.strata.view_hidden for o in self.layers], [False, False, False])
+        hidden_before.hide_set(False)
+
+    def test_settings_take_effect_on_the_next_redraw(self):
+        self.toggle()
+        base = composite_pixels(self.viewport, self.space)
+        settings = bpy.context.scene.strata
+        self.layers[2].strata.highlight = True
+        settings.v_alpha = 1.0  # only the core: the outside looks different
+        vh.redraw(1)
+        core_only = composite_pixels(self.viewport, self.space)
+        self.assertNotEqual(base, core_only)
+        settings.v_alpha = 0.5
+        self.layers[2].strata.highlight = False
+        for shading in ("GEOMETRY", "NORMAL"):
+            settings.shading = shading
+            vh.redraw(1)
+            self.assertNotEqual(composite_pixels(self.viewport, self.space), base, shading)
+        settings.shading = "PBR"
+        settings.view_mode = "ALPHA_BLEND"
+        vh.redraw(1)
+        self.assertNotEqual(composite_pixels(self.viewport, self.space), base, "alpha blend differs")
+        settings.view_mode = "LAYERS"
+        self.layers[0].strata.tint_strength = 1.0
+        vh.redraw(1)
+        self.assertNotEqual(composite_pixels(self.viewport, self.space), base, "tint")
+        self.layers[0].strata.tint_strength = 0.0
+        vh.redraw(1)
+        self.assertEqual(composite_pixels(self.viewport, self.space), base, "back to the same image")
+
+    def test_orbiting_the_view_uploads_no_geometry(self):
+        self.toggle()
+        stats = dict(self.viewport.renderer().stats)
+        before = composite_pixels(self.viewport, self.space)
+        r3d = self.space.region_3d
+        rotation = r3d.view_rotation.copy()
+        from mathutils import Quaternion
+
+        r3d.view_rotation = Quaternion((0.0, 0.0, 1.0), 0.6) @ rotation
+        vh.redraw(2)
+        after = self.viewport.renderer().stats
+        self.assertEqual(after["batch_builds"], stats["batch_builds"])
+        self.assertEqual(after["texture_uploads"], stats["texture_uploads"])
+        self.assertGreater(after["frames"], stats["frames"])
+        self.assertNotEqual(composite_pixels(self.viewport, self.space), before, "the view did turn")
+        r3d.view_rotation = rotation
+
+    def test_editing_a_mesh_rebuilds_that_layer_only(self):
+        self.toggle()
+        builds = self.viewport.renderer().stats["batch_builds"]
+        mesh = self.layers[0].data
+        co = [0.0] * (len(mesh.vertices) * 3)
+        mesh.vertices.foreach_get("co", co)
+        mesh.vertices.foreach_set("co", [c * 1.05 for c in co])
+        mesh.update()
+        vh.redraw(1)
+        self.assertEqual(self.viewport.renderer().stats["batch_builds"], builds + 1)
+        mesh.vertices.foreach_set("co", co)
+        mesh.update()
+        vh.redraw(1)
+
+    def test_resizing_the_area_resizes_the_targets_and_keeps_drawing(self):
+        self.toggle()
+        size = (self.region.width, self.region.height)
+        with bpy.context.temp_override(window=self.window, area=self.area, region=self.region):
+            self.assertEqual(bpy.ops.screen.screen_full_area(), {"FINISHED"})  # same space, bigger region
+        try:
+            window, area, region = vh.view3d_area()
+            self.assertEqual(area.spaces.active.as_pointer(), self.space.as_pointer())
+            self.assertNotEqual((region.width, region.height), size)
+            vh.redraw(1)
+            _flat, w, h = self.viewport.renderer().read_composite(self.space.as_pointer())
+            self.assertEqual((w, h), (region.width, region.height))
+            covered, _mean = composite_stats(self.viewport, self.space)
+            self.assertGreater(covered, 0)
+        finally:
+            with bpy.context.temp_override(window=window, area=area, region=region):
+                bpy.ops.screen.back_to_previous()
+            self.__class__.window, self.__class__.area, self.__class__.region = vh.view3d_area()
+        vh.redraw(1)
+        _flat, w, h = self.viewport.renderer().read_composite(self.space.as_pointer())
+        self.assertEqual((w, h), size, "back to the old size")
+
+    def test_two_3d_views_draw_only_where_switched_on(self):
+        self.toggle()
+        other = next(a for a in self.window.screen.areas if a.type == "DOPESHEET_EDITOR")
+        other.type = "VIEW_3D"
+        try:
+            vh.redraw(1)
+            other_space = other.spaces.active
+            self.assertFalse(self.viewport.is_enabled(other_space))
+            self.assertIsNone(self.viewport.renderer().read_composite(other_space.as_pointer())[0])
+            region = next(r for r in other.regions if r.type == "WINDOW")
+            with bpy.context.temp_override(window=self.window, area=other, region=region):
+                self.assertEqual(bpy.ops.strata.layer_view_toggle(), {"FINISHED"})
+            vh.redraw(1)
+            _flat, w, h = self.viewport.renderer().read_composite(other_space.as_pointer())
+            self.assertEqual((w, h), (region.width, region.height))
+            with bpy.context.temp_override(window=self.window, area=other, region=region):
+                self.assertEqual(bpy.ops.strata.layer_view_toggle(), {"FINISHED"})
+            self.assertTrue(self.viewport.handler_installed(), "the first view is still on")
+            self.assertTrue(all(o.hide_get() for o in self.layers))
+        finally:
+            other.type = "DOPESHEET_EDITOR"
+
+    def test_undo_keeps_the_view_drawing_and_the_layers_hidden(self):
+        self.toggle()
+        bpy.ops.ed.undo_push(message="before move")
+        self.layers[0].location.x += 0.5
+        bpy.ops.ed.undo_push(message="moved")
+        vh.redraw(1)
+        with bpy.context.temp_override(window=self.window, area=self.area, region=self.region):
+            bpy.ops.ed.undo()
+        vh.redraw(2)
+        self.layers = strata_module("bridge").layer_objects(bpy.context.scene)  # undo replaces the objects
+        self.assertEqual(self.layers[0].location.x, 0.0)
+        self.assertTrue(all(o.hide_get() for o in self.layers))
+        covered, _mean = composite_stats(self.viewport, self.space)
+        self.assertGreater(covered, 0)
+
+    def test_z_deleting_a_layer_object_while_on_keeps_drawing(self):
+        self.toggle()
+        victim = self.layers[0]
+        bpy.data.objects.remove(victim)
+        vh.redraw(1)
+        self.assertEqual(len(self.viewport.visible_layers(bpy.context.scene)), 2)
+        covered, _mean = composite_stats(self.viewport, self.space)
+        self.assertGreater(covered, 0, "the inner layers are drawn")
+        self.toggle()
+        self.assertTrue(all(not o.hide_get() for o in strata_module("bridge").layer_objects(bpy.context.scene)))
+        # rebuild the scene for the tests after this one
+        self.__class__.setUpClass()
+
+
+class LayerViewLifecycleTest(unittest.TestCase):
+    """Unregistering while on, and saving/reloading mid-way."""
+
+    def setUp(self):
+        for obj in list(bpy.data.objects):
+            bpy.data.objects.remove(obj)
+        self.assertEqual(bpy.ops.strata.add_sample_artifact(kind="VESSEL"), {"FINISHED"})
+        self.window, self.area, self.region = vh.view3d_area()
+
+    def toggle(self):
+        with bpy.context.temp_override(window=self.window, area=self.area, region=self.region):
+            self.assertEqual(bpy.ops.strata.layer_view_toggle(), {"FINISHED"})
+        vh.redraw(1)
+
+    def test_unregistering_while_on_removes_the_handler_and_restores_the_objects(self):
+        import addon_utils
+
+        self.toggle()
+        viewport = strata_module("viewport")
+        self.assertTrue(viewport.handler_installed())
+        names = [o.name for o in bpy.data.objects if o.strata.is_layer]
+        addon_utils.disable("strata", default_set=True)
+        try:
+            self.assertFalse(viewport.handler_installed())
+            self.assertFalse(any(bpy.data.objects[n].hide_get() for n in names), "objects shown again")
+            vh.redraw(1)  # the viewport still draws (no dangling callback)
+        finally:
+            self.assertIsNotNone(addon_utils.enable("strata", default_set=True))
+        self.assertFalse(strata_module("viewport").handler_installed())
+
+    def test_saving_with_the_view_on_and_reloading_restores_the_objects(self):
+        self.toggle()
+        path = os.path.join(tempfile.mkdtemp(prefix="strata_view_"), "mid_way.blend")
+        bpy.ops.wm.save_as_mainfile(filepath=path, copy=True)
+        self.toggle()
+        # the file holds the hidden layers and the saved states
+        check = (
+            "import sys, bpy, addon_utils; sys.path.insert(0, sys.argv[-1]); "
+            "addon_utils.enable('strata', default_set=True); "
+            "bpy.ops.wm.open_mainfile(filepath=sys.argv[-2]); "
+            "layers = [o for o in bpy.data.objects if o.strata.is_layer]; "
+            "print('LAYERS', len(layers), sum(o.hide_get() for o in layers), sum(o.strata.view_hidden for o in layers))"
+        )
+        import subprocess
+
+        result = subprocess.run(
+            [bpy.app.binary_path, "--background", "--factory-startup", "--python-expr", check, "--", path,
+             os.environ["STRATA_BUILD_DIR"]],
+            capture_output=True, text=True, timeout=300,
+        )
+        line = next((l for l in result.stdout.splitlines() if l.startswith("LAYERS")), None)
+        self.assertIsNotNone(line, result.stdout + result.stderr)
+        self.assertEqual(line.split()[1:], ["3", "0", "0"], "reloaded: 3 layers, none hidden, none marked")
+        with open(path, "rb"):
+            pass
+        # without the add-on's load handler the saved file would show them hidden
+        raw = (
+            "import bpy, sys; bpy.ops.wm.open_mainfile(filepath=sys.argv[-1]); "
+            "print('RAW', sum(o.hide_get() for o in bpy.data.objects if o.type == 'MESH'))"
+        )
+        result = subprocess.run([bpy.app.binary_path, "--background", "--factory-startup", "--python-expr", raw,
+                                 "--", path], capture_output=True, text=True, timeout=300)
+        line = next((l for l in result.stdout.splitlines() if l.startswith("RAW")), None)
+        self.assertEqual(line, "RAW 3", "the file was saved mid-way, with the layers hidden by the view")
