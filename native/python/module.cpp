@@ -114,6 +114,7 @@ int module_exec(PyObject* module) {
   if (add_sample_functions(module) < 0) return -1;
   if (add_validate_functions(module) < 0) return -1;
   if (add_viewport_functions(module) < 0) return -1;
+  if (add_export_functions(module) < 0) return -1;
   return 0;
 }
 
