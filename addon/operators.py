@@ -5,7 +5,7 @@ import bpy
 from bpy.props import EnumProperty
 from mathutils import Vector
 
-from . import bridge, layers
+from . import bridge, layers, validation
 
 
 class STRATA_OT_make_layers(bpy.types.Operator):
@@ -30,7 +30,9 @@ class STRATA_OT_make_layers(bpy.types.Operator):
         released = [o for o in bridge.layer_objects(context.scene) if o not in selected]
         for obj in released:
             obj.strata.is_layer = False
-        order = layers.order_outermost_first([bridge.oriented_volume(o) for o in selected])
+        order, warning = validation.nesting_order(context, selected)
+        if warning:
+            self.report({"WARNING"}, warning)
         for index, position in enumerate(order):
             settings = selected[position].strata
             settings.is_layer = True

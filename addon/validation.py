@@ -1,0 +1,269 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Validate Layers: does the layer set meet the conditions under which the layer view is
+artifact-free? (closed, manifold, outward, not self-intersecting; consecutive layers nested and
+not intersecting). The work is native (CGAL, native/src/validate.cpp) on a worker thread; the
+result is stored on the scene so the panel shows it and the print export puts it in report.json.
+
+Validation never blocks anything: the renderer tolerates holes by its selection rule, and the
+user decides what to fix.
+
+For the print export: ``last_report(scene)`` is the stored report (a dict, or None when the
+layers were never validated), ``validate_scene(scene, depsgraph)`` validates now, stores and
+returns it. The report is plain JSON data: {"layers": [{"name", "objects", ...counts}],
+"pairs": [{"outer", "inner", "outer_name", "inner_name", ...}], "ok", "epoch", "seconds"}.
+"""
+
+import json
+import threading
+import time
+from array import array
+
+import bpy
+
+from . import _strata, bridge, layers
+
+SCENE_KEY = "strata_validation"
+
+
+def layer_groups(scene):
+    """[(layer index, [objects])] of the scene's layers, outermost first."""
+    groups = {}
+    for obj in bridge.layer_objects(scene):
+        groups.setdefault(obj.strata.layer_index, []).append(obj)
+    return sorted(groups.items())
+
+
+def _geometry(objects, depsgraph):
+    """One mesh dict (positions + tri_vertices, world space) for the objects of one layer."""
+    parts = [bridge.mesh_arrays(o, depsgraph, uvs=False, normals=False) for o in objects]
+    if len(parts) == 1:
+        return {"positions": parts[0]["positions"], "tri_vertices": parts[0]["tri_vertices"]}
+    positions, tris, offset = array("f"), array("i"), 0
+    for part in parts:
+        positions.extend(part["positions"])
+        tris.extend(v + offset for v in part["tri_vertices"])
+        offset += len(part["positions"]) // 3
+    return {"positions": positions, "tri_vertices": tris}
+
+
+def gather(scene, depsgraph):
+    """(names, objects per layer, mesh dicts) of the scene's layers, outermost first."""
+    groups = layer_groups(scene)
+    names = [objects[0].name if len(objects) == 1 else f"layer {index}" for index, objects in groups]
+    return names, [objects for _, objects in groups], [_geometry(objects, depsgraph) for _, objects in groups]
+
+
+def _report(names, object_groups, native, scene, seconds):
+    report = {"layers": [], "pairs": [], "ok": bool(native["ok"]), "epoch": float(scene.strata.epoch),
+              "seconds": round(seconds, 3)}
+    for name, objects, layer in zip(names, object_groups, native["layers"]):
+        report["layers"].append({"name": name, "objects": [o.name for o in objects], **layer})
+    for pair in native["pairs"]:
+        report["pairs"].append({**pair, "outer_name": names[pair["outer"]], "inner_name": names[pair["inner"]]})
+    return report
+
+
+def store(scene, report):
+    scene[SCENE_KEY] = json.dumps(report)
+
+
+def last_report(scene):
+    """The stored validation report of ``scene`` (see module docstring), or None."""
+    text = scene.get(SCENE_KEY)
+    if not text:
+        return None
+    try:
+        return json.loads(text)
+    except ValueError:
+        return None
+
+
+def validate_scene(scene, depsgraph, progress=None):
+    """Validate the scene's layers now (on the calling thread; the GIL is released while the
+    native code runs), store the report on the scene and return it."""
+    started = time.perf_counter()
+    names, object_groups, meshes = gather(scene, depsgraph)
+    native = _strata.validate_layers(meshes, progress=progress)
+    report = _report(names, object_groups, native, scene, time.perf_counter() - started)
+    store(scene, report)
+    return report
+
+
+def nesting_order(context, objects):
+    """(order, warning) for Make Layers: indices of ``objects`` outermost first by CGAL nesting
+    tests; where a mesh is open the order falls back to bounding volume and ``warning`` says so."""
+    depsgraph = context.evaluated_depsgraph_get()
+    meshes = [_geometry([o], depsgraph) for o in objects]
+    result = _strata.nesting_order(meshes)
+    if not result["open"]:
+        return result["order"], None
+    open_names = ", ".join(f"'{objects[i].name}'" for i in result["open"])
+    order = layers.order_outermost_first([bridge.oriented_volume(o) for o in objects])
+    return order, (f"{open_names} not closed: layers ordered by bounding volume instead of nesting "
+                   "(check the order, or close the meshes)")
+
+
+def summary(layer):
+    """Short text and icon for one layer's results."""
+    problems = []
+    if layer["border_edges"]:
+        problems.append(f"{layer['border_edges']} open edges")
+    if layer["non_manifold_edges"] or layer["non_manifold_vertices"]:
+        problems.append(f"{layer['non_manifold_edges'] + layer['non_manifold_vertices']} non-manifold")
+    if layer["orientation"] == "INWARD":
+        problems.append("inside out")
+    elif layer["orientation"] == "UNKNOWN" and layer["closed"] and layer["manifold"]:
+        problems.append(f"{layer['inconsistent_edges']} flipped edges")
+    if layer["self_intersections"]:
+        more = "+" if not layer["self_intersections_complete"] else ""
+        problems.append(f"{layer['self_intersections']}{more} self-intersections")
+    elif not layer["self_intersections_complete"]:
+        problems.append("self-intersection test stopped early")
+    if not problems:
+        return "closed, manifold, outward", "CHECKMARK"
+    return ", ".join(problems), "ERROR"
+
+
+def pair_summary(pair):
+    if pair["nesting"] == "INSIDE":
+        return f"'{pair['inner_name']}' inside '{pair['outer_name']}'", "CHECKMARK"
+    if pair["intersections"]:
+        more = "+" if not pair["intersections_complete"] else ""
+        return f"'{pair['inner_name']}' crosses '{pair['outer_name']}' ({pair['intersections']}{more} pairs)", "ERROR"
+    if pair["nesting"] == "UNKNOWN":
+        return f"'{pair['outer_name']}' is open: nesting of '{pair['inner_name']}' unknown", "QUESTION"
+    return f"'{pair['inner_name']}' not inside '{pair['outer_name']}'", "ERROR"
+
+
+class STRATA_OT_validate_layers(bpy.types.Operator):
+    """Check every layer (closed, manifold, outward, self-intersections) and every pair of
+    neighbouring layers (intersecting, nested) with CGAL; never changes the layers"""
+
+    bl_idname = "strata.validate_layers"
+    bl_label = "Validate Layers"
+    bl_options = {"REGISTER"}
+
+    _timer = None
+    _thread = None
+    _progress = None
+    _outcome = None
+
+    @classmethod
+    def poll(cls, context):
+        return bool(bridge.layer_objects(context.scene))
+
+    def execute(self, context):
+        # scripts and --background: synchronous (the native part still releases the GIL)
+        try:
+            report = validate_scene(context.scene, context.evaluated_depsgraph_get())
+        except _strata.Error as error:
+            self.report({"ERROR"}, f"Validation failed: {error}")
+            return {"CANCELLED"}
+        self._report_result(report)
+        return {"FINISHED"}
+
+    def invoke(self, context, _event):
+        if bpy.app.background:
+            return self.execute(context)
+        try:
+            self._names, self._groups, meshes = gather(context.scene, context.evaluated_depsgraph_get())
+        except _strata.Error as error:
+            self.report({"ERROR"}, f"Validation failed: {error}")
+            return {"CANCELLED"}
+        self._progress = _strata.Progress()
+        self._outcome = {}
+        self._started = time.perf_counter()
+        outcome, progress = self._outcome, self._progress
+
+        def work():
+            try:
+                outcome["native"] = _strata.validate_layers(meshes, progress=progress)
+            except _strata.Cancelled:
+                outcome["cancelled"] = True
+            except _strata.Error as error:
+                outcome["error"] = str(error)
+
+        self._thread = threading.Thread(target=work, name="strata-validate", daemon=True)
+        self._thread.start()
+        wm = context.window_manager
+        wm.progress_begin(0, 100)
+        self._timer = wm.event_timer_add(0.1, window=context.window)
+        wm.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context, event):
+        if event.type == "ESC":
+            self._progress.cancel()
+        if event.type != "TIMER":
+            return {"RUNNING_MODAL"}
+        context.window_manager.progress_update(int(100 * self._progress.fraction))
+        if self._thread.is_alive():
+            return {"RUNNING_MODAL"}
+        wm = context.window_manager
+        wm.event_timer_remove(self._timer)
+        wm.progress_end()
+        if "native" in self._outcome:
+            report = _report(self._names, self._groups, self._outcome["native"], context.scene,
+                             time.perf_counter() - self._started)
+            store(context.scene, report)
+            self._report_result(report)
+            for area in context.screen.areas if context.screen else ():
+                area.tag_redraw()
+            return {"FINISHED"}
+        if self._outcome.get("cancelled"):
+            self.report({"WARNING"}, "Validation cancelled")
+        else:
+            self.report({"ERROR"}, f"Validation failed: {self._outcome.get('error', 'unknown error')}")
+        return {"CANCELLED"}
+
+    def _report_result(self, report):
+        bad = sum(1 for layer in report["layers"] if not layer["ok"])
+        bad_pairs = sum(1 for pair in report["pairs"] if pair["nesting"] != "INSIDE")
+        if report["ok"]:
+            self.report({"INFO"}, f"{len(report['layers'])} layers valid and nested ({report['seconds']:.1f} s)")
+        else:
+            self.report({"WARNING"}, f"{bad} layer(s) and {bad_pairs} pair(s) with findings; see the Validation panel")
+
+
+class STRATA_PT_validation(bpy.types.Panel):
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Strata"
+    bl_label = "Validation"
+    bl_parent_id = "STRATA_PT_main"
+
+    def draw(self, context):
+        layout = self.layout
+        layout.operator(STRATA_OT_validate_layers.bl_idname, icon="CHECKMARK")
+        report = last_report(context.scene)
+        if report is None:
+            layout.label(text="Not validated yet", icon="INFO")
+            return
+        column = layout.column(align=True)
+        for layer in report["layers"]:
+            text, icon = summary(layer)
+            row = column.row()
+            row.label(text=layer["name"], icon=icon)
+            row.label(text=text)
+            sub = column.row()
+            sub.enabled = False
+            sub.label(text=f"    {layer['triangle_count']:,} triangles, {layer['border_edges']} open edges, "
+                           f"{layer['self_intersections']} self-intersections")
+        for pair in report["pairs"]:
+            text, icon = pair_summary(pair)
+            column.label(text=text, icon=icon)
+        layout.label(text=f"Checked at epoch {report['epoch']:g} in {report['seconds']:.1f} s",
+                     icon="CHECKMARK" if report["ok"] else "INFO")
+
+
+classes = (STRATA_OT_validate_layers, STRATA_PT_validation)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)
