@@ -234,7 +234,7 @@ PyObject* height_to_normal_entry(PyObject* module, PyObject* args, PyObject* kwa
     PyObject* pixels_object = nullptr;
     int width = 0, height = 0;
     double size_u = 0, size_v = 0, height_scale = 1.0, strength = 1.0;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "Oii$dd|dd:height_to_normal", const_cast<char**>(keywords),
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "Oii|$dddd:height_to_normal", const_cast<char**>(keywords),
                                      &pixels_object, &width, &height, &size_u, &size_v, &height_scale, &strength))
       return nullptr;
     if (!check_scale(module, size_u, "size_u") || !check_scale(module, size_v, "size_v") ||
@@ -272,7 +272,7 @@ PyObject* height_file_to_normal(PyObject* module, PyObject* args, PyObject* kwar
     static const char* keywords[] = {"path", "size_u", "size_v", "height_scale", "strength", nullptr};
     const char* path = nullptr;
     double size_u = 0, size_v = 0, height_scale = 1.0, strength = 1.0;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "s$dd|dd:height_file_to_normal", const_cast<char**>(keywords),
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "s|$dddd:height_file_to_normal", const_cast<char**>(keywords),
                                      &path, &size_u, &size_v, &height_scale, &strength))
       return nullptr;
     if (!check_scale(module, size_u, "size_u") || !check_scale(module, size_v, "size_v") ||
