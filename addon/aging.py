@@ -203,12 +203,12 @@ def _blend_map(material, key, entry, epoch):
     _blend_cache[cache_key] = (target.name_full, signature)
 
 
-def apply_epoch(scene, force=False):
-    """Show ``scene.strata.epoch`` everywhere: swap variant meshes and rewrite cross-fade images.
-    (Shape keys follow the epoch by their drivers.) Cheap when the epoch did not change."""
+def apply_epoch(scene, force=False, epoch=None):
+    """Show ``epoch`` (default ``scene.strata.epoch``) everywhere: swap variant meshes and rewrite
+    cross-fade images. (Shape keys follow the epoch by their drivers.) Cheap when nothing changed."""
     if not hasattr(scene, "strata"):
         return
-    epoch = float(scene.strata.epoch)
+    epoch = float(scene.strata.epoch if epoch is None else epoch)
     if not force and _applied.get(scene.name_full) == epoch:
         return
     _applied[scene.name_full] = epoch
@@ -227,6 +227,34 @@ def apply_epoch(scene, force=False):
     for material in materials:
         for key, entry in json.loads(material[MATERIAL_KEY]).items():
             _blend_map(material, key, entry, epoch)
+
+
+def animated_epoch(scene, frame):
+    """The epoch an animation gives at ``frame``, or None when the epoch is not keyframed. Needed
+    before the frame is evaluated (frame_change_pre), when the property still has the old value."""
+    animation = scene.animation_data
+    action = animation.action if animation is not None else None
+    if action is None:
+        return None
+    fcurves = getattr(action, "fcurves", None)  # Blender < 5.0 (and single-slot actions in 4.4+)
+    if fcurves is None:
+        try:
+            from bpy_extras import anim_utils
+
+            bag = anim_utils.action_get_channelbag_for_slot(action, animation.action_slot)
+            fcurves = bag.fcurves if bag is not None else ()
+        except (ImportError, AttributeError):
+            return None
+    for fcurve in fcurves:
+        if fcurve.data_path == "strata.epoch" and not fcurve.mute:
+            return float(fcurve.evaluate(frame))
+    return None
+
+
+@persistent
+def _on_frame_change_pre(scene, _depsgraph=None):
+    epoch = animated_epoch(scene, scene.frame_current + scene.frame_subframe)
+    apply_epoch(scene, epoch=epoch)
 
 
 @persistent
@@ -248,7 +276,8 @@ def _on_load(_dummy=None, _second=None):
 
 
 _HANDLERS = (
-    (bpy.app.handlers.frame_change_pre, _on_frame_change),
+    (bpy.app.handlers.frame_change_pre, _on_frame_change_pre),
+    (bpy.app.handlers.frame_change_post, _on_frame_change),
     (bpy.app.handlers.depsgraph_update_post, _on_depsgraph_update),
     (bpy.app.handlers.load_post, _on_load),
 )
