@@ -1,0 +1,150 @@
+"""Validate Layers in Blender: each defect fixture is found and counted in the stored report that the
+panel and the print export read; Make Layers orders by CGAL nesting and falls back to bounding
+volume with a warning for open meshes."""
+
+import json
+import os
+import unittest
+
+import bmesh
+import bpy
+from mathutils import Matrix
+
+import helpers
+from strata import validation
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+EXAMPLE = os.path.join(HERE, "..", "data", "manifest_example", "manifest.json")
+
+
+def add_sphere(name, radius, location=(0.0, 0.0, 0.0), layer_index=None):
+    bpy.ops.mesh.primitive_uv_sphere_add(radius=radius, location=location, segments=24, ring_count=12)
+    obj = bpy.context.active_object
+    obj.name = obj.data.name = name
+    if layer_index is not None:
+        obj.strata.is_layer = True
+        obj.strata.layer_index = layer_index
+    return obj
+
+
+def edit(obj, change):
+    mesh = bmesh.new()
+    mesh.from_mesh(obj.data)
+    change(mesh)
+    mesh.to_mesh(obj.data)
+    mesh.free()
+    obj.data.update()
+
+
+def delete_one_face(mesh):
+    mesh.faces.ensure_lookup_table()
+    bmesh.ops.delete(mesh, geom=[mesh.faces[0]], context="FACES_ONLY")
+
+
+def validate():
+    result = bpy.ops.strata.validate_layers()
+    report = validation.last_report(bpy.context.scene)
+    return result, report
+
+
+class ValidateOperatorTest(unittest.TestCase):
+    def setUp(self):
+        helpers.reset_scene()
+        bpy.context.scene.pop(validation.SCENE_KEY, None)
+
+    def test_imported_example_is_valid_and_nested_at_every_epoch_shown(self):
+        self.assertEqual(bpy.ops.strata.import_artifact(filepath=EXAMPLE), {"FINISHED"})
+        for epoch in (0.0, 150.0):
+            bpy.context.scene.strata.epoch = epoch
+            bpy.context.view_layer.update()
+            result, report = validate()
+            self.assertEqual(result, {"FINISHED"})
+            self.assertTrue(report["ok"], json.dumps(report)[:400])
+            self.assertEqual([layer["name"] for layer in report["layers"]], ["Paint", "Coating", "Core"])
+            self.assertEqual([p["nesting"] for p in report["pairs"]], ["INSIDE", "INSIDE"])
+            self.assertEqual(report["epoch"], epoch)
+        # at epoch 150 the coating is its coarser variant: validation saw the mesh shown
+        self.assertEqual(report["layers"][1]["vertex_count"], 62)
+
+    def test_open_inverted_and_self_intersecting_layers_are_each_found(self):
+        outer = helpers.add_cube("Open", size=8.0, layer_index=0)
+        edit(outer, delete_one_face)
+        inverted = helpers.add_cube("Inverted", size=6.0, layer_index=1)
+        inverted.data.flip_normals()
+        crossing = helpers.add_cube("Crossing", size=2.0, layer_index=2)
+        edit(crossing, lambda m: bmesh.ops.create_cube(m, size=2.0, matrix=Matrix.Translation((1.0, 0.5, 0.25))))
+        result, report = validate()
+        self.assertEqual(result, {"FINISHED"})
+        open_layer, inverted_layer, crossing_layer = report["layers"]
+        self.assertEqual(open_layer["border_edges"], 4)
+        self.assertFalse(open_layer["closed"])
+        self.assertEqual(open_layer["orientation"], "UNKNOWN")
+        self.assertEqual(inverted_layer["orientation"], "INWARD")
+        self.assertTrue(inverted_layer["closed"])
+        self.assertGreater(crossing_layer["self_intersections"], 0)
+        self.assertFalse(report["ok"])
+        self.assertEqual(report["pairs"][0]["nesting"], "UNKNOWN")  # the outer layer is open
+        self.assertEqual(report["pairs"][1]["nesting"], "INSIDE")  # inside out, but still around it
+        self.assertEqual(validation.summary(open_layer)[1], "ERROR")
+        self.assertIn("4 open edges", validation.summary(open_layer)[0])
+
+    def test_intersecting_and_separate_neighbours_are_not_nested(self):
+        helpers.add_cube("Outer", size=2.0, layer_index=0)
+        helpers.add_cube("Poking", size=1.0, location=(0.8, 0.0, 0.0), layer_index=1)
+        helpers.add_cube("Away", size=0.5, location=(5.0, 0.0, 0.0), layer_index=2)
+        _, report = validate()
+        first, second = report["pairs"]
+        self.assertGreater(first["intersections"], 0)
+        self.assertEqual(first["nesting"], "NOT_INSIDE")
+        self.assertEqual(second["intersections"], 0)
+        self.assertEqual(second["nesting"], "NOT_INSIDE")
+        self.assertEqual(second["components_outside"], 1)
+        self.assertEqual(validation.pair_summary(first)[1], "ERROR")
+
+    def test_layer_of_several_objects_is_validated_as_one_surface(self):
+        helpers.add_cube("Shell", size=4.0, layer_index=0)
+        helpers.add_cube("Inner A", size=1.0, location=(-1.0, 0.0, 0.0), layer_index=1)
+        helpers.add_cube("Inner B", size=1.0, location=(1.0, 0.0, 0.0), layer_index=1)
+        _, report = validate()
+        self.assertEqual(len(report["layers"]), 2)
+        self.assertEqual(sorted(report["layers"][1]["objects"]), ["Inner A", "Inner B"])
+        self.assertEqual(report["layers"][1]["components"], 2)
+        self.assertTrue(report["ok"])
+
+    def test_report_is_stored_for_the_print_export(self):
+        helpers.add_cube("Only", size=2.0, layer_index=0)
+        self.assertIsNone(validation.last_report(bpy.context.scene))
+        report = validation.validate_scene(bpy.context.scene, bpy.context.evaluated_depsgraph_get())
+        self.assertEqual(validation.last_report(bpy.context.scene), report)
+        json.dumps(report)  # plain JSON data for report.json
+        self.assertEqual(report["layers"][0]["triangle_count"], 12)
+
+
+class MakeLayersNestingTest(unittest.TestCase):
+    def setUp(self):
+        helpers.reset_scene()
+
+    def test_make_layers_orders_by_containment_not_by_size(self):
+        # by bounding volume the inner sphere (0.8) would come before the separate small one (0.5)
+        inner = add_sphere("Inner", 0.8)
+        apart = add_sphere("Apart", 0.5, location=(5.0, 0.0, 0.0))
+        outer = add_sphere("Outer", 1.0)
+        helpers.select_only([inner, apart, outer])
+        self.assertEqual(bpy.ops.strata.make_layers(), {"FINISHED"})
+        self.assertEqual([outer.strata.layer_index, apart.strata.layer_index, inner.strata.layer_index], [0, 1, 2])
+
+    def test_open_mesh_falls_back_to_bounding_volume_with_a_warning(self):
+        outer = add_sphere("Outer", 1.0)
+        edit(outer, delete_one_face)
+        inner = add_sphere("Inner", 0.5)
+        order, warning = validation.nesting_order(bpy.context, [inner, outer])
+        self.assertEqual(order, [1, 0])
+        self.assertIn("'Outer'", warning)
+        self.assertIn("bounding volume", warning)
+        helpers.select_only([inner, outer])
+        self.assertEqual(bpy.ops.strata.make_layers(), {"FINISHED"})
+        self.assertEqual((outer.strata.layer_index, inner.strata.layer_index), (0, 1))
+
+
+if __name__ == "__main__":
+    unittest.main()
