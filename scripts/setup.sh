@@ -12,7 +12,7 @@ APT_PACKAGES=(
   libopenimageio-dev openimageio-tools libglm-dev libcgal-dev libgmp-dev libmpfr-dev
   lib3mf-dev libzip-dev libgtest-dev libgmock-dev libbenchmark-dev libembree-dev
   blender xvfb xauth libgl1-mesa-dri
-  admesh
+  admesh cura-engine cura  # print export tests: STL checks, CuraEngine slicing with cura's fdmprinter definition
 )
 # PyPI packages for the project venv (.venv): Blender 4.5 LTS as a module for the second test run
 PIP_PACKAGES=(

@@ -146,7 +146,7 @@ bool parse_encoding(PyObject* module, const std::string& space, const std::strin
   return false;
 }
 
-const char* const layer_keys[] = {"name",        "mesh",           "base_color",        "color_space",
+const char* const layer_keys[] = {"name", "layer_index", "mesh",           "base_color",        "color_space",
                                   "source_bits", "source_description", "base_color_factor", "material_colors",
                                   "material_names"};
 
@@ -173,7 +173,7 @@ bool parse_layer(PyObject* module, PyObject* dict, std::size_t index, LayerArgs&
       PyObject* text = PyObject_Str(key);
       const char* k = text ? PyUnicode_AsUTF8AndSize(text, nullptr) : "?";
       raise_error(module, where + ": unknown key '" + std::string(k ? k : "?") +
-                              "' (expected name, mesh, base_color, color_space, source_bits, source_description, "
+                              "' (expected name, layer_index, mesh, base_color, color_space, source_bits, source_description, "
                               "base_color_factor, material_colors, material_names)");
       Py_XDECREF(text);
       return false;
@@ -203,6 +203,15 @@ bool parse_layer(PyObject* module, PyObject* dict, std::size_t index, LayerArgs&
       return false;
     }
     in.source_bits = int(b);
+  }
+  if (PyObject* li = PyDict_GetItemString(dict, "layer_index"); li && li != Py_None) {
+    const long v = PyLong_AsLong(li);
+    if ((v == -1 && PyErr_Occurred()) || v < 0 || v > 100000) {
+      PyErr_Clear();
+      raise_error(module, what + " layer_index must be an integer >= 0");
+      return false;
+    }
+    in.layer_index = int(v);
   }
   if (PyObject* d = PyDict_GetItemString(dict, "source_description"); d && d != Py_None)
     if (!as_string(module, d, what + " source_description", in.source_description)) return false;
@@ -413,7 +422,8 @@ PyDoc_STRVAR(export_print_doc,
              "             formats=('STL', 'PNG', 'OBJ', '3MF'), require_closed=True,\n"
              "             keep_source_alpha=False, basename='artifact', progress=None) -> dict\n--\n\n"
              "The transparent print export (ARCHITECTURE.md section 5), all or nothing.\n\n"
-             "layers: outermost first, each a dict with 'name', 'mesh' (a mesh dict as for mesh_check,\n"
+             "layers: outermost first, each a dict with 'name', 'layer_index' (inset depth; default\n"
+             "its position), 'mesh' (a mesh dict as for mesh_check,\n"
              "world space), optional 'base_color' (None, an image file path, or (pixels, width, height)\n"
              "with float32 RGBA bottom row first as Image.pixels), 'color_space' ('sRGB', 'Linear\n"
              "Rec.709', 'Non-Color'), 'source_bits', 'source_description', 'base_color_factor' (linear\n"

@@ -343,7 +343,8 @@ Status export_print(const std::vector<PrintLayerInput>& layers, const float* win
     std::atomic<std::size_t> done{0};
     for (std::size_t i = 0; i < layers.size(); ++i)
       tasks.push_back({"clip + texture, layer " + std::to_string(i), [&, i] {
-        STRATA_TRY(prepare_layer(layers[i], i, windows, options, work[i], report.layers[i], progress));
+        const std::size_t depth = layers[i].layer_index >= 0 ? std::size_t(layers[i].layer_index) : i;
+        STRATA_TRY(prepare_layer(layers[i], depth, windows, options, work[i], report.layers[i], progress));
         Progress::step(progress, 0.4 * double(++done) / double(layers.size()));
         return Status{};
       }});

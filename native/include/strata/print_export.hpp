@@ -29,6 +29,7 @@ namespace strata {
 
 struct PrintLayerInput {
   std::string name;
+  int layer_index = -1;          // 0 = outermost; -1: its position in the list (objects of one layer share it)
   MeshView mesh;                 // world space, scene units; UVs needed when base_color is set
   ImageView base_color;          // empty: the layer gets a generated texture
   SourceEncoding encoding = SourceEncoding::srgb;

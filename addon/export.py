@@ -1,0 +1,397 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The one-click transparent print export (paper section 3.3) and its preview.
+
+``strata.export_print`` gathers the layers (evaluated world-space meshes, base-colour images)
+and the windows, and runs the native ``_strata.export_print`` on a worker thread; a modal
+timer moves Blender's progress bar and Esc cancels. Run from a script or in ``--background``
+it works synchronously. It never changes the scene or the user's images: everything it writes
+goes into the export folder, all or nothing.
+
+Command line (any Blender the add-on supports)::
+
+    blender --background artifact.blend --python-expr \\
+        "import bpy; bpy.ops.strata.export_print(directory='out/print')"
+
+(the add-on must be enabled in that Blender; a failed export raises RuntimeError, so
+``--python-exit-code 1`` makes Blender exit with 1). ``cli_export(argv)`` below is the same
+thing as a function for command-line front ends.
+"""
+
+import os
+import threading
+import time
+
+import bpy
+from bpy.props import BoolProperty, StringProperty
+
+from . import _strata, bridge, materials
+
+# the last export's summary per scene name (kept outside the scene: exporting changes nothing)
+_last_summary = {}
+
+FORMATS = (("export_stl", "STL"), ("export_png", "PNG"), ("export_obj", "OBJ"), ("export_3mf", "3MF"))
+
+
+class ExportError(Exception):
+    """A problem with the scene's data that the user can fix; the message says what."""
+
+
+# --- gathering (main thread)
+
+
+def export_directory(scene, directory=""):
+    """The absolute export folder: the operator's option, else the scene's setting."""
+    path = directory or scene.strata.export_dir
+    if not path:
+        raise ExportError("No export folder: set one in the Strata panel (Print Export)")
+    if path.startswith("//") and not bpy.data.filepath:
+        raise ExportError(f"The export folder '{path}' is relative to the .blend file: save the file first "
+                          "or choose an absolute folder")
+    return os.path.normpath(bpy.path.abspath(path))
+
+
+def image_source(image):
+    """(base_color, color_space, bits, description) of a Blender image for the native export."""
+    try:
+        pixels, width, height = materials.image_pixels(image)
+    except ValueError as error:
+        raise ExportError(str(error)) from None
+    if image.is_float:
+        space = "Linear Rec.709"  # float buffers hold scene-linear values
+    else:
+        space = image.colorspace_settings.name
+        if space == "Linear":  # Blender 3.x's name
+            space = "Linear Rec.709"
+    channels = max(1, image.channels)
+    bits = int(image.depth // channels) if image.depth else 8
+    description = image.file_format or "image"
+    if image.filepath:
+        description += f" '{os.path.basename(bpy.path.abspath(image.filepath))}'"
+    return (pixels, width, height), space, bits, f"{description}, {bits} bits per channel"
+
+
+def gather_layers(scene, depsgraph):
+    """One dict per layer object for ``_strata.export_print`` (outermost first)."""
+    objects = bridge.layer_objects(scene)
+    if not objects:
+        raise ExportError("There are no layers: select the layer meshes and use Make Layers")
+    layers = []
+    for obj in objects:
+        maps = materials.layer_materials(obj)
+        images = []
+        for m in maps:
+            if m["base_color"] is not None and m["base_color"] not in images:
+                images.append(m["base_color"])
+        if len(images) > 1:
+            names = ", ".join(f"'{i.name}'" for i in images)
+            raise ExportError(f"Layer '{obj.name}' uses {len(images)} base-colour images ({names}); the print "
+                              "export writes one texture per layer: bake them into one image first")
+        mesh = bridge.mesh_arrays(obj, depsgraph, uvs=True, normals=False)
+        layer = {
+            "name": obj.name,
+            "layer_index": obj.strata.layer_index,
+            "mesh": mesh,
+            "material_names": [m["name"] or f"material{i}" for i, m in enumerate(maps)],
+            "material_colors": [tuple(m["base_color_factor"]) for m in maps],
+        }
+        if images:
+            if "loop_uvs" not in mesh:
+                raise ExportError(f"Layer '{obj.name}' has a base-colour image but no UV map: add a UV map "
+                                  "(or remove the image)")
+            base, space, bits, description = image_source(images[0])
+            layer.update(base_color=base, color_space=space, source_bits=bits, source_description=description)
+        layers.append(layer)
+    return layers
+
+
+def gather_windows(scene):
+    return [{"name": obj.name, "matrix": [list(row) for row in bridge.window_matrix(obj)]}
+            for obj in bridge.window_objects(scene)]
+
+
+def export_arguments(context, directory=""):
+    """Everything the native export needs, read from the scene on the main thread."""
+    scene = context.scene
+    settings = scene.strata
+    formats = tuple(name for prop, name in FORMATS if getattr(settings, prop))
+    if not formats:
+        raise ExportError("No format chosen: tick at least one of STL, PNG, OBJ, 3MF")
+    depsgraph = context.evaluated_depsgraph_get()
+    return {
+        "layers": gather_layers(scene, depsgraph),
+        "windows": gather_windows(scene),
+        "directory": export_directory(scene, directory),
+        "inset": float(settings.inset),
+        "unit_scale_mm": float(scene.unit_settings.scale_length) * 1000.0,
+        "formats": formats,
+    }
+
+
+def summary_of(report):
+    """A short, human summary of a report dict (also what the panel shows)."""
+    layers = report["layers"]
+    tri_in = sum(l["triangles_in"] for l in layers)
+    tri_out = sum(l["triangles_out"] for l in layers)
+    texels = sum(l["texels_rewritten"] for l in layers)
+    conflicts = sum(1 for l in layers if l["tile_fallback"])
+    return {
+        "directory": report["directory"],
+        "files": len(report["files"]),
+        "triangles_in": tri_in,
+        "triangles_out": tri_out,
+        "texels": texels,
+        "conflict_layers": conflicts,
+        "watertight": report["watertight"],
+        "seconds": report["seconds"],
+        "skipped": sorted({w for l in layers for w in l["skipped_windows"]}),
+        "text": (f"{len(report['files'])} files, {tri_in:,} -> {tri_out:,} triangles, {texels:,} texels made "
+                 f"clear, {conflicts} layer(s) with UV conflicts, watertight: "
+                 f"{'yes' if report['watertight'] else 'NO'} ({report['seconds']:.1f} s)"),
+    }
+
+
+def run_export(context, directory="", progress=None):
+    """Synchronous export: returns the report dict. Raises ExportError or _strata.Error."""
+    return _strata.export_print(**export_arguments(context, directory), progress=progress)
+
+
+# --- operators
+
+
+class STRATA_OT_export_print(bpy.types.Operator):
+    """Export the layers as colour 3D-print files (STL, PNG, OBJ+MTL, 3MF) with the windows transparent"""
+
+    bl_idname = "strata.export_print"
+    bl_label = "Export Transparent Print"
+    bl_options = {"REGISTER"}
+
+    directory: StringProperty(
+        name="Folder",
+        description="Folder to write into (empty: the scene's Export Folder)",
+        default="",
+        subtype="DIR_PATH",
+    )
+
+    _thread = None
+    _timer = None
+
+    @classmethod
+    def poll(cls, context):
+        return context.scene is not None
+
+    def execute(self, context):
+        try:
+            report = run_export(context, self.directory)
+        except (ExportError, _strata.Error, ValueError) as error:
+            self.report({"ERROR"}, f"Print export failed: {error}")
+            return {"CANCELLED"}
+        return self._finish(context, report)
+
+    def invoke(self, context, _event):
+        if bpy.app.background:
+            return self.execute(context)
+        try:
+            arguments = export_arguments(context, self.directory)
+        except (ExportError, _strata.Error, ValueError) as error:
+            self.report({"ERROR"}, f"Print export failed: {error}")
+            return {"CANCELLED"}
+        self._progress = _strata.Progress()
+        self._result = {}
+
+        def work():
+            try:
+                self._result["report"] = _strata.export_print(**arguments, progress=self._progress)
+            except Exception as error:  # reported on the main thread
+                self._result["error"] = error
+
+        self._thread = threading.Thread(target=work, name="strata-export", daemon=True)
+        self._thread.start()
+        wm = context.window_manager
+        wm.progress_begin(0, 100)
+        self._timer = wm.event_timer_add(0.1, window=context.window)
+        wm.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context, event):
+        wm = context.window_manager
+        if event.type == "ESC":
+            self._progress.cancel()  # the worker stops soon and removes what it wrote
+        if event.type != "TIMER":
+            return {"RUNNING_MODAL"}
+        wm.progress_update(int(100 * self._progress.fraction))
+        if self._thread.is_alive():
+            return {"RUNNING_MODAL"}
+        wm.event_timer_remove(self._timer)
+        wm.progress_end()
+        error = self._result.get("error")
+        if isinstance(error, _strata.Cancelled):
+            self.report({"WARNING"}, "Print export cancelled: nothing was written")
+            return {"CANCELLED"}
+        if error is not None:
+            self.report({"ERROR"}, f"Print export failed: {error}")
+            return {"CANCELLED"}
+        return self._finish(context, self._result["report"])
+
+    def _finish(self, context, report):
+        summary = summary_of(report)
+        _last_summary[context.scene.name] = summary
+        level = {"INFO"} if summary["watertight"] else {"WARNING"}
+        self.report(level, f"Print export: {summary['text']} -> {summary['directory']}")
+        return {"FINISHED"}
+
+
+def preview_collection_name(scene):
+    return f"Print Preview ({scene.name})"
+
+
+class STRATA_OT_preview_print(bpy.types.Operator):
+    """Load the last exported OBJ into a new collection, with its transparent texture, to see what will be printed"""
+
+    bl_idname = "strata.preview_print"
+    bl_label = "Preview Print"
+    bl_options = {"REGISTER", "UNDO"}
+
+    directory: StringProperty(name="Folder", description="Export folder (empty: the scene's)", default="",
+                              subtype="DIR_PATH")
+    hide_layers: BoolProperty(name="Hide Layers", description="Hide the layer objects while previewing",
+                              default=False)
+
+    def execute(self, context):
+        scene = context.scene
+        try:
+            folder = export_directory(scene, self.directory)
+        except ExportError as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        path = os.path.join(folder, "artifact.obj")
+        if not os.path.isfile(path):
+            self.report({"ERROR"}, f"No exported OBJ at {path}: export first (with OBJ ticked)")
+            return {"CANCELLED"}
+        try:
+            objects = import_obj(context, path)
+        except RuntimeError as error:
+            self.report({"ERROR"}, f"Could not load the preview: {error}")
+            return {"CANCELLED"}
+        name = preview_collection_name(scene)
+        old = bpy.data.collections.get(name)
+        if old is not None:
+            for obj in list(old.objects):
+                bpy.data.objects.remove(obj)
+            bpy.data.collections.remove(old)
+        collection = bpy.data.collections.new(name)
+        scene.collection.children.link(collection)
+        millimetre = 0.001 / max(scene.unit_settings.scale_length, 1e-12)
+        for obj in objects:
+            for users in list(obj.users_collection):
+                users.objects.unlink(obj)
+            collection.objects.link(obj)
+            # the OBJ is in millimetres, in the scene's own axes
+            obj.scale = (millimetre, millimetre, millimetre)
+            obj.rotation_euler = (0.0, 0.0, 0.0)
+            obj.location = (0.0, 0.0, 0.0)
+            for slot in obj.material_slots:
+                show_alpha(slot.material)
+        if self.hide_layers:
+            for obj in bridge.layer_objects(scene):
+                obj.hide_set(True)
+        self.report({"INFO"}, f"Loaded {len(objects)} printed layers into '{name}'")
+        return {"FINISHED"}
+
+
+def import_obj(context, path):
+    """Blender's own OBJ importer (wm.obj_import in 3.3+/4.x, else the legacy add-on);
+    returns the new objects. Forward/up axes are kept as in the file (Z up)."""
+    before = set(bpy.data.objects)
+    if hasattr(bpy.ops.wm, "obj_import"):
+        bpy.ops.wm.obj_import(filepath=path, forward_axis="Y", up_axis="Z")
+    else:
+        bpy.ops.import_scene.obj(filepath=path, axis_forward="Y", axis_up="Z")
+    return [o for o in bpy.data.objects if o not in before]
+
+
+def show_alpha(material):
+    """Make a preview material show its texture's alpha (the importer connects colour only)."""
+    if material is None or not material.use_nodes:
+        return
+    tree = material.node_tree
+    bsdf = next((n for n in tree.nodes if n.type == "BSDF_PRINCIPLED"), None)
+    image = next((n for n in tree.nodes if n.type == "TEX_IMAGE"), None)
+    if bsdf is None or image is None:
+        return
+    tree.links.new(image.outputs["Alpha"], bsdf.inputs["Alpha"])
+    if hasattr(material, "blend_method"):
+        material.blend_method = "BLEND"
+    if hasattr(material, "shadow_method"):
+        material.shadow_method = "HASHED"
+
+
+def cli_export(argv):
+    """``[folder]``: exports the open file's scene; prints the summary, returns 0 or 1."""
+    directory = argv[0] if argv else ""
+    try:
+        report = run_export(bpy.context, directory)
+    except (ExportError, _strata.Error, ValueError) as error:
+        print(f"strata export: failed: {error}")
+        return 1
+    print(f"strata export: {summary_of(report)['text']} -> {report['directory']}")
+    return 0
+
+
+# --- UI
+
+
+class STRATA_PT_export(bpy.types.Panel):
+    bl_label = "Print Export"
+    bl_parent_id = "STRATA_PT_main"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Strata"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        scene = context.scene
+        settings = scene.strata
+        layout.prop(settings, "export_dir")
+        layout.prop(settings, "inset")
+        row = layout.row(heading="Formats", align=True)
+        for prop, _name in FORMATS:
+            row.prop(settings, prop, toggle=True)
+        windows = bridge.window_objects(scene)
+        if not windows:
+            layout.label(text="No window: add one (Add Window) to make an opening", icon="INFO")
+        layout.operator(STRATA_OT_export_print.bl_idname, icon="EXPORT")
+        summary = _last_summary.get(scene.name)
+        if summary:
+            box = layout.box()
+            column = box.column(align=True)
+            column.label(text=f"{summary['files']} files in {summary['directory']}", icon="FILE_FOLDER")
+            column.label(text=f"Triangles {summary['triangles_in']:,} -> {summary['triangles_out']:,}")
+            column.label(text=f"Texels made clear {summary['texels']:,}")
+            column.label(text=f"Layers with UV conflicts {summary['conflict_layers']}",
+                         icon="ERROR" if summary["conflict_layers"] else "NONE")
+            column.label(text=f"Watertight {'yes' if summary['watertight'] else 'NO'}",
+                         icon="CHECKMARK" if summary["watertight"] else "ERROR")
+            for name in summary["skipped"]:
+                column.label(text=f"Window '{name}' skipped for inner layers", icon="INFO")
+            box.operator(STRATA_OT_preview_print.bl_idname, icon="HIDE_OFF")
+
+
+def menu_export(self, _context):
+    self.layout.operator(STRATA_OT_export_print.bl_idname, text="Strata Transparent Print (.stl/.obj/.3mf)")
+
+
+classes = (STRATA_OT_export_print, STRATA_OT_preview_print, STRATA_PT_export)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+    bpy.types.TOPBAR_MT_file_export.append(menu_export)
+
+
+def unregister():
+    bpy.types.TOPBAR_MT_file_export.remove(menu_export)
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)
