@@ -94,6 +94,11 @@ def main():
     bpy.ops.wm.save_as_mainfile(filepath=blend_path)
     print(f"\ndemo: saved {blend_path}\n")
     layer_table(bpy, scene)
+
+    # 3. the transparent print export into OUT/print/ (STL, PNG, OBJ+MTL, 3MF, report.json)
+    print_dir = os.path.abspath(os.path.join(args.out, "print"))
+    bpy.ops.strata.export_print(directory=print_dir)
+    print(f"demo: print files in {print_dir}: {', '.join(sorted(os.listdir(print_dir)))}")
     print(f"\ndemo: done in {time.monotonic() - started:.1f} s")
 
 
