@@ -6,6 +6,7 @@
 // Surface_mesh doing the same work (is_outward_oriented, self_intersections per layer,
 // do_intersect per consecutive pair, Side_of_triangle_mesh for one point per pair). Strata's
 // version adds welding, border / non-manifold / orientation counts and works on any triangle soup.
+// Strata runs once on one thread and once with one thread per core (layers and pairs in parallel).
 // Times are medians of repeated runs in milliseconds.
 //
 //   bench_validate [--quick]      prints a Markdown table (as in BENCHMARKS.md)
@@ -21,6 +22,7 @@
 #include <cstdio>
 #include <cstring>
 #include <iterator>
+#include <thread>
 #include <vector>
 
 #include "strata/sample.hpp"
@@ -90,8 +92,9 @@ double median_ms(int runs, F&& f) {
 
 int main(int argc, char** argv) {
   const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
-  std::printf("| triangles (3 layers) | Strata validate_layers (ms) | CGAL PMP on Surface_mesh (ms) | ratio | result |\n");
-  std::printf("| ---: | ---: | ---: | ---: | --- |\n");
+  std::printf("| triangles (3 layers) | Strata, 1 thread (ms) | Strata, %u threads (ms) | CGAL PMP on Surface_mesh, 1 thread (ms) | Strata %u threads / CGAL | result |\n",
+              std::max(1u, std::thread::hardware_concurrency()), std::max(1u, std::thread::hardware_concurrency()));
+  std::printf("| ---: | ---: | ---: | ---: | ---: | --- |\n");
   for (int detail = 0; detail <= 2; ++detail) {
     std::vector<Layer> layers;
     std::size_t triangles = 0;
@@ -104,10 +107,14 @@ int main(int argc, char** argv) {
     const int runs = quick ? 1 : (detail == 2 ? 3 : 5);
 
     strata::ValidationReport report;
-    const double ours = median_ms(runs, [&] {
-      const strata::Status status = strata::validate_layers(views.data(), views.size(), {}, report);
+    auto validate = [&](unsigned threads) {
+      strata::ValidateOptions options;
+      options.threads = threads;
+      const strata::Status status = strata::validate_layers(views.data(), views.size(), options, report);
       if (!status.ok()) std::fprintf(stderr, "validate_layers: %s\n", status.message().c_str()), std::exit(1);
-    });
+    };
+    const double one_thread = median_ms(runs, [&] { validate(1); });
+    const double ours = median_ms(runs, [&] { validate(0); });
 
     bool cgal_ok = true;
     const double peer = median_ms(runs, [&] {
@@ -124,7 +131,7 @@ int main(int argc, char** argv) {
         cgal_ok = cgal_ok && side(meshes[i + 1].point(*meshes[i + 1].vertices().begin())) == CGAL::ON_BOUNDED_SIDE;
       }
     });
-    std::printf("| %zu | %.0f | %.0f | %.2f | %s (CGAL: %s) |\n", triangles, ours, peer, ours / peer,
+    std::printf("| %zu | %.0f | %.0f | %.0f | %.2f | %s (CGAL: %s) |\n", triangles, one_thread, ours, peer, ours / peer,
                 report.ok() ? "all layers valid and nested" : "findings", cgal_ok ? "valid" : "findings");
     std::fflush(stdout);
   }

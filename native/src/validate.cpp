@@ -15,11 +15,14 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstring>
 #include <memory>
+#include <mutex>
 #include <numeric>
+#include <thread>
 #include <unordered_map>
 
 namespace strata {
@@ -366,6 +369,40 @@ Status analyse(const MeshView& view, const std::string& what, Analysed& a) {
   return {};
 }
 
+// runs task(0..count-1) on up to `threads` threads (0: one per core); the first failure by index wins.
+// Each task catches its own exceptions: none may leave a worker thread.
+template <class Task>
+Status parallel_for(std::size_t count, unsigned threads, Task&& task) {
+  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  const std::size_t workers = std::min<std::size_t>(threads, count);
+  std::vector<Status> results(count);
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> failed{false};
+  auto run = [&] {
+    for (std::size_t i; !failed.load() && (i = next.fetch_add(1)) < count;) {
+      try {
+        results[i] = task(i);
+      } catch (const std::bad_alloc&) {
+        results[i] = Status::memory("out of memory while validating");
+      } catch (const std::exception& e) {
+        results[i] = Status::invalid(std::string("internal error while validating: ") + e.what());
+      }
+      if (!results[i].ok()) failed.store(true);  // the others stop at their next task
+    }
+  };
+  if (workers <= 1) {
+    run();
+  } else {
+    std::vector<std::thread> pool;
+    for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(run);
+    run();
+    for (std::thread& t : pool) t.join();
+  }
+  for (const Status& status : results)
+    if (!status.ok()) return status;
+  return {};
+}
+
 std::string layer_name(std::size_t i) { return "layer " + std::to_string(i); }
 
 }  // namespace
@@ -393,31 +430,37 @@ Status validate_layers(const MeshView* layers, std::size_t count, const Validate
   if (count > 0 && !layers) return Status::invalid("layers: no meshes given");
   out = ValidationReport{};
   // progress in units of triangles: analysis + self test per layer, then the pair tests
-  double total = 0.0, done = 0.0;
+  double total = 0.0;
   for (std::size_t i = 0; i < count; ++i) total += 2.0 * double(layers[i].triangle_count) + 1.0;
   for (std::size_t i = 0; i + 1 < count; ++i)
     total += double(layers[i].triangle_count + layers[i + 1].triangle_count) + 1.0;
+  std::mutex progress_mutex;
+  double done = 0.0;
   auto advance = [&](double units) {
+    std::lock_guard<std::mutex> lock(progress_mutex);
     done += units;
     return Progress::step(progress, total > 0 ? done / total : 1.0);
   };
   std::vector<Analysed> analysed(count);
-  for (std::size_t i = 0; i < count; ++i) {
+  // layers are independent, and so are pairs once both layers are analysed
+  STRATA_TRY(parallel_for(count, options.threads, [&](std::size_t i) -> Status {
     STRATA_TRY(analyse(layers[i], layer_name(i), analysed[i]));
     if (!advance(double(layers[i].triangle_count) + 0.5)) return Status::cancelled();
     STRATA_TRY(count_self_intersections(analysed[i].soup, options, analysed[i].report, progress));
     if (!advance(double(layers[i].triangle_count) + 0.5)) return Status::cancelled();
-    out.layers.push_back(analysed[i].report);
-  }
-  for (std::size_t i = 0; i + 1 < count; ++i) {
-    PairValidation pair;
+    return {};
+  }));
+  for (const Analysed& a : analysed) out.layers.push_back(a.report);
+  out.pairs.resize(count > 0 ? count - 1 : 0);
+  STRATA_TRY(parallel_for(out.pairs.size(), options.threads, [&](std::size_t i) -> Status {
+    PairValidation& pair = out.pairs[i];
     pair.outer = i;
     pair.inner = i + 1;
     STRATA_TRY(count_pair_intersections(analysed[i].soup, analysed[i + 1].soup, options, pair, progress));
     measure_nesting(analysed[i], analysed[i + 1], pair);
-    out.pairs.push_back(pair);
     if (!advance(double(layers[i].triangle_count + layers[i + 1].triangle_count) + 1.0)) return Status::cancelled();
-  }
+    return {};
+  }));
   Progress::step(progress, 1.0);
   return {};
 }

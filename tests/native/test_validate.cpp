@@ -234,6 +234,35 @@ TEST(ValidateLayers, NestingAgreesWithIndependentRayParityOnSpheres) {
   }
 }
 
+TEST(ValidateLayers, ParallelValidationGivesTheSameReportAsOneThread) {
+  Mesh open = vf::box(0, 0, 0, 4);
+  open.drop_triangles(0, 2);
+  Mesh crossing = vf::box(0, 0, 0, 1);
+  crossing.append(vf::box(1.0f, 0.5f, 0.25f, 1));
+  const std::vector<Mesh> meshes = {open, vf::sphere(0, 0, 0, 3.0, 24, 12), crossing, vf::sphere(0.2, 0, 0, 0.4, 16, 8, 2.5)};
+  std::vector<strata::MeshView> views;
+  for (const Mesh& m : meshes) views.push_back(m.view());
+  ValidationReport one, many;
+  ValidateOptions options;
+  options.threads = 1;
+  ASSERT_TRUE(strata::validate_layers(views.data(), views.size(), options, one).ok());
+  options.threads = 4;
+  ASSERT_TRUE(strata::validate_layers(views.data(), views.size(), options, many).ok());
+  ASSERT_EQ(one.layers.size(), many.layers.size());
+  for (std::size_t i = 0; i < one.layers.size(); ++i) {
+    EXPECT_EQ(one.layers[i].border_edges, many.layers[i].border_edges) << i;
+    EXPECT_EQ(one.layers[i].self_intersections, many.layers[i].self_intersections) << i;
+    EXPECT_EQ(one.layers[i].orientation, many.layers[i].orientation) << i;
+  }
+  ASSERT_EQ(one.pairs.size(), 3u);
+  for (std::size_t i = 0; i < one.pairs.size(); ++i) {
+    EXPECT_EQ(one.pairs[i].intersections, many.pairs[i].intersections) << i;
+    EXPECT_EQ(one.pairs[i].nesting, many.pairs[i].nesting) << i;
+  }
+  EXPECT_EQ(many.pairs[0].nesting, Nesting::unknown);
+  EXPECT_GT(many.layers[2].self_intersections, 0u);
+}
+
 TEST(ValidateLayers, CancelledProgressStopsWithCancelledStatus) {
   const Mesh m = vf::sphere(0, 0, 0, 1.0, 64, 32);
   strata::MeshView view = m.view();

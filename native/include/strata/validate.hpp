@@ -73,6 +73,7 @@ struct ValidationReport {
 struct ValidateOptions {
   std::size_t max_pairs = 10000;       // stop counting intersecting triangle pairs here (per layer / pair)
   double time_budget_seconds = 20.0;   // for each intersection count; the count is then marked incomplete
+  unsigned threads = 0;                 // layers (and pairs) validated in parallel; 0: one thread per core
 };
 
 // `layers`: `count` meshes, outermost first (layer 0 first), world space. Progress runs 0..1
