@@ -2,7 +2,9 @@
 switches variant meshes to the nearest epoch, cross-fades texture epochs, and a keyframed epoch
 renders two different frames. Everything reads the epoch currently shown."""
 
+import json
 import os
+import shutil
 import tempfile
 import unittest
 from array import array
@@ -136,6 +138,33 @@ class AgingTest(unittest.TestCase):
         coating = bpy.data.objects["Coating"]
         self.assertEqual(aging.shown_mesh(coating, 150.0), coating.data)
         self.assertEqual(len(evaluated_positions("Coating")) // 3, len(coating.data.vertices))
+
+
+class AgingExportTest(unittest.TestCase):
+    def test_print_export_writes_the_epoch_currently_shown(self):
+        helpers.reset_scene()
+        folder = os.path.join(tempfile.mkdtemp(prefix="strata_aging_export_"), "artifact")
+        shutil.copytree(os.path.dirname(EXAMPLE), folder)
+        with open(EXAMPLE, encoding="utf-8") as handle:
+            data = json.load(handle)
+        data["layers"] = data["layers"][:1]  # the paint: shape-key and texture epochs
+        path = os.path.join(folder, "manifest.json")
+        with open(path, "w", encoding="utf-8") as handle:
+            json.dump(data, handle)
+        self.assertEqual(bpy.ops.strata.import_artifact(filepath=path), {"FINISHED"})
+        written = {}
+        for epoch in (0.0, 200.0):
+            set_epoch(epoch)
+            out = tempfile.mkdtemp(prefix="strata_aging_print_")
+            self.assertEqual(bpy.ops.strata.export_print(directory=out), {"FINISHED"})
+            with open(os.path.join(out, "layer0_Paint.stl"), "rb") as handle:
+                stl = handle.read()
+            written[epoch] = (stl, image_pixels(bpy.data.images.load(os.path.join(out, "layer0_Paint.png"))))
+        self.assertNotEqual(written[0.0][0], written[200.0][0], "the eroded geometry is exported at epoch 200")
+        faded = image_pixels(bpy.data.images["paint_color_faded.png"])
+        own = image_pixels(bpy.data.images["paint_color.png"])
+        self.assertLessEqual(max(abs(a - b) for a, b in zip(written[200.0][1], faded)), 1.5 / 255)
+        self.assertLessEqual(max(abs(a - b) for a, b in zip(written[0.0][1], own)), 1.5 / 255)
 
 
 if __name__ == "__main__":
