@@ -135,6 +135,27 @@ def pair_summary(pair):
     return f"'{pair['inner_name']}' not inside '{pair['outer_name']}'", "ERROR"
 
 
+def cli_validate(argv):
+    """``[report.json]``: validates the open file's scene, prints one line per layer and pair, and
+    writes the report as JSON where a path is given. Returns 0 when every layer is valid and
+    nested, 2 when there are findings, 1 when validation could not run."""
+    scene = bpy.context.scene
+    try:
+        report = validate_scene(scene, bpy.context.evaluated_depsgraph_get())
+    except (_strata.Error, ValueError) as error:
+        print(f"strata validate: failed: {error}")
+        return 1
+    for layer in report["layers"]:
+        print(f"strata validate: layer '{layer['name']}': {summary(layer)[0]}")
+    for pair in report["pairs"]:
+        print(f"strata validate: {pair_summary(pair)[0]}")
+    if argv:
+        with open(argv[0], "w", encoding="utf-8") as handle:
+            json.dump(report, handle, indent=2)
+    print(f"strata validate: {'valid' if report['ok'] else 'findings'} ({report['seconds']:.1f} s)")
+    return 0 if report["ok"] else 2
+
+
 class STRATA_OT_validate_layers(bpy.types.Operator):
     """Check every layer (closed, manifold, outward, self-intersections) and every pair of
     neighbouring layers (intersecting, nested) with CGAL; never changes the layers"""

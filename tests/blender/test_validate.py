@@ -4,6 +4,9 @@ volume with a warning for open meshes."""
 
 import json
 import os
+import tempfile
+import threading
+import time
 import unittest
 
 import bmesh
@@ -11,7 +14,7 @@ import bpy
 from mathutils import Matrix
 
 import helpers
-from strata import validation
+from strata import _strata, validation
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 EXAMPLE = os.path.join(HERE, "..", "data", "manifest_example", "manifest.json")
@@ -118,6 +121,65 @@ class ValidateOperatorTest(unittest.TestCase):
         self.assertEqual(validation.last_report(bpy.context.scene), report)
         json.dumps(report)  # plain JSON data for report.json
         self.assertEqual(report["layers"][0]["triangle_count"], 12)
+
+
+class WorkerThreadTest(unittest.TestCase):
+    """What the operator's modal path does: native validation on a worker thread, progress and Esc
+    polled from the main thread (the modal path itself needs a window: invoke in --background
+    runs execute)."""
+
+    @classmethod
+    def setUpClass(cls):
+        helpers.reset_scene()
+        bpy.ops.strata.add_sample_artifact(kind="PLATES", detail=1)
+        _, _, cls.meshes = validation.gather(bpy.context.scene, bpy.context.evaluated_depsgraph_get())
+
+    def run_in_thread(self, cancel_after=None):
+        progress, outcome = _strata.Progress(), {}
+
+        def work():
+            try:
+                outcome["report"] = _strata.validate_layers(self.meshes, progress=progress)
+            except _strata.Cancelled:
+                outcome["cancelled"] = True
+
+        thread = threading.Thread(target=work)
+        started = time.perf_counter()
+        thread.start()
+        seen = []
+        while thread.is_alive():
+            seen.append(progress.fraction)  # the main thread stays free while the GIL is released
+            if cancel_after is not None and time.perf_counter() - started > cancel_after:
+                progress.cancel()
+            time.sleep(0.01)
+        thread.join()
+        return outcome, seen, progress
+
+    def test_worker_thread_reports_monotonic_progress_up_to_one(self):
+        outcome, seen, progress = self.run_in_thread()
+        self.assertTrue(outcome["report"]["ok"])
+        self.assertGreater(len(seen), 3, "the main thread polled while the worker ran")
+        self.assertEqual(seen, sorted(seen))
+        self.assertEqual(progress.fraction, 1.0)
+
+    def test_cancel_from_the_main_thread_stops_the_worker(self):
+        outcome, _, _ = self.run_in_thread(cancel_after=0.05)
+        self.assertTrue(outcome.get("cancelled"))
+        self.assertNotIn("report", outcome)
+
+
+class CommandLineTest(unittest.TestCase):
+    def test_cli_validate_prints_writes_json_and_returns_findings_code(self):
+        helpers.reset_scene()
+        helpers.add_cube("Outer", size=2.0, layer_index=0)
+        helpers.add_cube("Poking", size=1.0, location=(0.8, 0.0, 0.0), layer_index=1)
+        path = os.path.join(tempfile.mkdtemp(prefix="strata_cli_"), "validation.json")
+        self.assertEqual(validation.cli_validate([path]), 2)
+        with open(path, encoding="utf-8") as handle:
+            self.assertEqual(json.load(handle)["pairs"][0]["nesting"], "NOT_INSIDE")
+        bpy.data.objects["Poking"].location.x = 0.0
+        bpy.context.view_layer.update()
+        self.assertEqual(validation.cli_validate([]), 0)
 
 
 class MakeLayersNestingTest(unittest.TestCase):
