@@ -1,6 +1,6 @@
 // The comparison mode (the paper's Figure 3): plain alpha blending of every fragment of every
 // layer, both facings, in submission order (layer 0 first, triangles in order), with each
-// layer's Rule weight as its opacity. No sorting, no selection: this is what the layer view
+// layer's Rule weight as its opacity (or one opacity for all: RenderSettings::blend_opacity). No sorting, no selection: this is what the layer view
 // improves on, and it is shaded per fragment, so it costs more with depth complexity.
 #include "render_internal.hpp"
 
@@ -13,7 +13,8 @@ Status alpha_blend_tile(const Scene& scene, int tile, TileScratch& scratch, Rend
   float* accum = scratch.accum.data();
   const int tx1 = r.x0 + r.w - 1, ty1 = r.y0 + r.h - 1;
   for_each_in_tile(scene, tile, [&](const Setup& s) {
-    const float a = scene.layers[s.layer].weight;
+    const float opacity = scene.settings->blend_opacity;
+    const float a = opacity >= 0.0f ? opacity : scene.layers[s.layer].weight;
     if (a <= 0.0f) return;
     rasterize(s, r.x0, r.y0, tx1, ty1, [&](int px, int py, float, float l0, float l1, float l2) {
       Hit hit{s.tri, 0, 0};

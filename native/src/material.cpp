@@ -33,64 +33,90 @@ const SrgbTable& srgb_table() {
   return table;
 }
 
-// copies `channels` channels starting at `first` of an RGBA image, decoding sRGB when asked
-void prepare_texture(const ImageView& view, int first, int channels, Texture& out) {
-  out = Texture{};
-  if (view.empty()) return;
-  out.width = view.width;
-  out.height = view.height;
-  out.channels = channels;
-  const std::size_t n = view.pixel_count();
-  out.texels.resize(n * std::size_t(channels));
-  const SrgbTable& table = srgb_table();
-  for (std::size_t i = 0; i < n; ++i)
-    for (int c = 0; c < channels; ++c) {
-      const float v = view.rgba[i * 4 + first + c];
-      out.texels[i * channels + c] = view.srgb ? table(v) : v;
-    }
+// floor without a libm call (baseline x86-64 has no rounding instruction); |f| < 2^31
+inline int floor_int(float f) {
+  const int i = static_cast<int>(f);
+  return f < float(i) ? i - 1 : i;
 }
 
-// bilinear, repeat wrap, texel centres at (i + 0.5) / size, v = 0 at the bottom row
-void sample(const Texture& t, float u, float v, float* result) {
-  if (!std::isfinite(u) || !std::isfinite(v)) u = v = 0;
-  const float fx = u * float(t.width) - 0.5f, fy = v * float(t.height) - 0.5f;
-  const float flx = std::floor(fx), fly = std::floor(fy);
-  const float ax = fx - flx, ay = fy - fly;
-  const auto wrap = [](double i, int n) {
-    const double m = std::fmod(i, double(n));
-    int r = static_cast<int>(m < 0 ? m + n : m);
-    return r >= n ? 0 : r;
-  };
-  const int x0 = wrap(flx, t.width), x1 = wrap(double(flx) + 1, t.width);
-  const int y0 = wrap(fly, t.height), y1 = wrap(double(fly) + 1, t.height);
-  const int c = t.channels;
-  const float* p00 = t.texels.data() + (std::size_t(y0) * t.width + x0) * c;
-  const float* p10 = t.texels.data() + (std::size_t(y0) * t.width + x1) * c;
-  const float* p01 = t.texels.data() + (std::size_t(y1) * t.width + x0) * c;
-  const float* p11 = t.texels.data() + (std::size_t(y1) * t.width + x1) * c;
-  for (int i = 0; i < c; ++i) {
+// repeat wrap; the division only for coordinates outside the image
+inline int wrap(int i, int n) {
+  if (i >= 0 && i < n) return i;
+  i %= n;
+  return i < 0 ? i + n : i;
+}
+
+// bilinear, repeat wrap, texel centres at (i + 0.5) / size, v = 0 at the bottom row; reads
+// `count` channels from the texture's first channel
+inline void sample(const Texture& t, float u, float v, float* result, int count) {
+  float fx = u * float(t.width) - 0.5f, fy = v * float(t.height) - 0.5f;
+  if (!(std::fabs(fx) < 1e7f)) fx = 0;  // NaN or absurd uv: any texel, never out of bounds
+  if (!(std::fabs(fy) < 1e7f)) fy = 0;
+  const int ix = floor_int(fx), iy = floor_int(fy);
+  const float ax = fx - float(ix), ay = fy - float(iy);
+  const int x0 = wrap(ix, t.width), y0 = wrap(iy, t.height);
+  const int x1 = x0 + 1 == t.width ? 0 : x0 + 1, y1 = y0 + 1 == t.height ? 0 : y0 + 1;
+  const float* base = t.texels + t.channel;
+  const float* p00 = base + (std::size_t(y0) * t.width + x0) * 4;
+  const float* p10 = base + (std::size_t(y0) * t.width + x1) * 4;
+  const float* p01 = base + (std::size_t(y1) * t.width + x0) * 4;
+  const float* p11 = base + (std::size_t(y1) * t.width + x1) * 4;
+  for (int i = 0; i < count; ++i) {
     const float bottom = p00[i] + ax * (p10[i] - p00[i]);
     const float top = p01[i] + ax * (p11[i] - p01[i]);
     result[i] = bottom + ay * (top - bottom);
   }
 }
 
+Texture texture_of(const ImageView& view, int channel, const std::vector<DecodedImage>& decoded) {
+  Texture t;
+  if (view.empty()) return t;
+  t.width = view.width;
+  t.height = view.height;
+  t.channel = channel;
+  t.texels = view.rgba;
+  if (view.srgb)
+    for (const DecodedImage& d : decoded)
+      if (d.source == view.rgba && d.width == view.width && d.height == view.height) t.texels = d.linear.data();
+  return t;
+}
+
 Vec3 load3(const float* p) { return {p[0], p[1], p[2]}; }
 
 }  // namespace
 
-Status prepare_material(const MaterialView& view, PreparedMaterial& out) {
+std::vector<DecodedImage> srgb_images(const std::vector<LayerView>& layers) {
+  std::vector<DecodedImage> out;
+  for (const LayerView& layer : layers)
+    for (const MaterialView& m : layer.materials)
+      for (const ImageView* view : {&m.base_color, &m.normal, &m.roughness, &m.metallic, &m.occlusion}) {
+        if (view->empty() || !view->srgb) continue;
+        bool known = false;
+        for (const DecodedImage& d : out)
+          known |= d.source == view->rgba && d.width == view->width && d.height == view->height;
+        if (!known) out.push_back(DecodedImage{view->rgba, view->width, view->height, {}});
+      }
+  return out;
+}
+
+void decode_image(DecodedImage& image) {
+  const std::size_t n = std::size_t(image.width) * std::size_t(image.height) * 4;
+  image.linear.resize(n);
+  const SrgbTable& table = srgb_table();
+  for (std::size_t i = 0; i < n; ++i) image.linear[i] = (i % 4 == 3) ? image.source[i] : table(image.source[i]);
+}
+
+void prepare_material(const MaterialView& view, const std::vector<DecodedImage>& decoded, PreparedMaterial& out) {
   out = PreparedMaterial{};
-  prepare_texture(view.base_color, 0, 3, out.base_color);
-  prepare_texture(view.normal, 0, 3, out.normal);
-  prepare_texture(view.roughness, view.roughness_channel, 1, out.roughness);
-  prepare_texture(view.metallic, view.metallic_channel, 1, out.metallic);
-  prepare_texture(view.occlusion, view.occlusion_channel, 1, out.occlusion);
+  out.base_color = texture_of(view.base_color, 0, decoded);
+  out.normal = texture_of(view.normal, 0, decoded);
+  out.roughness = texture_of(view.roughness, view.roughness_channel, decoded);
+  out.metallic = texture_of(view.metallic, view.metallic_channel, decoded);
+  out.occlusion = texture_of(view.occlusion, view.occlusion_channel, decoded);
   out.base_color_factor = {view.base_color_factor[0], view.base_color_factor[1], view.base_color_factor[2]};
   out.normal_strength = view.normal_strength;
   out.roughness_factor = view.roughness_factor;
   out.metallic_factor = view.metallic_factor;
-  return {};
 }
 
 Vec3 shade_fragment(const Scene& scene, std::size_t layer_index, const Hit& hit, bool front) {
@@ -103,10 +129,12 @@ Vec3 shade_fragment(const Scene& scene, std::size_t layer_index, const Hit& hit,
   const std::size_t loops[3] = {mesh.loop(t, 0), mesh.loop(t, 1), mesh.loop(t, 2)};
   const Vec3 p0 = load3(p[0]), p1 = load3(p[1]), p2 = load3(p[2]);
   const Vec3 position = p0 * w[0] + p1 * w[1] + p2 * w[2];
-  const Vec3 face_normal = shading::normalize(shading::cross(p1 - p0, p2 - p0));
+  const Vec3 face_cross = shading::cross(p1 - p0, p2 - p0);  // not normalized: only signs need it
 
-  Vec3 normal = face_normal;
-  if (mesh.loop_normals) {
+  Vec3 normal;
+  if (!mesh.loop_normals) {
+    normal = shading::normalize(face_cross);
+  } else {
     Vec3 n{};
     for (int c = 0; c < 3; ++c) n = n + load3(mesh.loop_normals + loops[c] * 3) * w[c];
     normal = shading::normalize(n);
@@ -135,19 +163,19 @@ Vec3 shade_fragment(const Scene& scene, std::size_t layer_index, const Hit& hit,
   if (textured) {
     float texel[3];
     if (!mat.base_color.empty()) {
-      sample(mat.base_color, uv[0], uv[1], texel);
+      sample(mat.base_color, uv[0], uv[1], texel, 3);
       s.base_color = s.base_color * load3(texel);
     }
     if (!mat.roughness.empty()) {
-      sample(mat.roughness, uv[0], uv[1], texel);
+      sample(mat.roughness, uv[0], uv[1], texel, 1);
       s.roughness *= texel[0];
     }
     if (!mat.metallic.empty()) {
-      sample(mat.metallic, uv[0], uv[1], texel);
+      sample(mat.metallic, uv[0], uv[1], texel, 1);
       s.metallic *= texel[0];
     }
     if (!mat.occlusion.empty()) {
-      sample(mat.occlusion, uv[0], uv[1], texel);
+      sample(mat.occlusion, uv[0], uv[1], texel, 1);
       s.occlusion = texel[0];
     }
   }
@@ -167,11 +195,11 @@ Vec3 shade_fragment(const Scene& scene, std::size_t layer_index, const Hit& hit,
       const Vec3 e1 = p1 - p0, e2 = p2 - p0;
       tangent = (e1 * dv2 - e2 * dv1) * (det < 0 ? -1.0f : 1.0f);
       const Vec3 bitangent = (e2 * du1 - e1 * du2) * (det < 0 ? -1.0f : 1.0f);
-      sign = shading::dot(shading::cross(face_normal, tangent), bitangent) < 0 ? -1.0f : 1.0f;
+      sign = shading::dot(shading::cross(face_cross, tangent), bitangent) < 0 ? -1.0f : 1.0f;
     }
     if (!front) tangent = tangent * -1.0f;
     float texel[3];
-    sample(mat.normal, uv[0], uv[1], texel);
+    sample(mat.normal, uv[0], uv[1], texel, 3);
     s.normal = shading::perturb_normal(normal, tangent, sign, texel, mat.normal_strength);
   } else {
     s.normal = normal;

@@ -70,19 +70,20 @@ void emit_setup(const Scene& scene, const ClipVertex& v0, const ClipVertex& v1, 
                 uint32_t tri, uint16_t layer, std::vector<Setup>& out) {
   const ClipVertex* v[3] = {&v0, &v1, &v2};
   Setup s;
-  const double w_scale = double(scene.width) * 0.5 * subpixel_one;
-  const double h_scale = double(scene.height) * 0.5 * subpixel_one;
-  const double max_x = double(scene.width) * subpixel_one, max_y = double(scene.height) * subpixel_one;
+  const float w_scale = float(scene.width) * 0.5f * subpixel_one;
+  const float h_scale = float(scene.height) * 0.5f * subpixel_one;
+  const float max_x = float(scene.width) * subpixel_one, max_y = float(scene.height) * subpixel_one;
   for (int i = 0; i < 3; ++i) {
     const float w = v[i]->c[3];
     if (!(w > 1e-30f)) return;  // only the eye point itself; no area to draw
-    const double inv = 1.0 / double(w);
-    const double x = std::clamp((double(v[i]->c[0]) * inv + 1.0) * w_scale, 0.0, max_x);
-    const double y = std::clamp((double(v[i]->c[1]) * inv + 1.0) * h_scale, 0.0, max_y);
-    s.x[i] = static_cast<int32_t>(std::lrint(x));
-    s.y[i] = static_cast<int32_t>(std::lrint(y));
-    s.z[i] = std::clamp(float((double(v[i]->c[2]) * inv) * 0.5 + 0.5), 0.0f, 1.0f);
-    s.inv_w[i] = float(inv);
+    const float inv = 1.0f / w;
+    // clipping keeps x, y inside the frustum up to rounding: clamp, then round to fixed point
+    const float x = std::min(std::max((v[i]->c[0] * inv + 1.0f) * w_scale, 0.0f), max_x);
+    const float y = std::min(std::max((v[i]->c[1] * inv + 1.0f) * h_scale, 0.0f), max_y);
+    s.x[i] = static_cast<int32_t>(x + 0.5f);
+    s.y[i] = static_cast<int32_t>(y + 0.5f);
+    s.z[i] = std::min(std::max(v[i]->c[2] * inv * 0.5f + 0.5f, 0.0f), 1.0f);
+    s.inv_w[i] = inv;
     s.b1[i] = v[i]->b1;
     s.b2[i] = v[i]->b2;
   }

@@ -84,6 +84,7 @@ Status check_settings(const RenderSettings& s, std::size_t layer_count) {
     return Status::invalid("layers: " + std::to_string(layer_count) + " layers, at most " +
                            std::to_string(max_render_layers) + " can be rendered together");
   if (s.threads < 0) return Status::invalid("threads must be >= 0");
+  if (!(s.blend_opacity <= 1.0f)) return Status::invalid("blend_opacity must be at most 1");
   const std::size_t pixels = std::size_t(s.width) * std::size_t(s.height);
   if (s.diagnostics && pixels * std::max<std::size_t>(layer_count, 1) > (std::size_t(1) << 30))
     return Status::memory("diagnostics: per-layer depth maps of " + std::to_string(layer_count) + " layers at " +
@@ -209,16 +210,18 @@ Status render(const std::vector<LayerView>& layers, const RenderSettings& settin
     out.layer_depth.assign(pixels * layers.size(), 1.0f);
   }
 
-  // phase 0: materials and clip-space vertices, one job per layer
+  // phase 0: sRGB images decoded once, then materials and clip-space vertices per layer
+  scene.decoded = srgb_images(layers);
+  STRATA_TRY(parallel_for(threads, scene.decoded.size(), progress, 0.0, 0.03, [&](std::size_t i, int) -> Status {
+    decode_image(scene.decoded[i]);
+    return {};
+  }));
   for (std::size_t i = 0; i < layers.size(); ++i) scene.clip_positions.emplace_back(layers[i].mesh.vertex_count * 4);
-  STRATA_TRY(parallel_for(threads, layers.size(), progress, 0.0, 0.05, [&](std::size_t i, int) -> Status {
+  STRATA_TRY(parallel_for(threads, layers.size(), progress, 0.03, 0.05, [&](std::size_t i, int) -> Status {
     PreparedLayer& p = scene.layers[i];
     const std::vector<MaterialView>& views = layers[i].materials;
     p.materials.resize(std::max<std::size_t>(views.size(), 1));
-    for (std::size_t m = 0; m < views.size(); ++m) {
-      Status prepared = prepare_material(views[m], p.materials[m]);
-      if (!prepared.ok()) return prepared;
-    }
+    for (std::size_t m = 0; m < views.size(); ++m) prepare_material(views[m], scene.decoded, p.materials[m]);
     transform_vertices(scene, i, 0, layers[i].mesh.vertex_count, scene.clip_positions[i].data());
     return {};
   }));

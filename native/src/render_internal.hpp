@@ -44,14 +44,24 @@ struct Chunk {
   std::vector<uint32_t> tile_items;  // setup indices, ascending (= submission order)
 };
 
+// an RGBA float image in linear values: the caller's pixels when they are linear already,
+// else a decoded copy shared by every material that uses the same image
 struct Texture {
-  int width = 0, height = 0, channels = 0;
-  std::vector<float> texels;  // linear values, bottom row first
-  bool empty() const { return texels.empty(); }
+  const float* texels = nullptr;  // width * height * 4, bottom row first; null: no map
+  int width = 0, height = 0;
+  int channel = 0;                // first channel read (single-channel maps)
+  bool empty() const { return texels == nullptr; }
+};
+
+// sRGB images decoded once per render, shared between materials (keyed by pixel pointer)
+struct DecodedImage {
+  const float* source = nullptr;
+  int width = 0, height = 0;
+  std::vector<float> linear;  // rgba, alpha kept
 };
 
 struct PreparedMaterial {
-  Texture base_color, normal, roughness, metallic, occlusion;  // 3, 3, 1, 1, 1 channels
+  Texture base_color, normal, roughness, metallic, occlusion;  // rgb, rgb, 1, 1, 1 channels read
   shading::Vec3 base_color_factor{0.8f, 0.8f, 0.8f};
   float normal_strength = 1, roughness_factor = 0.5f, metallic_factor = 0;
 };
@@ -72,6 +82,7 @@ struct Scene {
   shading::Vec3 camera_position;  // perspective cameras
   shading::Vec3 camera_back;      // orthographic cameras: unit vector towards the viewer
   int width = 0, height = 0, tiles_x = 0, tiles_y = 0;
+  std::vector<DecodedImage> decoded;  // sRGB images of all materials, decoded to linear
   std::vector<std::vector<float>> clip_positions;  // per layer: x, y, z, w per vertex
   std::vector<Chunk> chunks;      // in submission order: layer 0 first, triangles ascending
 };
@@ -151,7 +162,11 @@ inline void source_barycentrics(const Setup& s, float l0, float l1, float l2, fl
 }
 
 // --- material.cpp
-Status prepare_material(const MaterialView& view, PreparedMaterial& out);
+// the distinct sRGB images of the layers' materials, not decoded yet (decode_image does it)
+std::vector<DecodedImage> srgb_images(const std::vector<LayerView>& layers);
+void decode_image(DecodedImage& image);
+// the material's maps, pointing into `decoded` for sRGB images
+void prepare_material(const MaterialView& view, const std::vector<DecodedImage>& decoded, PreparedMaterial& out);
 // the surface of layer `layer` at a fragment (front: seen from outside), in linear rgb
 shading::Vec3 shade_fragment(const Scene& scene, std::size_t layer, const Hit& hit, bool front);
 

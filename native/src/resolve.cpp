@@ -15,9 +15,37 @@ float layer_weight(bool highlighted, std::size_t d, std::size_t k, float v_alpha
 
 namespace render_internal {
 
+namespace {
+
+// sRGB encoding through a table (pow per channel would cost more than the shading): linear
+// interpolation on a square-root spaced grid keeps the error below 2e-5, far below 1/255
+struct SrgbEncodeTable {
+  static constexpr int size = 4096;
+  float values[size + 1];
+  SrgbEncodeTable() {
+    for (int i = 0; i <= size; ++i) {
+      const float s = float(i) / size;
+      values[i] = shading::linear_to_srgb(s * s);
+    }
+  }
+  float operator()(float c) const {
+    if (!(c > 0.0f)) return 0.0f;  // also NaN: a bad texel must not become a NaN pixel
+    if (c >= 1.0f) return 1.0f;
+    const float f = std::sqrt(c) * size;
+    const int i = static_cast<int>(f);
+    return values[i] + (f - float(i)) * (values[i + 1] - values[i]);
+  }
+};
+
+const SrgbEncodeTable& encode_table() {
+  static const SrgbEncodeTable table;
+  return table;
+}
+
+}  // namespace
+
 void write_pixel(shading::Vec3 c, float alpha, float* rgba) {
-  // a NaN texel must not turn into a NaN pixel in the user's image
-  const auto encode = [](float v) { return std::isfinite(v) ? shading::linear_to_srgb(v) : 0.0f; };
+  const SrgbEncodeTable& encode = encode_table();
   rgba[0] = encode(c.x);
   rgba[1] = encode(c.y);
   rgba[2] = encode(c.z);

@@ -54,6 +54,7 @@ Vec3 perturb_normal(Vec3 normal, Vec3 tangent, float bitangent_sign, const float
   const Vec3 ts{texel[0] * 2.0f - 1.0f, texel[1] * 2.0f - 1.0f, texel[2] * 2.0f - 1.0f};
   const Vec3 mapped = normalize(t * ts.x + b * ts.y + n * ts.z);
   // Blender's Normal Map node: strength blends from the geometric to the mapped normal
+  if (strength == 1.0f) return mapped;
   return normalize(mix(n, mapped, std::max(strength, 0.0f)));
 }
 
@@ -62,12 +63,11 @@ Vec3 ambient_light(Vec3 normal) { return mix(ground_color, sky_color, 0.5f + 0.5
 Vec3 shade(const Surface& s, Vec3 to_viewer) {
   const Vec3 n = s.normal;
   const Vec3 v = to_viewer;
-  const Vec3 l = to_viewer;  // headlight
-  const Vec3 h = normalize(v + l);
+  // headlight: l = v, so the half vector h = normalize(v + l) is v itself and v.h = 1
   const float n_dot_v = std::max(dot(n, v), 1e-4f);
-  const float n_dot_l = std::max(dot(n, l), 0.0f);
-  const float n_dot_h = std::max(dot(n, h), 0.0f);
-  const float v_dot_h = std::max(dot(v, h), 0.0f);
+  const float n_dot_l = std::max(dot(n, v), 0.0f);
+  const float n_dot_h = n_dot_l;
+  const float v_dot_h = 1.0f;
   const float metallic = std::clamp(s.metallic, 0.0f, 1.0f);
   const float rough = std::clamp(s.roughness, min_roughness, 1.0f);
   const float alpha = rough * rough;

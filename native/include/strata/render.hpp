@@ -82,6 +82,7 @@ struct RenderSettings {
   ViewMode mode = ViewMode::layers;
   ShadingMode shading = ShadingMode::pbr;
   float v_alpha = 0.5f;  // 0..1
+  float blend_opacity = -1.0f;  // alpha_blend: opacity of every fragment; < 0: the layer's weight
   RenderPath path = RenderPath::per_layer;
   bool diagnostics = false;  // fill the diagnostic maps of RenderResult
   int threads = 0;           // 0: one per hardware thread

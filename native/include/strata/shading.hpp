@@ -22,8 +22,8 @@ inline Vec3 operator*(Vec3 a, Vec3 b) { return {a.x * b.x, a.y * b.y, a.z * b.z}
 inline float dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
 inline Vec3 cross(Vec3 a, Vec3 b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
 inline Vec3 normalize(Vec3 a) {
-  const float len = std::sqrt(dot(a, a));
-  return len > 0 ? a * (1.0f / len) : Vec3{0, 0, 1};
+  const float len2 = dot(a, a);
+  return len2 > 0 ? a * (1.0f / std::sqrt(len2)) : Vec3{0, 0, 1};
 }
 inline Vec3 mix(Vec3 a, Vec3 b, float t) { return a * (1.0f - t) + b * t; }
 
