@@ -200,6 +200,7 @@ def _blend_map(material, key, entry, epoch):
         result = array("f", result)
     target.pixels.foreach_set(result)
     target.update()
+    target.update_tag()  # a depsgraph update of the image: the layer view re-uploads its texture
     _blend_cache[cache_key] = (target.name_full, signature)
 
 

@@ -18,6 +18,13 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 EXAMPLE = os.path.join(HERE, "..", "data", "manifest_example", "manifest.json")
 
 
+def reset_scene():
+    """helpers.reset_scene() plus metres as scene units (other tests may change the unit scale)."""
+    scene = helpers.reset_scene()
+    scene.unit_settings.scale_length = 1.0
+    return scene
+
+
 def set_epoch(value):
     """Move the slider as the user does: set the property and let Blender update (handlers run)."""
     bpy.context.scene.strata.epoch = value
@@ -37,7 +44,7 @@ def image_pixels(image):
 
 class AgingTest(unittest.TestCase):
     def setUp(self):
-        helpers.reset_scene()
+        reset_scene()
         scene = bpy.context.scene
         scene.animation_data_clear()
         self.assertEqual(bpy.ops.strata.import_artifact(filepath=EXAMPLE), {"FINISHED"})
@@ -142,7 +149,7 @@ class AgingTest(unittest.TestCase):
 
 class AgingExportTest(unittest.TestCase):
     def test_print_export_writes_the_epoch_currently_shown(self):
-        helpers.reset_scene()
+        reset_scene()
         folder = os.path.join(tempfile.mkdtemp(prefix="strata_aging_export_"), "artifact")
         shutil.copytree(os.path.dirname(EXAMPLE), folder)
         with open(EXAMPLE, encoding="utf-8") as handle:

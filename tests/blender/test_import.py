@@ -22,6 +22,13 @@ EXAMPLE = os.path.join(HERE, "..", "data", "manifest_example")
 DATA = ("objects", "meshes", "materials", "images", "collections", "node_groups", "actions")
 
 
+def reset_scene():
+    """helpers.reset_scene() plus metres as scene units (other tests may change the unit scale)."""
+    scene = helpers.reset_scene()
+    scene.unit_settings.scale_length = 1.0
+    return scene
+
+
 def scene_state():
     """What a failed import must leave unchanged: every datablock by name, and the scene's objects."""
     state = {name: sorted(item.name for item in getattr(bpy.data, name)) for name in DATA}
@@ -60,7 +67,7 @@ def write_manifest(folder, data):
 class ImportExampleTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        helpers.reset_scene()
+        reset_scene()
         cls.result = bpy.ops.strata.import_artifact(filepath=os.path.join(EXAMPLE, "manifest.json"))
 
     def test_import_finishes_with_one_collection_of_three_layers_outermost_first(self):
@@ -122,7 +129,7 @@ class ImportExampleTest(unittest.TestCase):
 
 class ImportRefusalTest(unittest.TestCase):
     def setUp(self):
-        helpers.reset_scene()
+        reset_scene()
         helpers.add_cube("Existing")
         self.folder, self.data = example_copy()
         self.before = scene_state()
@@ -181,9 +188,22 @@ class ImportRefusalTest(unittest.TestCase):
         self.assert_refused_unchanged("layers[1].epochs[1].mesh: file 'coating_cracked.ply' does not exist")
 
 
+class ImportUnitsTest(unittest.TestCase):
+    def test_manifest_unit_is_converted_to_the_scenes_unit_scale(self):
+        scene = reset_scene()
+        scene.unit_settings.scale_length = 0.01  # one Blender unit is a centimetre
+        try:
+            self.assertEqual(bpy.ops.strata.import_artifact(filepath=os.path.join(EXAMPLE, "manifest.json")),
+                             {"FINISHED"})
+            core = bpy.data.objects["Core"].data
+            self.assertAlmostEqual(max(v.co.length for v in core.vertices), 0.75, places=5)  # 0.75 cm
+        finally:
+            scene.unit_settings.scale_length = 1.0
+
+
 class ImportAxesTest(unittest.TestCase):
     def test_y_up_files_are_turned_z_up(self):
-        helpers.reset_scene()
+        reset_scene()
         folder, data = example_copy()
         data["up_axis"] = "Y"
         data["unit"] = "m"
@@ -216,7 +236,7 @@ def _gltf_box(path):
 
 class ImportGltfTest(unittest.TestCase):
     def test_gltf_layer_is_read_with_blenders_gltf_importer(self):
-        helpers.reset_scene()
+        reset_scene()
         folder, data = example_copy()
         _gltf_box(os.path.join(folder, "tet.gltf"))
         # the glTF importer of Debian's Blender 3.4 breaks on Debian's numpy (np.bool): probe it first
@@ -227,7 +247,7 @@ class ImportGltfTest(unittest.TestCase):
             self.skipTest(f"this Blender's glTF importer does not work here: {str(error).splitlines()[-1][:80]}")
         for obj in [o for o in bpy.data.objects if o not in probe_before]:
             bpy.data.objects.remove(obj)
-        helpers.reset_scene()
+        reset_scene()
         data["layers"] = [{"name": "Tet", "mesh": "tet.gltf"}]
         self.assertEqual(bpy.ops.strata.import_artifact(filepath=write_manifest(folder, data)), {"FINISHED"})
         tet = bpy.data.objects["Tet"]
@@ -239,7 +259,7 @@ class ImportGltfTest(unittest.TestCase):
 
 class HeightToNormalOperatorTest(unittest.TestCase):
     def test_ramp_height_map_gives_normals_tilted_against_the_slope(self):
-        helpers.reset_scene()
+        reset_scene()
         cube = helpers.add_cube("Surface")
         folder = tempfile.mkdtemp(prefix="strata_h2n_")
         path = os.path.join(folder, "ramp.png")

@@ -20,6 +20,13 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 EXAMPLE = os.path.join(HERE, "..", "data", "manifest_example", "manifest.json")
 
 
+def reset_scene():
+    """helpers.reset_scene() plus metres as scene units (other tests may change the unit scale)."""
+    scene = helpers.reset_scene()
+    scene.unit_settings.scale_length = 1.0
+    return scene
+
+
 def add_sphere(name, radius, location=(0.0, 0.0, 0.0), layer_index=None):
     bpy.ops.mesh.primitive_uv_sphere_add(radius=radius, location=location, segments=24, ring_count=12)
     obj = bpy.context.active_object
@@ -52,7 +59,7 @@ def validate():
 
 class ValidateOperatorTest(unittest.TestCase):
     def setUp(self):
-        helpers.reset_scene()
+        reset_scene()
         bpy.context.scene.pop(validation.SCENE_KEY, None)
 
     def test_imported_example_is_valid_and_nested_at_every_epoch_shown(self):
@@ -130,7 +137,7 @@ class WorkerThreadTest(unittest.TestCase):
 
     @classmethod
     def setUpClass(cls):
-        helpers.reset_scene()
+        reset_scene()
         bpy.ops.strata.add_sample_artifact(kind="PLATES", detail=1)
         _, _, cls.meshes = validation.gather(bpy.context.scene, bpy.context.evaluated_depsgraph_get())
 
@@ -170,7 +177,7 @@ class WorkerThreadTest(unittest.TestCase):
 
 class CommandLineTest(unittest.TestCase):
     def test_cli_validate_prints_writes_json_and_returns_findings_code(self):
-        helpers.reset_scene()
+        reset_scene()
         helpers.add_cube("Outer", size=2.0, layer_index=0)
         helpers.add_cube("Poking", size=1.0, location=(0.8, 0.0, 0.0), layer_index=1)
         path = os.path.join(tempfile.mkdtemp(prefix="strata_cli_"), "validation.json")
@@ -184,7 +191,7 @@ class CommandLineTest(unittest.TestCase):
 
 class MakeLayersNestingTest(unittest.TestCase):
     def setUp(self):
-        helpers.reset_scene()
+        reset_scene()
 
     def test_make_layers_orders_by_containment_not_by_size(self):
         # by bounding volume the inner sphere (0.8) would come before the separate small one (0.5)
