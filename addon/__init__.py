@@ -22,9 +22,9 @@ if "bpy" in locals():  # script reload: reload submodules in dependency order
 import bpy  # noqa: E402
 
 from . import bridge, layers, materials, operators, properties, sample, ui, viewport  # noqa: E402
-from . import aging, export, importer, manifest, validation  # noqa: E402
+from . import aging, export, importer, manifest, render, validation  # noqa: E402
 
-_modules = (properties, operators, sample, viewport, ui, aging, importer, validation, export)
+_modules = (properties, operators, sample, viewport, ui, aging, importer, validation, export, render)
 
 
 def register():

@@ -1,0 +1,383 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Render Layer View: the native CPU renderer of the layer view into a Blender image.
+
+``strata.render_layer_view`` renders the visible layers (evaluated, world-space meshes and
+their Principled BSDF maps) from the scene camera, or from the 3D View it is run in, with the
+scene's view settings (mode, shading, v_alpha) and each layer's highlight and tint, into the
+image "Strata Layer View" (shown in an open Image Editor), and optionally writes it to a PNG
+or EXR. It needs no GPU, so it works in ``blender --background``. From the UI it runs on a
+worker thread (progress bar, Esc cancels); from a script or in the background it runs
+synchronously and a failure raises RuntimeError.
+
+Command line (the add-on enabled in that Blender)::
+
+    blender --background artifact.blend --python-exit-code 1 --python-expr \\
+        "import bpy; bpy.ops.strata.render_layer_view(filepath='//layer_view.png')"
+
+``render_figures`` renders the paper's Figure 1 / 2 / 3 configurations of the open scene into
+a folder (the demo's renders).
+"""
+
+import os
+import threading
+
+import bpy
+from bpy.props import BoolProperty, EnumProperty, IntProperty, StringProperty
+
+from . import _strata, bridge, materials, viewport
+
+IMAGE_NAME = "Strata Layer View"
+MAX_SIDE = 16384
+
+
+class RenderError(Exception):
+    """A problem with the scene that the user can fix; the message says what."""
+
+
+# --- gathering (main thread)
+
+
+def _image_entry(image, cache):
+    """(pixels, width, height, srgb) of a Blender image, read once per render."""
+    key = image.name
+    if key not in cache:
+        pixels, width, height = materials.image_pixels(image)
+        cache[key] = (pixels, width, height, materials.is_srgb(image))
+    return cache[key]
+
+
+def material_dict(maps, cache):
+    """A materials.material_maps() dict with its images as pixel buffers, for _strata.render."""
+    out = {}
+    for key in ("base_color", "normal", "roughness", "metallic", "occlusion"):
+        image = maps.get(key)
+        out[key] = _image_entry(image, cache) if image is not None else None
+    out["base_color_factor"] = tuple(maps["base_color_factor"])
+    for key in ("normal_strength", "roughness_factor", "metallic_factor"):
+        out[key] = float(maps[key])
+    return out
+
+
+def gather_layers(context, depsgraph):
+    """The visible layer objects as _strata.render layer dicts, outermost first."""
+    objects = viewport.visible_layers(context.scene)
+    if not objects:
+        raise RenderError("No visible layers: make layers from the selected meshes first (Make Layers)")
+    cache = {}
+    out = []
+    for obj in objects:
+        try:
+            maps = [material_dict(m, cache) for m in materials.layer_materials(obj)]
+        except ValueError as error:
+            raise RenderError(f"layer '{obj.name}': {error}") from error
+        out.append({
+            "name": obj.name,
+            "mesh": bridge.mesh_arrays(obj, depsgraph, uvs=True, normals=True),
+            "materials": maps,
+            "highlight": bool(obj.strata.highlight),
+            "tint": tuple(obj.strata.tint),
+            "tint_strength": float(obj.strata.tint_strength),
+        })
+    return out
+
+
+def _view3d_region(context):
+    """(region, region_3d) of the 3D View the operator runs in, or of the first one on screen."""
+    if context.area is not None and context.area.type == "VIEW_3D" and context.region_data is not None:
+        return context.region, context.region_data
+    screen = context.screen
+    for area in screen.areas if screen is not None else ():
+        if area.type == "VIEW_3D":
+            region = next((r for r in area.regions if r.type == "WINDOW"), None)
+            if region is not None:
+                return region, area.spaces.active.region_3d
+    return None, None
+
+
+def camera_matrices(context, depsgraph, use_camera, width, height):
+    """(view, projection, width, height): row-major matrices and the image size (0: the scene's
+    render resolution for a camera, the region's size for a 3D View)."""
+    scene = context.scene
+    if use_camera:
+        camera = scene.camera
+        if camera is None:
+            raise RenderError("The scene has no active camera: add one, or render from the 3D View (use_camera=False)")
+        if width <= 0 or height <= 0:
+            percent = scene.render.resolution_percentage / 100.0
+            width = width or max(1, int(scene.render.resolution_x * percent))
+            height = height or max(1, int(scene.render.resolution_y * percent))
+        projection = camera.calc_matrix_camera(depsgraph, x=width, y=height, scale_x=1.0, scale_y=1.0)
+        view = camera.matrix_world.inverted()
+    else:
+        region, region_3d = _view3d_region(context)
+        if region_3d is None:
+            raise RenderError("No 3D View to render from (in the background, render the camera: use_camera=True)")
+        width = width or region.width
+        height = height or region.height
+        view, projection = region_3d.view_matrix, region_3d.window_matrix
+    if width > MAX_SIDE or height > MAX_SIDE:
+        raise RenderError(f"{width} x {height} is too large: at most {MAX_SIDE} pixels a side")
+    return bridge.matrix_rows(view), bridge.matrix_rows(projection), width, height
+
+
+def render_arguments(context, *, use_camera=True, width=0, height=0, method="PER_LAYER", diagnostics=False):
+    """Everything _strata.render needs for the scene as it is now (keyword arguments)."""
+    depsgraph = context.evaluated_depsgraph_get()
+    view, projection, width, height = camera_matrices(context, depsgraph, use_camera, width, height)
+    settings = context.scene.strata
+    return {
+        "layers": gather_layers(context, depsgraph),
+        "view_matrix": view,
+        "projection_matrix": projection,
+        "width": width,
+        "height": height,
+        "mode": settings.view_mode,
+        "shading": settings.shading,
+        "v_alpha": float(settings.v_alpha),
+        "path": method,
+        "diagnostics": diagnostics,
+    }
+
+
+# --- results (main thread)
+
+
+def store_image(result, show=True, context=None):
+    """Writes the render into the image "Strata Layer View" (made or resized as needed) and shows
+    it in the open Image Editors; returns the image."""
+    width, height = result["width"], result["height"]
+    image = bpy.data.images.get(IMAGE_NAME)
+    if image is None:
+        image = bpy.data.images.new(IMAGE_NAME, width=width, height=height, alpha=True)
+    elif tuple(image.size) != (width, height):
+        image.scale(width, height)
+    image.alpha_mode = "STRAIGHT"
+    image.pixels.foreach_set(result["pixels"])
+    image.update()
+    screen = context.screen if context is not None else None
+    if show and screen is not None:
+        for area in screen.areas:
+            if area.type == "IMAGE_EDITOR":
+                area.spaces.active.image = image
+                area.tag_redraw()
+    return image
+
+
+def save_image(result, filepath):
+    """Writes the render to a .png or .exr file (the folder is made if needed); returns the path."""
+    path = bpy.path.abspath(filepath)
+    if os.path.splitext(path)[1].lower() not in (".png", ".exr"):
+        raise RenderError(f"'{filepath}': the file name must end in .png or .exr")
+    folder = os.path.dirname(path)
+    if folder:
+        os.makedirs(folder, exist_ok=True)
+    _strata.write_render(path, result["pixels"], result["width"], result["height"])
+    return path
+
+
+def render_to_image(context, *, filepath="", use_camera=True, width=0, height=0, method="PER_LAYER"):
+    """The operator's work, synchronously: render, store in the image, save; returns (image, path)."""
+    result = _strata.render(**render_arguments(context, use_camera=use_camera, width=width, height=height,
+                                               method=method))
+    image = store_image(result, context=context)
+    path = save_image(result, filepath) if filepath else None
+    return image, path
+
+
+# --- the operator
+
+
+class STRATA_OT_render_layer_view(bpy.types.Operator):
+    """Render the layer view on the CPU (no GPU needed) into the image "Strata Layer View", optionally saved as PNG/EXR"""
+
+    bl_idname = "strata.render_layer_view"
+    bl_label = "Render Layer View"
+    bl_options = {"REGISTER"}
+
+    filepath: StringProperty(
+        name="File",
+        description="Also write the render to this .png or .exr file (empty: only the Blender image)",
+        default="",
+        subtype="FILE_PATH",
+    )
+    width: IntProperty(
+        name="Width",
+        description="Image width in pixels (0: the scene's render resolution, or the 3D View's width)",
+        default=0,
+        min=0,
+        max=MAX_SIDE,
+    )
+    height: IntProperty(
+        name="Height",
+        description="Image height in pixels (0: the scene's render resolution, or the 3D View's height)",
+        default=0,
+        min=0,
+        max=MAX_SIDE,
+    )
+    use_camera: BoolProperty(
+        name="Use Camera",
+        description="Render from the scene camera; off: from the point of view of the 3D View",
+        default=True,
+    )
+    method: EnumProperty(
+        name="Method",
+        description="How fragments are collected; both give the same image",
+        items=(
+            ("PER_LAYER", "Per Layer", "One depth-tested pass per layer (fast)"),
+            ("ABUFFER", "A-Buffer", "All fragments per pixel, sorted by depth (the paper's method, the reference)"),
+        ),
+        default="PER_LAYER",
+    )
+
+    _thread = None
+    _timer = None
+
+    @classmethod
+    def poll(cls, context):
+        return context.scene is not None
+
+    def _options(self):
+        return {"use_camera": self.use_camera, "width": self.width, "height": self.height, "method": self.method}
+
+    def execute(self, context):
+        try:
+            image, path = render_to_image(context, filepath=self.filepath, **self._options())
+        except (RenderError, _strata.Error, ValueError) as error:
+            self.report({"ERROR"}, f"Render Layer View failed: {error}")
+            return {"CANCELLED"}
+        return self._report_done(image, path)
+
+    def invoke(self, context, _event):
+        if bpy.app.background:
+            return self.execute(context)
+        try:
+            arguments = render_arguments(context, **self._options())
+        except (RenderError, _strata.Error, ValueError) as error:
+            self.report({"ERROR"}, f"Render Layer View failed: {error}")
+            return {"CANCELLED"}
+        self._progress = _strata.Progress()
+        self._result = {}
+
+        def work():
+            try:
+                self._result["render"] = _strata.render(**arguments, progress=self._progress)
+            except Exception as error:  # reported on the main thread
+                self._result["error"] = error
+
+        self._thread = threading.Thread(target=work, name="strata-render", daemon=True)
+        self._thread.start()
+        wm = context.window_manager
+        wm.progress_begin(0, 100)
+        self._timer = wm.event_timer_add(0.1, window=context.window)
+        wm.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context, event):
+        wm = context.window_manager
+        if event.type == "ESC":
+            self._progress.cancel()
+        if event.type != "TIMER":
+            return {"RUNNING_MODAL"}
+        wm.progress_update(int(100 * self._progress.fraction))
+        if self._thread.is_alive():
+            return {"RUNNING_MODAL"}
+        wm.event_timer_remove(self._timer)
+        wm.progress_end()
+        error = self._result.get("error")
+        if isinstance(error, _strata.Cancelled):
+            self.report({"WARNING"}, "Render Layer View cancelled")
+            return {"CANCELLED"}
+        if error is not None:
+            self.report({"ERROR"}, f"Render Layer View failed: {error}")
+            return {"CANCELLED"}
+        try:
+            result = self._result["render"]
+            image = store_image(result, context=context)
+            path = save_image(result, self.filepath) if self.filepath else None
+        except (RenderError, _strata.Error, ValueError, OSError) as error:
+            self.report({"ERROR"}, f"Render Layer View failed: {error}")
+            return {"CANCELLED"}
+        return self._report_done(image, path)
+
+    def _report_done(self, image, path):
+        where = f" and {path}" if path else ""
+        self.report({"INFO"}, f"Rendered {image.size[0]} x {image.size[1]} into '{image.name}'{where}")
+        return {"FINISHED"}
+
+
+# --- the paper's figures (the demo)
+
+# name, view mode, shading, highlighted layer indices (None: all), v_alpha, tint strength
+FIGURES = (
+    ("figure1a_geometry", "LAYERS", "GEOMETRY", (0,), 1.0, 0.0),
+    ("figure1b_normal_map", "LAYERS", "NORMAL", (0,), 1.0, 0.0),
+    ("figure1c_pbr", "LAYERS", "PBR", (0,), 1.0, 0.0),
+    ("figure2a_outer_highlighted", "LAYERS", "PBR", (0,), 0.8, 0.5),
+    ("figure2b_middle_highlighted", "LAYERS", "PBR", (1,), 0.8, 0.5),
+    ("figure2c_all_highlighted", "LAYERS", "PBR", None, 0.8, 0.5),
+    ("figure3_alpha_blending", "ALPHA_BLEND", "PBR", (), 0.5, 0.5),
+)
+
+
+def render_figures(context, directory, *, width=0, height=0):
+    """Renders the open scene from its camera in the paper's Figure 1 (a/b/c: geometry, normal
+    map, PBR of the outer layer), Figure 2 (outer / middle / all highlighted, tinted) and Figure 3
+    (alpha blending) configurations into ``directory`` as PNGs; the scene's settings are restored
+    afterwards. Returns the written paths."""
+    scene = context.scene
+    settings = scene.strata
+    objects = bridge.layer_objects(scene)
+    saved_scene = (settings.view_mode, settings.shading, settings.v_alpha)
+    saved_layers = [(o.strata.highlight, o.strata.tint_strength) for o in objects]
+    paths = []
+    try:
+        for name, mode, shading, highlighted, v_alpha, tint_strength in FIGURES:
+            settings.view_mode, settings.shading, settings.v_alpha = mode, shading, v_alpha
+            for index, obj in enumerate(objects):
+                obj.strata.highlight = highlighted is None or index in highlighted
+                obj.strata.tint_strength = tint_strength if index > 0 or mode == "ALPHA_BLEND" else 0.0
+            _image, path = render_to_image(context, filepath=os.path.join(directory, name + ".png"), width=width,
+                                           height=height)
+            paths.append(path)
+    finally:
+        settings.view_mode, settings.shading, settings.v_alpha = saved_scene
+        for obj, (highlight, tint_strength) in zip(objects, saved_layers):
+            obj.strata.highlight, obj.strata.tint_strength = highlight, tint_strength
+    return paths
+
+
+# --- UI
+
+
+class STRATA_PT_render(bpy.types.Panel):
+    bl_label = "Render"
+    bl_parent_id = "STRATA_PT_main"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Strata"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = self.layout
+        column = layout.column(align=True)
+        row = column.row(align=True)
+        camera = row.operator(STRATA_OT_render_layer_view.bl_idname, text="Render Camera", icon="RENDER_STILL")
+        camera.use_camera = True
+        view = row.operator(STRATA_OT_render_layer_view.bl_idname, text="Render View", icon="RESTRICT_VIEW_OFF")
+        view.use_camera = False
+        if context.scene.camera is None:
+            layout.label(text="No scene camera: Render View uses this 3D View", icon="INFO")
+        layout.label(text=f"Result: image '{IMAGE_NAME}' (Image Editor)", icon="IMAGE_DATA")
+
+
+classes = (STRATA_OT_render_layer_view, STRATA_PT_render)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)

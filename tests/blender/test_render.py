@@ -1,0 +1,179 @@
+"""strata.render_layer_view in Blender: known colours through the whole pipeline (bridge,
+materials, camera matrices, native renderer, Blender image, PNG/EXR files)."""
+
+import math
+import os
+import unittest
+from array import array
+
+import bpy
+
+import helpers
+
+SIZE = 32
+TOLERANCE = 1.5 / 255.0  # the Blender image stores 8-bit values
+
+# the shading model's light setup (native/include/strata/shading.hpp)
+HEADLIGHT = 2.5
+SKY = (0.30, 0.31, 0.34)
+
+
+def face_on(base, roughness=0.5, metallic=0.0):
+    """Linear colour of a flat material seen face-on (normal towards the viewer, up = +Z)."""
+    a2 = (max(roughness, 0.045) ** 2) ** 2
+    out = []
+    for c, sky in zip(base, SKY):
+        f0 = 0.04 * (1 - metallic) + c * metallic
+        albedo = c * (1 - metallic)
+        direct = ((1 - f0) * albedo / math.pi + f0 / (math.pi * a2) * 0.25) * HEADLIGHT
+        out.append(direct + sky * (albedo + f0))
+    return out
+
+
+def srgb(c):
+    c = min(max(c, 0.0), 1.0)
+    return c * 12.92 if c <= 0.0031308 else 1.055 * c ** (1 / 2.4) - 0.055
+
+
+def mean(*colours):
+    return [sum(v) / len(colours) for v in zip(*colours)]
+
+
+def flat_material(name, colour):
+    material = bpy.data.materials.new(name)
+    material.use_nodes = True
+    bsdf = next(n for n in material.node_tree.nodes if n.type == "BSDF_PRINCIPLED")
+    bsdf.inputs["Base Color"].default_value = (*colour, 1.0)
+    bsdf.inputs["Roughness"].default_value = 0.5
+    bsdf.inputs["Metallic"].default_value = 0.0
+    return material
+
+
+RED, BLUE = (0.8, 0.1, 0.1), (0.1, 0.2, 0.8)
+
+
+class RenderLayerViewTest(unittest.TestCase):
+    def setUp(self):
+        self.scene = helpers.reset_scene()
+        self.outer = helpers.add_cube("Outer", size=2.0, layer_index=0)
+        self.inner = helpers.add_cube("Inner", size=1.0, layer_index=1)
+        self.outer.data.materials.append(flat_material("Red", RED))
+        self.inner.data.materials.append(flat_material("Blue", BLUE))
+        # an orthographic camera above, looking down: the top faces are seen face-on
+        data = bpy.data.cameras.new("Top")
+        data.type = "ORTHO"
+        data.ortho_scale = 3.0
+        camera = bpy.data.objects.new("Top", data)
+        camera.location = (0.0, 0.0, 10.0)
+        self.scene.collection.objects.link(camera)
+        self.scene.camera = camera
+        settings = self.scene.strata
+        settings.view_mode, settings.shading, settings.v_alpha = "LAYERS", "GEOMETRY", 0.5
+        for obj in (self.outer, self.inner):
+            obj.strata.highlight = False
+            obj.strata.tint_strength = 0.0
+
+    def render(self, **options):
+        result = bpy.ops.strata.render_layer_view(width=SIZE, height=SIZE, **options)
+        self.assertEqual(result, {"FINISHED"})
+        image = bpy.data.images["Strata Layer View"]
+        self.assertEqual(tuple(image.size), (SIZE, SIZE))
+        pixels = array("f", [0.0]) * (SIZE * SIZE * 4)
+        image.pixels.foreach_get(pixels)
+        return pixels
+
+    def assertPixel(self, pixels, x, y, linear, alpha=1.0):
+        p = pixels[(y * SIZE + x) * 4:(y * SIZE + x) * 4 + 4]
+        self.assertAlmostEqual(p[3], alpha, delta=TOLERANCE, msg=f"alpha at {x}, {y}")
+        if alpha == 0.0:
+            return
+        for channel in range(3):
+            self.assertAlmostEqual(p[channel], srgb(linear[channel]), delta=TOLERANCE,
+                                   msg=f"channel {channel} at {x}, {y}: {list(p)}")
+
+    # pixel 16 sees both cubes (x = 0.05), pixel 7 only the outer one (x = -0.80), pixel 1 none
+    def test_nested_cubes_average_their_colours_where_both_are_present(self):
+        pixels = self.render()
+        self.assertPixel(pixels, 16, 16, mean(face_on(RED), face_on(BLUE)))
+        self.assertPixel(pixels, 7, 16, face_on(RED))
+        self.assertPixel(pixels, 16, 25, face_on(RED))
+        self.assertPixel(pixels, 1, 1, None, alpha=0.0)
+
+    def test_highlighting_the_inner_layer_with_v_alpha_1_shows_it_alone(self):
+        self.inner.strata.highlight = True
+        self.scene.strata.v_alpha = 1.0
+        pixels = self.render()
+        self.assertPixel(pixels, 16, 16, face_on(BLUE))
+        self.assertPixel(pixels, 7, 16, None, alpha=0.0)  # only the outer layer there: uncovered
+
+    def test_one_highlighted_layer_of_two_gets_v_alpha(self):
+        self.inner.strata.highlight = True
+        self.scene.strata.v_alpha = 0.75
+        pixels = self.render()
+        red, blue = face_on(RED), face_on(BLUE)
+        self.assertPixel(pixels, 16, 16, [0.25 * r + 0.75 * b for r, b in zip(red, blue)])
+
+    def test_a_hidden_layer_is_not_rendered(self):
+        self.inner.hide_set(True)
+        pixels = self.render()
+        self.assertPixel(pixels, 16, 16, face_on(RED))
+
+    def test_both_methods_give_the_same_image(self):
+        self.scene.strata.shading = "PBR"
+        fast = self.render(method="PER_LAYER")
+        reference = self.render(method="ABUFFER")
+        self.assertEqual(list(fast), list(reference))
+
+    def test_png_and_exr_files_hold_the_render(self):
+        folder = helpers.temp_dir("render")
+        png = os.path.join(folder, "view.png")
+        exr = os.path.join(folder, "sub", "view.exr")
+        self.render(filepath=png)
+        self.render(filepath=exr)
+        self.assertTrue(os.path.getsize(exr) > 0)
+        loaded = bpy.data.images.load(png)
+        pixels = array("f", [0.0]) * (SIZE * SIZE * 4)
+        loaded.pixels.foreach_get(pixels)
+        self.assertPixel(pixels, 16, 16, mean(face_on(RED), face_on(BLUE)))
+        self.assertPixel(pixels, 1, 1, None, alpha=0.0)
+
+    def test_alpha_blending_mode_draws_the_inner_layer_over_the_outer(self):
+        self.scene.strata.view_mode = "ALPHA_BLEND"
+        pixels = self.render()
+        p = pixels[(16 * SIZE + 16) * 4:(16 * SIZE + 16) * 4 + 4]
+        self.assertGreater(p[2], p[0])  # blue dominates although the red layer is in front
+        self.assertAlmostEqual(p[3], 1 - 0.5 ** 4, delta=TOLERANCE)  # four fragments of opacity 1/2
+
+    def test_no_camera_is_an_error_that_names_the_fix(self):
+        self.scene.camera = None
+        with self.assertRaises(RuntimeError) as caught:
+            bpy.ops.strata.render_layer_view(width=SIZE, height=SIZE)
+        self.assertIn("no active camera", str(caught.exception))
+
+    def test_no_layers_is_an_error(self):
+        for obj in (self.outer, self.inner):
+            obj.strata.is_layer = False
+        with self.assertRaises(RuntimeError) as caught:
+            bpy.ops.strata.render_layer_view(width=SIZE, height=SIZE)
+        self.assertIn("No visible layers", str(caught.exception))
+
+    def test_a_bad_file_extension_is_refused(self):
+        with self.assertRaises(RuntimeError) as caught:
+            bpy.ops.strata.render_layer_view(width=SIZE, height=SIZE, filepath=os.path.join(helpers.temp_dir("r"), "x.jpg"))
+        self.assertIn(".png or .exr", str(caught.exception))
+
+    def test_the_paper_figures_are_written_and_the_settings_restored(self):
+        from strata import render
+
+        folder = helpers.temp_dir("figures")
+        self.scene.strata.shading = "NORMAL"
+        paths = render.render_figures(bpy.context, folder, width=SIZE, height=SIZE)
+        self.assertEqual(len(paths), len(render.FIGURES))
+        for path in paths:
+            self.assertTrue(os.path.getsize(path) > 0, path)
+        self.assertEqual(self.scene.strata.shading, "NORMAL")
+        self.assertFalse(self.inner.strata.highlight)
+
+
+if __name__ == "__main__":
+    unittest.main()
