@@ -64,6 +64,8 @@ def image_source(image):
             space = "Linear Rec.709"
     channels = max(1, image.channels)
     bits = int(image.depth // channels) if image.depth else 8
+    if image.is_float and image.file_format == "PNG":
+        bits = 16  # Blender holds 16-bit PNGs as float buffers (depth says 32 bits per channel)
     description = image.file_format or "image"
     if image.filepath:
         description += f" '{os.path.basename(bpy.path.abspath(image.filepath))}'"

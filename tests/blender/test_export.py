@@ -204,6 +204,44 @@ class ExportTest(unittest.TestCase):
         self.assertEqual(report["layers"][1]["skipped_windows"], ["Window"])
         self.assertEqual(report["layers"][1]["inside_triangles"], 0)
 
+    def saved_source(self, file_format, depth, name):
+        """An image file written by Blender's own writer (format, bits) and loaded back."""
+        folder = temp_dir("sources")
+        self.addCleanup(shutil.rmtree, folder, True)
+        scene = bpy.context.scene
+        settings = scene.render.image_settings
+        settings.file_format = file_format
+        if file_format == "PNG":
+            settings.color_mode = "RGBA"
+            settings.color_depth = depth
+        path = os.path.join(folder, name)
+        plain_image("Source", size=16, rgba=(0.7, 0.5, 0.3, 1.0)).save_render(path, scene=scene)
+        image = bpy.data.images.load(path, check_existing=False)
+        bpy.data.materials["Paint"].node_tree.nodes["Image Texture"].image = image
+        return image
+
+    def png_header(self, path):
+        with open(path, "rb") as f:
+            data = f.read(33)
+        self.assertEqual(data[:8], b"\x89PNG\r\n\x1a\n")
+        return data[24], data[25]  # bit depth, colour type (6 = RGBA)
+
+    def test_a_jpeg_source_becomes_an_rgba_png(self):
+        two_layer_scene()
+        self.saved_source("JPEG", "8", "paint.jpg")
+        report = export(self.out)
+        self.assertEqual(self.png_header(os.path.join(self.out, "layer0_Outer.png")), (8, 6))
+        self.assertTrue(any("JPEG" in n for n in report["layers"][0]["notes"]), report["layers"][0]["notes"])
+
+    def test_a_16_bit_source_is_written_at_8_bits_with_a_note(self):
+        two_layer_scene()
+        image = self.saved_source("PNG", "16", "paint16.png")
+        self.assertTrue(image.is_float)  # Blender holds 16-bit PNGs as float buffers
+        report = export(self.out)
+        self.assertEqual(self.png_header(os.path.join(self.out, "layer0_Outer.png")), (8, 6))
+        notes = report["layers"][0]["notes"]
+        self.assertTrue(any("16 bits per channel; written at 8 bits" in n for n in notes), notes)
+
     # --- bad input: a clear message, nothing written
 
     def assert_fails_cleanly(self, words):

@@ -1,0 +1,141 @@
+"""Print export against doing it by hand in the same Blender session (BENCHMARKS.md, "Print export").
+
+    blender --background --factory-startup --python bench/bench_export_blender.py -- --build build [--layers 3]
+
+The paper's three plates at 744,480 triangles (3 layers), two windows, a 4096 x 4096 base-colour
+image per layer. Measures:
+  * strata.export_print: the whole one-click export (gathering Blender's data, clip, texture
+    rewrite, STL + PNG + OBJ/MTL + 3MF + report.json), the native part on its own too;
+  * by hand: what a user would do to get the same cut, a Boolean modifier (Exact solver) per
+    layer and window, once as Intersect (the inside piece) and once as Difference (the outside),
+    evaluated by the depsgraph; it produces no texture at all.
+Prints both and their ratio.
+"""
+
+import argparse
+import os
+import shutil
+import sys
+import tempfile
+import time
+
+
+def parse_args():
+    argv = sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else []
+    parser = argparse.ArgumentParser(prog="bench_export_blender.py")
+    parser.add_argument("--build", default="build")
+    parser.add_argument("--layers", type=int, default=3, help="layers cut by hand (1..3; 3 = all)")
+    parser.add_argument("--texture", type=int, default=4096)
+    return parser.parse_args(argv)
+
+
+def main():
+    args = parse_args()
+    import addon_utils
+    import bpy
+    from mathutils import Matrix
+
+    sys.path.insert(0, os.path.abspath(args.build))
+    if addon_utils.enable("strata", default_set=True) is None:
+        raise SystemExit("bench: the strata add-on failed to enable (was it built?)")
+    from strata import _strata, bridge, export
+
+    for collection in (bpy.data.objects, bpy.data.meshes, bpy.data.materials, bpy.data.images):
+        for item in list(collection):
+            collection.remove(item)
+    scene = bpy.context.scene
+    bpy.ops.strata.add_sample_artifact(kind="PLATES", detail=2)
+    layers = [o for o in scene.objects if o.type == "MESH"]
+    for obj in bpy.context.view_layer.objects:
+        obj.select_set(obj in layers)
+    bpy.context.view_layer.objects.active = layers[0]
+    bpy.ops.strata.make_layers()
+    layers = bridge.layer_objects(scene)
+    texels = _strata.sample_texture("BASE_COLOR", args.texture, args.texture)
+    for obj in layers:
+        image = bpy.data.images.new(f"{obj.name} Paint", width=args.texture, height=args.texture, alpha=True)
+        image.pixels.foreach_set(texels)
+        material = obj.material_slots[0].material
+        tree = material.node_tree
+        node = tree.nodes.new("ShaderNodeTexImage")
+        node.image = image
+        bsdf = next(n for n in tree.nodes if n.type == "BSDF_PRINCIPLED")
+        tree.links.new(node.outputs["Color"], bsdf.inputs["Base Color"])
+    boxes = [((0.08, 0.03, 0.04), (0.06, 0.05, 0.03), 0.35), ((-0.12, -0.05, 0.03), (0.05, 0.04, 0.04), -0.5)]
+    windows = []
+    for i, (centre, half, angle) in enumerate(boxes):
+        window = bpy.data.objects.new(f"Window {i}", None)
+        window.empty_display_type = "CUBE"
+        window.matrix_world = Matrix.Translation(centre) @ Matrix.Rotation(angle, 4, "Z") @ Matrix.Diagonal((*half, 1))
+        scene.collection.objects.link(window)
+        window.strata.is_window = True
+        windows.append(window)
+    scene.strata.inset = 0.004
+    triangles = sum(len(bridge.mesh_arrays(o, bpy.context.evaluated_depsgraph_get(), normals=False)["tri_vertices"])
+                    // 3 for o in layers)
+    print(f"bench: three plates, {triangles:,} triangles, {len(layers)} layers, {len(windows)} windows, "
+          f"{args.texture}^2 textures, Blender {bpy.app.version_string}")
+
+    out = tempfile.mkdtemp(prefix="strata_bench_export_")
+    try:
+        t0 = time.perf_counter()
+        arguments = export.export_arguments(bpy.context, out)
+        gathered = time.perf_counter()
+        report = _strata.export_print(**arguments)
+        native = time.perf_counter()
+        print(f"strata: gather {gathered - t0:.2f} s + native export {native - gathered:.2f} s = "
+              f"{native - t0:.2f} s ({len(report['files'])} files, watertight {report['watertight']})")
+        strata_seconds = native - t0
+        for stage, seconds in report["timings"].items():
+            print(f"strata:   {stage:32s} {seconds:.2f} s")
+        # the operator, end to end, as a user clicks it
+        shutil.rmtree(out)
+        os.makedirs(out)
+        t0 = time.perf_counter()
+        bpy.ops.strata.export_print(directory=out)
+        operator_seconds = time.perf_counter() - t0
+        print(f"strata: operator end to end {operator_seconds:.2f} s")
+    finally:
+        shutil.rmtree(out, ignore_errors=True)
+
+    # by hand: Boolean (Exact) intersect + difference of each layer with each window's box
+    bpy.ops.mesh.primitive_cube_add(size=2.0)
+    cutter_mesh = bpy.context.active_object.data
+    bpy.data.objects.remove(bpy.context.active_object)
+    total = 0.0
+    cut = 0
+    for obj in layers[: max(1, min(3, args.layers))]:
+        for window in windows:
+            cutter = bpy.data.objects.new("Cutter", cutter_mesh)
+            cutter.matrix_world = bridge.window_matrix(window)
+            scene.collection.objects.link(cutter)
+            for operation in ("INTERSECT", "DIFFERENCE"):
+                piece = obj.copy()
+                piece.data = obj.data.copy()
+                scene.collection.objects.link(piece)
+                modifier = piece.modifiers.new("Cut", "BOOLEAN")
+                modifier.operation = operation
+                modifier.solver = "EXACT"
+                modifier.object = cutter
+                t0 = time.perf_counter()
+                depsgraph = bpy.context.evaluated_depsgraph_get()
+                depsgraph.update()
+                evaluated = piece.evaluated_get(depsgraph)
+                faces = len(evaluated.data.polygons)
+                seconds = time.perf_counter() - t0
+                total += seconds
+                cut += 1
+                print(f"boolean: {obj.name} x {window.name} {operation.lower()}: {seconds:.2f} s ({faces:,} faces)")
+                bpy.data.objects.remove(piece)
+            bpy.data.objects.remove(cutter)
+    full = total * (3 * len(windows) * 2) / cut
+    print(f"boolean: {cut} cuts took {total:.2f} s; all {3 * len(windows) * 2} cuts of the artifact: {full:.2f} s"
+          f"{'' if cut == 3 * len(windows) * 2 else ' (extrapolated)'}")
+    clip_texture = max(v for k, v in report["timings"].items() if k.startswith("clip + texture"))
+    print(f"ratio: Boolean by hand / Strata clip + texture (slowest layer, layers run in parallel) = "
+          f"{full / clip_texture:.1f}x")
+    print(f"ratio: Boolean by hand / Strata export = {full / strata_seconds:.1f}x "
+          f"(operator end to end: {full / operator_seconds:.1f}x); the Boolean makes no texture")
+
+
+main()
