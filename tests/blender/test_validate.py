@@ -175,6 +175,35 @@ class WorkerThreadTest(unittest.TestCase):
         self.assertNotIn("report", outcome)
 
 
+class BindingArgumentTest(unittest.TestCase):
+    def test_bad_arguments_raise_strata_errors_naming_them(self):
+        from array import array
+
+        good = {"positions": array("f", [0, 0, 0, 1, 0, 0, 0, 1, 0]), "tri_vertices": array("i", [0, 1, 2])}
+        cases = [
+            (lambda: _strata.validate_layers("not a list"), "layers must be a list"),
+            (lambda: _strata.validate_layers([good, 5]), "layer 1 must be a dict"),
+            (lambda: _strata.validate_layers([{"positions": good["positions"]}]), "layer 0 tri_vertices is missing"),
+            (lambda: _strata.validate_layers([{**good, "tri_vertices": array("i", [0, 1, 7])}]), "layer 0"),
+            (lambda: _strata.validate_layers([good], max_pairs=0), "max_pairs"),
+            (lambda: _strata.validate_layers([good], time_budget=-1.0), "time_budget"),
+            (lambda: _strata.nesting_order([{**good, "positions": array("d", [0.0] * 9)}]), "mesh 0 positions"),
+            (lambda: _strata.height_to_normal(array("f", [0.0] * 8), 2, 2, size_u=1.0, size_v=1.0), "pixels has 2"),
+            (lambda: _strata.height_to_normal(array("f", [0.0] * 16), 2, 2, size_u=0.0, size_v=1.0), "size_u"),
+            (lambda: _strata.height_file_to_normal("/nonexistent/height.png", size_u=1.0, size_v=1.0), "height.png"),
+        ]
+        for call, fragment in cases:
+            with self.subTest(fragment=fragment):
+                with self.assertRaises(_strata.Error) as caught:
+                    call()
+                self.assertIn(fragment, str(caught.exception))
+        with self.assertRaises(TypeError):
+            _strata.validate_layers([good], progress="no")
+
+    def test_an_empty_layer_list_gives_an_empty_valid_report(self):
+        self.assertEqual(_strata.validate_layers([]), {"layers": [], "pairs": [], "ok": True})
+
+
 class CommandLineTest(unittest.TestCase):
     def test_cli_validate_prints_writes_json_and_returns_findings_code(self):
         reset_scene()

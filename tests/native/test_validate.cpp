@@ -177,6 +177,17 @@ TEST(ValidateLayer, PairBoundStopsTheCountAndMarksItIncomplete) {
   EXPECT_FALSE(r.ok());
 }
 
+TEST(ValidateLayer, TimeBudgetStopsTheCountAndMarksItIncomplete) {
+  // a crumpled sphere has many overlapping boxes; a budget of ~0 stops at the first clock check
+  const Mesh m = vf::sphere(0, 0, 0, 1.0, 96, 48, 2.5);
+  ValidateOptions options;
+  options.time_budget_seconds = 1e-9;
+  const LayerValidation r = validate_one(m, options);
+  EXPECT_FALSE(r.self_intersections_complete);
+  EXPECT_FALSE(r.ok());
+  EXPECT_LT(r.self_intersections, validate_one(m).self_intersections);
+}
+
 TEST(ValidateLayers, NestedBoxesAreInsideAndDoNotIntersect) {
   const ValidationReport report = validate_all({vf::box(0, 0, 0, 2), vf::box(0, 0, 0, 1)});
   ASSERT_EQ(report.pairs.size(), 1u);
