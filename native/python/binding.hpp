@@ -120,6 +120,8 @@ PyObject* guarded(PyObject* module, F&& body) {
 
 // each area of the binding adds its functions to the module
 int add_mesh_functions(PyObject* module);
+int add_rti_functions(PyObject* module);
+int add_volume_functions(PyObject* module);
 int add_render_functions(PyObject* module);
 int add_sample_functions(PyObject* module);
 int add_validate_functions(PyObject* module);

@@ -111,6 +111,8 @@ int module_exec(PyObject* module) {
     return -1;
   }
   if (add_mesh_functions(module) < 0) return -1;
+  if (add_rti_functions(module) < 0) return -1;
+  if (add_volume_functions(module) < 0) return -1;
   if (add_render_functions(module) < 0) return -1;
   if (add_sample_functions(module) < 0) return -1;
   if (add_validate_functions(module) < 0) return -1;

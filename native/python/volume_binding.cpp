@@ -1,0 +1,222 @@
+// _strata.volume_layers: a CT volume file -> one closed layer mesh per density threshold.
+#include <cmath>
+#include <cstdio>
+
+#include "binding.hpp"
+#include "strata/volume.hpp"
+
+namespace strata::py {
+namespace {
+
+bool parse_voxel_type(PyObject* module, const std::string& name, VoxelType& out) {
+  static const struct {
+    const char* name;
+    VoxelType type;
+  } types[] = {{"UINT8", VoxelType::u8},   {"INT8", VoxelType::i8},   {"UINT16", VoxelType::u16},
+               {"INT16", VoxelType::i16},  {"UINT32", VoxelType::u32}, {"INT32", VoxelType::i32},
+               {"FLOAT32", VoxelType::f32}, {"FLOAT64", VoxelType::f64}};
+  for (const auto& t : types)
+    if (name == t.name) return out = t.type, true;
+  raise_error(module, "raw_type must be one of UINT8, INT8, UINT16, INT16, UINT32, INT32, FLOAT32, FLOAT64");
+  return false;
+}
+
+bool parse_triple(PyObject* module, PyObject* object, const char* name, double out[3], bool positive) {
+  if (!PySequence_Check(object) || PySequence_Size(object) != 3) {
+    PyErr_Clear();
+    PyErr_Format(state(module)->error, "%s must be a sequence of 3 numbers", name);
+    return false;
+  }
+  for (Py_ssize_t i = 0; i < 3; ++i) {
+    PyObject* item = PySequence_GetItem(object, i);
+    out[i] = item ? PyFloat_AsDouble(item) : -1.0;
+    Py_XDECREF(item);
+    if (PyErr_Occurred() || !std::isfinite(out[i]) || (positive && !(out[i] > 0))) {
+      PyErr_Clear();
+      PyErr_Format(state(module)->error, "%s must hold 3 %s numbers", name, positive ? "positive" : "finite");
+      return false;
+    }
+  }
+  return true;
+}
+
+PyObject* triple(const std::array<double, 3>& v) {
+  return Py_BuildValue("(ddd)", v[0], v[1], v[2]);
+}
+
+PyDoc_STRVAR(volume_layers_doc,
+             "volume_layers(path, thresholds, *, spacing=None, raw_dimensions=None, raw_type='UINT16',\n"
+             "              raw_big_endian=False, raw_header=0, smooth=0, max_triangles=0, progress=None)\n"
+             "              -> dict\n--\n\n"
+             "Read a CT volume (a folder of TIFF slices, a multi-page .tif, MetaImage .mhd/.mha, or a\n"
+             "headerless .raw with raw_dimensions=(nx, ny, nz) and raw_type) and extract one closed,\n"
+             "outward-oriented layer mesh per density threshold (marching tetrahedra), outermost\n"
+             "(lowest threshold) first; optional Taubin smoothing (`smooth` iterations) and decimation\n"
+             "to `max_triangles` per layer. `spacing` (x, y, z) overrides the file's voxel size.\n"
+             "Returns {'layers': [{'threshold', 'positions' (float32 x 3, in `unit`s), 'triangles'\n"
+             "(int32 x 3), 'triangle_count'}], 'dimensions', 'spacing', 'origin', 'unit', 'value_range'}.\n"
+             "Releases the GIL; pass a strata.Progress to watch and cancel it.");
+
+PyObject* volume_layers_entry(PyObject* module, PyObject* args, PyObject* kwargs) {
+  return guarded(module, [&]() -> PyObject* {
+    static const char* keywords[] = {"path", "thresholds", "spacing", "raw_dimensions", "raw_type", "raw_big_endian",
+                                     "raw_header", "smooth", "max_triangles", "progress", nullptr};
+    const char* path = nullptr;
+    PyObject *thresholds_object = nullptr, *spacing_object = Py_None, *dims_object = Py_None, *progress_object = Py_None;
+    const char* raw_type = "UINT16";
+    int big_endian = 0, smooth = 0;
+    Py_ssize_t raw_header = 0, max_triangles = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "sO|$OOspninO:volume_layers", const_cast<char**>(keywords), &path,
+                                     &thresholds_object, &spacing_object, &dims_object, &raw_type, &big_endian,
+                                     &raw_header, &smooth, &max_triangles, &progress_object))
+      return nullptr;
+    if (!PySequence_Check(thresholds_object) || PyUnicode_Check(thresholds_object))
+      return raise_error(module, "thresholds must be a list of numbers"), nullptr;
+    std::vector<float> thresholds;
+    const Py_ssize_t count = PySequence_Size(thresholds_object);
+    if (count < 0) return nullptr;
+    for (Py_ssize_t i = 0; i < count && i < 1000; ++i) {
+      PyObject* item = PySequence_GetItem(thresholds_object, i);
+      const double v = item ? PyFloat_AsDouble(item) : 0.0;
+      Py_XDECREF(item);
+      if (PyErr_Occurred()) {
+        PyErr_Clear();
+        PyErr_Format(state(module)->error, "thresholds[%zd] is not a number", i);
+        return nullptr;
+      }
+      thresholds.push_back(static_cast<float>(v));
+    }
+    if (smooth < 0 || smooth > 1000) return raise_error(module, "smooth must be 0 to 1000 iterations"), nullptr;
+    if (max_triangles < 0) return raise_error(module, "max_triangles must be >= 0 (0: no limit)"), nullptr;
+    if (raw_header < 0) return raise_error(module, "raw_header must be >= 0"), nullptr;
+    double spacing[3] = {0, 0, 0};
+    const bool has_spacing = spacing_object != Py_None;
+    if (has_spacing && !parse_triple(module, spacing_object, "spacing", spacing, true)) return nullptr;
+    RawLayout layout;
+    const bool raw = dims_object != Py_None;
+    if (raw) {
+      double dims[3];
+      if (!parse_triple(module, dims_object, "raw_dimensions", dims, true)) return nullptr;
+      if (dims[0] > 65536 || dims[1] > 65536 || dims[2] > 65536 || dims[0] != std::floor(dims[0]) ||
+          dims[1] != std::floor(dims[1]) || dims[2] != std::floor(dims[2]))
+        return raise_error(module, "raw_dimensions must be 3 whole numbers up to 65536"), nullptr;
+      layout.nx = int(dims[0]);
+      layout.ny = int(dims[1]);
+      layout.nz = int(dims[2]);
+      if (!parse_voxel_type(module, raw_type, layout.type)) return nullptr;
+      layout.big_endian = big_endian != 0;
+      layout.header_bytes = static_cast<std::size_t>(raw_header);
+      if (has_spacing) layout.spacing = {spacing[0], spacing[1], spacing[2]};
+    }
+    Progress* progress = nullptr;
+    if (!parse_progress(module, progress_object, &progress)) return nullptr;
+    LayerOptions options;
+    options.smooth_iterations = smooth;
+    options.max_triangles = static_cast<std::size_t>(max_triangles);
+    const std::string file = path;
+    Volume volume;
+    std::vector<VolumeLayer> layers;
+    float lo = 0, hi = 0;
+    const Status status = run_without_gil(progress_object == Py_None ? nullptr : progress_object, [&]() -> Status {
+      if (raw)
+        STRATA_TRY(read_raw_volume(file, layout, volume, nullptr));
+      else
+        STRATA_TRY(read_volume(file, volume, nullptr));
+      if (has_spacing) volume.spacing = {spacing[0], spacing[1], spacing[2]};
+      const auto range = std::minmax_element(volume.values.begin(), volume.values.end());
+      lo = *range.first;
+      hi = *range.second;
+      return volume_layers(volume, thresholds, options, layers, progress);
+    });
+    if (!status.ok()) {
+      if (status.code() == StatusCode::invalid_input && !volume.values.empty() &&
+          status.message().find("no voxel reaches") != std::string::npos) {
+        char range[96];
+        std::snprintf(range, sizeof range, " (the volume's values run from %g to %g)", double(lo), double(hi));
+        return raise_error(module, status.message() + range), nullptr;
+      }
+      return raise_status(module, status), nullptr;
+    }
+    PyObject* list = PyList_New(0);
+    if (!list) return nullptr;
+    for (const VolumeLayer& layer : layers) {
+      PyObject* d = PyDict_New();
+      const bool ok = d && set_item(d, "threshold", PyFloat_FromDouble(layer.threshold)) &&
+                      set_item(d, "positions", vector_array(layer.mesh.positions, "f")) &&
+                      set_item(d, "triangles", vector_array(layer.mesh.triangles, "i")) &&
+                      set_item(d, "triangle_count", PyLong_FromSize_t(layer.mesh.triangle_count())) &&
+                      PyList_Append(list, d) == 0;
+      Py_XDECREF(d);
+      if (!ok) {
+        Py_DECREF(list);
+        return nullptr;
+      }
+    }
+    PyObject* result = PyDict_New();
+    const bool ok = result && set_item(result, "layers", list) &&
+                    set_item(result, "dimensions", Py_BuildValue("(iii)", volume.nx, volume.ny, volume.nz)) &&
+                    set_item(result, "spacing", triple(volume.spacing)) && set_item(result, "origin", triple(volume.origin)) &&
+                    set_item(result, "unit", PyUnicode_FromString(volume.unit.c_str())) &&
+                    set_item(result, "value_range", Py_BuildValue("(dd)", double(lo), double(hi)));
+    if (!ok) {
+      Py_XDECREF(result);
+      return nullptr;
+    }
+    return result;
+  });
+}
+
+PyDoc_STRVAR(volume_write_doc,
+             "volume_write_metaimage(path, values, dimensions, *, spacing=(1, 1, 1), origin=(0, 0, 0),\n"
+             "                       voxel_type='FLOAT32')\n--\n\n"
+             "Write a volume (float32 values, x fastest) as MetaImage: `path` (.mhd) + a .raw next to it.");
+
+PyObject* volume_write_entry(PyObject* module, PyObject* args, PyObject* kwargs) {
+  return guarded(module, [&]() -> PyObject* {
+    static const char* keywords[] = {"path", "values", "dimensions", "spacing", "origin", "voxel_type", nullptr};
+    const char* path = nullptr;
+    PyObject *values_object = nullptr, *dims_object = nullptr, *spacing_object = Py_None, *origin_object = Py_None;
+    const char* type_name = "FLOAT32";
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "sOO|$OOs:volume_write_metaimage", const_cast<char**>(keywords),
+                                     &path, &values_object, &dims_object, &spacing_object, &origin_object, &type_name))
+      return nullptr;
+    double dims[3], spacing[3] = {1, 1, 1}, origin[3] = {0, 0, 0};
+    if (!parse_triple(module, dims_object, "dimensions", dims, true)) return nullptr;
+    if (spacing_object != Py_None && !parse_triple(module, spacing_object, "spacing", spacing, true)) return nullptr;
+    if (origin_object != Py_None && !parse_triple(module, origin_object, "origin", origin, false)) return nullptr;
+    VoxelType type;
+    if (!parse_voxel_type(module, type_name, type)) return nullptr;
+    if (dims[0] * dims[1] * dims[2] > double(max_volume_voxels)) return raise_error(module, "dimensions: too many voxels"), nullptr;
+    Volume volume;
+    volume.nx = int(dims[0]);
+    volume.ny = int(dims[1]);
+    volume.nz = int(dims[2]);
+    volume.spacing = {spacing[0], spacing[1], spacing[2]};
+    volume.origin = {origin[0], origin[1], origin[2]};
+    Buffer values;
+    if (!values.acquire(module, values_object, "values", Element::float32, 1)) return nullptr;
+    if (values.count() != volume.voxel_count()) {
+      PyErr_Format(state(module)->error, "values has %zu voxels but dimensions give %zu", values.count(), volume.voxel_count());
+      return nullptr;
+    }
+    volume.values.assign(values.floats(), values.floats() + values.count());
+    const std::string file = path;
+    const Status status = run_without_gil(nullptr, [&] { return write_metaimage(file, volume, type); });
+    if (!status.ok()) return raise_status(module, status), nullptr;
+    Py_RETURN_NONE;
+  });
+}
+
+PyMethodDef volume_methods[] = {
+    {"volume_layers", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(volume_layers_entry)),
+     METH_VARARGS | METH_KEYWORDS, volume_layers_doc},
+    {"volume_write_metaimage", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(volume_write_entry)),
+     METH_VARARGS | METH_KEYWORDS, volume_write_doc},
+    {nullptr, nullptr, 0, nullptr},
+};
+
+}  // namespace
+
+int add_volume_functions(PyObject* module) { return PyModule_AddFunctions(module, volume_methods); }
+
+}  // namespace strata::py
