@@ -304,6 +304,15 @@ def build(context, plan):
     except BaseException:
         snapshot.rollback(context)
         raise
+    # materials and images a mesh file brought along but the manifest replaced
+    for name in ("materials", "images"):
+        for item in snapshot.new(name):
+            if item.users == 0:
+                getattr(bpy.data, name).remove(item)
+    for image in snapshot.new("images"):  # "paint.png.001" -> "paint.png" once the file's own copy is gone
+        base, dot, number = image.name.rpartition(".")
+        if dot and number.isdigit() and len(number) == 3 and base not in bpy.data.images:
+            image.name = base
     snapshot.restore_selection(context)
     for obj in collection.objects:
         obj.select_set(True)

@@ -188,6 +188,32 @@ class ImportRefusalTest(unittest.TestCase):
         self.assert_refused_unchanged("layers[1].epochs[1].mesh: file 'coating_cracked.ply' does not exist")
 
 
+class ImportedMaterialsTest(unittest.TestCase):
+    def with_mtl(self):
+        folder, data = example_copy()
+        text = open(os.path.join(folder, "paint.obj"), encoding="ascii").read()
+        with open(os.path.join(folder, "paint.obj"), "w", encoding="ascii") as handle:
+            handle.write(text.replace("o Paint", "mtllib paint.mtl\no Paint\nusemtl Glaze"))
+        with open(os.path.join(folder, "paint.mtl"), "w", encoding="ascii") as handle:
+            handle.write("newmtl Glaze\nKd 0.8 0.1 0.1\nmap_Kd textures/paint_color.png\n")
+        return folder, data
+
+    def test_materials_the_manifest_replaces_leave_nothing_behind(self):
+        reset_scene()
+        folder, data = self.with_mtl()
+        self.assertEqual(bpy.ops.strata.import_artifact(filepath=write_manifest(folder, data)), {"FINISHED"})
+        self.assertNotIn("Glaze", bpy.data.materials)
+        self.assertEqual([i.name for i in bpy.data.images if i.name.startswith("paint_color.png")], ["paint_color.png"])
+        self.assertTrue(all(m.users > 0 for m in bpy.data.materials if m.name.startswith("Example Vessel")))
+
+    def test_a_layer_without_textures_or_epochs_keeps_the_files_own_material(self):
+        reset_scene()
+        folder, data = self.with_mtl()
+        data["layers"] = [{"name": "Paint", "mesh": "paint.obj"}]
+        self.assertEqual(bpy.ops.strata.import_artifact(filepath=write_manifest(folder, data)), {"FINISHED"})
+        self.assertEqual(bpy.data.objects["Paint"].material_slots[0].material.name, "Glaze")
+
+
 class ImportUnitsTest(unittest.TestCase):
     def test_manifest_unit_is_converted_to_the_scenes_unit_scale(self):
         scene = reset_scene()
