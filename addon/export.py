@@ -19,7 +19,6 @@ thing as a function for command-line front ends.
 
 import os
 import threading
-import time
 
 import bpy
 from bpy.props import BoolProperty, StringProperty

@@ -143,6 +143,28 @@ void BM_WholeExport(benchmark::State& state) {
   last_timings = report.timings;
 }
 
+// the same export without the 3MF (lib3mf's writer is the slowest stage by far)
+void BM_WholeExportWithout3MF(benchmark::State& state) {
+  Scene& s = scene();
+  const auto inputs = s.inputs();
+  strata::PrintExportOptions o;
+  o.directory = s.dir + "/no3mf";
+  o.inset = 0.004;
+  o.write_3mf = false;
+  strata::PrintReport report;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const strata::Status st = strata::export_print(inputs, s.windows.data(), 2, {"A", "B"}, o, report);
+    const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!st.ok()) {
+      state.SkipWithError(st.message().c_str());
+      return;
+    }
+    state.SetIterationTime(dt);
+    record("whole export without 3MF (STL, PNG, OBJ+MTL, report)", dt);
+  }
+}
+
 void BM_ClipThreeLayers(benchmark::State& state) {
   Scene& s = scene();
   const auto inputs = s.inputs();
@@ -218,6 +240,7 @@ void BM_BaselineWriteUnclippedStlAndPng(benchmark::State& state) {
 }
 
 BENCHMARK(BM_WholeExport)->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(3);
+BENCHMARK(BM_WholeExportWithout3MF)->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(3);
 BENCHMARK(BM_ClipThreeLayers)->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(3);
 BENCHMARK(BM_TextureRewriteThreeLayers)->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(3);
 BENCHMARK(BM_BaselineWriteUnclippedStlAndPng)->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(3);

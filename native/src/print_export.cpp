@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cctype>
 #include <chrono>
+#include <condition_variable>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -34,13 +35,14 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 // runs tasks on up to `threads` threads; the first failure wins and stops the others early.
 // Each task's wall time is appended to `timings`.
 Status run_tasks(const std::vector<Task>& tasks, int threads, Progress* progress,
-                 std::vector<std::pair<std::string, double>>& timings) {
+                 std::vector<std::pair<std::string, double>>& timings, std::atomic<bool>* failed_flag = nullptr) {
   if (tasks.empty()) return {};
   std::vector<double> seconds(tasks.size(), 0.0);
   std::atomic<std::size_t> next{0};
   std::mutex mutex;
   Status first_error;
-  std::atomic<bool> failed{false};
+  std::atomic<bool> own_flag{false};
+  std::atomic<bool>& failed = failed_flag ? *failed_flag : own_flag;
   auto worker = [&] {
     for (;;) {
       const std::size_t i = next.fetch_add(1);
@@ -411,15 +413,41 @@ Status export_print(const std::vector<PrintLayerInput>& layers, const float* win
     return Progress::step(progress, f) ? Status{} : Status::cancelled();
   };
   {
+    // one pool: the 3MF (the longest task) starts first and builds its geometry while the PNGs
+    // it embeds are encoded, then waits for them; the other threads do PNG, OBJ, STL
     std::vector<Task> tasks;
-    // the 3MF embeds the PNGs, so they go first; the big STL/OBJ writes fill the other threads
-    for (std::size_t i = 0; i < layers.size(); ++i) {
-      if (need_png)
-        tasks.push_back({"PNG, layer " + std::to_string(i), [&, i] {
-          STRATA_TRY(write_png_rgba8(png_temp[i], work[i].texture, options.png_compression));
-          return step();
-        }});
-    }
+    std::mutex png_mutex;
+    std::condition_variable png_ready;
+    std::size_t pngs_done = 0;
+    bool png_failed = false;
+    std::atomic<bool> pool_failed{false};
+    const std::size_t png_count = need_png ? layers.size() : 0;
+    if (options.write_3mf)
+      tasks.push_back({"3MF", [&] {
+        auto wait = [&]() -> Status {
+          // another task's failure or Esc stops the pool before every PNG ran: never wait forever
+          std::unique_lock<std::mutex> lock(png_mutex);
+          while (pngs_done < png_count && !png_failed) {
+            if (pool_failed.load() || Progress::cancelled(progress)) return Status::cancelled();
+            png_ready.wait_for(lock, std::chrono::milliseconds(20));
+          }
+          return png_failed ? Status::io("a PNG texture could not be written") : Status{};
+        };
+        STRATA_TRY(write_3mf(threemf_temp, meshes, png_temp, png_names, wait));
+        return step();
+      }});
+    for (std::size_t i = 0; i < png_count; ++i)
+      tasks.push_back({"PNG, layer " + std::to_string(i), [&, i] {
+        const Status s = write_png_rgba8(png_temp[i], work[i].texture, options.png_compression);
+        {
+          std::lock_guard<std::mutex> lock(png_mutex);
+          if (s.ok()) ++pngs_done;
+          else png_failed = true;
+        }
+        png_ready.notify_all();
+        STRATA_TRY(s);
+        return step();
+      }});
     if (options.write_obj)
       tasks.push_back({"OBJ + MTL", [&] {
         STRATA_TRY(write_obj(obj_temp, mtl_temp, mtl_name, meshes, png_names));
@@ -431,20 +459,10 @@ Status export_print(const std::vector<PrintLayerInput>& layers, const float* win
           STRATA_TRY(write_stl(stl_temp[i], work[i].mesh));
           return step();
         }});
-    file_tasks = tasks.size() + (options.write_3mf ? 1 : 0);
-    if (options.write_3mf) {
-      // start the 3MF as soon as the PNGs exist: run it as the last task of a second wave
-      std::vector<Task> first_wave(tasks.begin(), tasks.begin() + (need_png ? long(layers.size()) : 0));
-      std::vector<Task> second_wave(tasks.begin() + (need_png ? long(layers.size()) : 0), tasks.end());
-      STRATA_TRY(run_tasks(first_wave, threads, progress, report.timings));
-      second_wave.insert(second_wave.begin(), {"3MF", [&] {
-        STRATA_TRY(write_3mf(threemf_temp, meshes, png_temp, png_names));
-        return step();
-      }});
-      STRATA_TRY(run_tasks(second_wave, threads, progress, report.timings));
-    } else {
-      STRATA_TRY(run_tasks(tasks, threads, progress, report.timings));
-    }
+    file_tasks = tasks.size();
+    // a single thread must not start the 3MF before the PNGs it waits for
+    if (threads < 2 && options.write_3mf) std::rotate(tasks.begin(), tasks.begin() + 1, tasks.end());
+    STRATA_TRY(run_tasks(tasks, threads, progress, report.timings, &pool_failed));
   }
   if (Progress::cancelled(progress)) return Status::cancelled();
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();

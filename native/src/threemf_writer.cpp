@@ -5,6 +5,7 @@
 #include <Model/Classes/NMR_ModelConstants.h>
 
 #include <algorithm>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -69,24 +70,27 @@ uint32_t seek_callback(uint64_t position, void* user) {
 }  // namespace
 
 Status write_3mf(const std::string& path, const std::vector<const PrintMesh*>& meshes,
-                 const std::vector<std::string>& png_paths, const std::vector<std::string>& png_names) {
+                 const std::vector<std::string>& png_paths, const std::vector<std::string>& png_names,
+                 const std::function<Status()>& wait_for_pngs) {
   Lib3mfRef model;
   if (NMR::lib3mf_createmodel(&model.p) != LIB3MF_OK || !model.p)
     return Status::io("cannot write 3MF '" + path + "': lib3mf could not create a model");
   STRATA_3MF(NMR::lib3mf_model_setunit(model.p, NMR::MODELUNIT_MILLIMETER), model.p, "setting the unit");
+  // the attachments are filled at the end: the geometry is built while the PNGs are encoded
+  std::vector<std::unique_ptr<Lib3mfRef>> attachments(meshes.size());
   for (std::size_t li = 0; li < meshes.size(); ++li) {
     const PrintMesh& m = *meshes[li];
     DWORD texture_id = 0;
     const bool textured = li < png_paths.size() && !png_paths[li].empty();
-    Lib3mfRef attachment, texture, mesh, handler, item;
+    attachments[li] = std::make_unique<Lib3mfRef>();
+    Lib3mfRef& attachment = *attachments[li];
+    Lib3mfRef texture, mesh, handler, item;
     if (textured) {
       std::string uri = "/3D/Textures/" + png_names[li];
       STRATA_3MF(NMR::lib3mf_model_addattachmentutf8(model.p, uri.data(),
                                                     const_cast<char*>(PACKAGE_TEXTURE_RELATIONSHIP_TYPE),
                                                     &attachment.p),
                  model.p, "adding texture " + png_names[li]);
-      STRATA_3MF(NMR::lib3mf_attachment_readfromfileutf8(attachment.p, png_paths[li].c_str()), attachment.p,
-                 "reading texture " + png_names[li]);
       STRATA_3MF(NMR::lib3mf_model_addtexture2dfromattachment(model.p, attachment.p, &texture.p), model.p,
                  "adding texture resource");
       STRATA_3MF(NMR::lib3mf_texture2d_setcontenttype(texture.p, NMR::MODELTEXTURETYPE_PNG), texture.p,
@@ -129,6 +133,11 @@ Status write_3mf(const std::string& path, const std::vector<const PrintMesh*>& m
     }
     STRATA_3MF(NMR::lib3mf_model_addbuilditem(model.p, mesh.p, nullptr, &item.p), model.p, "adding the build item");
   }
+  if (wait_for_pngs) STRATA_TRY(wait_for_pngs());
+  for (std::size_t li = 0; li < meshes.size(); ++li)
+    if (attachments[li]->p)
+      STRATA_3MF(NMR::lib3mf_attachment_readfromfileutf8(attachments[li]->p, png_paths[li].c_str()),
+                 attachments[li]->p, "reading texture " + png_names[li]);
   Lib3mfRef writer;
   STRATA_3MF(NMR::lib3mf_model_querywriter(model.p, "3mf", &writer.p), model.p, "creating the writer");
   MemoryStream stream;

@@ -3,7 +3,9 @@
 #include <signal.h>
 #include <sys/resource.h>
 
+#include <chrono>
 #include <cmath>
+#include <thread>
 #include <cstring>
 #include <limits>
 
@@ -224,6 +226,42 @@ TEST(PrintExport, CancellingLeavesNoFileAndAMissingFolderIsRemovedAgain) {
   EXPECT_EQ(s.code(), strata::StatusCode::cancelled);
   EXPECT_TRUE(export_test::list_dir(parent).empty());
   export_test::remove_tree(parent);
+}
+
+TEST(PrintExport, OneThreadWritesEverythingToo) {
+  const auto dir = export_test::make_temp_dir("export-1thread");
+  Artifact a;
+  auto o = options_for(dir);
+  o.threads = 1;
+  strata::PrintReport report;
+  ASSERT_TRUE(run_export(a, o, report).ok());
+  EXPECT_EQ(export_test::list_dir(dir).size(), 10u);
+  export_test::remove_tree(dir);
+}
+
+TEST(PrintExport, EscAtAnyMomentEndsTheExportAndLeavesNoTemporary) {
+  // cancel from another thread after a growing delay: every run ends (no wait left hanging
+  // on a PNG that will never be written) and leaves either every file or none
+  Artifact a;
+  for (int delay_ms : {0, 2, 5, 10, 20, 40}) {
+    const auto dir = export_test::make_temp_dir("export-esc");
+    strata::Progress progress;
+    strata::PrintReport report;
+    std::thread esc([&] {
+      std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+      progress.cancel = true;
+    });
+    const auto s = run_export(a, options_for(dir), report, &progress);
+    esc.join();
+    const auto files = export_test::list_dir(dir);
+    if (s.ok()) {
+      EXPECT_EQ(files.size(), 10u) << delay_ms;
+    } else {
+      EXPECT_EQ(s.code(), strata::StatusCode::cancelled) << s.message();
+      EXPECT_TRUE(files.empty()) << delay_ms << " ms: " << files.size() << " files left";
+    }
+    export_test::remove_tree(dir);
+  }
 }
 
 TEST(PrintExport, DegenerateWindowsAreRefusedBeforeAnyWork) {

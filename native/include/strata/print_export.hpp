@@ -14,6 +14,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -106,9 +107,12 @@ Status write_stl(const std::string& path, const PrintMesh& mesh);
 Status write_obj(const std::string& obj_path, const std::string& mtl_path, const std::string& mtl_name,
                  const std::vector<const PrintMesh*>& meshes, const std::vector<std::string>& png_names);
 // 3MF (millimetres) with one textured mesh object and build item per layer; png_paths are the
-// PNG files to embed (read now), png_names their names inside the package
+// PNG files to embed, png_names their names inside the package. The PNG files are read after
+// the geometry is built and `wait_for_pngs` (may be empty) returned ok, so they may still be
+// being written when this starts.
 Status write_3mf(const std::string& path, const std::vector<const PrintMesh*>& meshes,
-                 const std::vector<std::string>& png_paths, const std::vector<std::string>& png_names);
+                 const std::vector<std::string>& png_paths, const std::vector<std::string>& png_names,
+                 const std::function<Status()>& wait_for_pngs = {});
 // report.json
 std::string report_json(const PrintReport& report);
 
