@@ -224,7 +224,7 @@ def _height_to_normal(value, where):
     size = value["size"]
     if not isinstance(size, list) or len(size) != 2:
         _fail(f"{where}.size", "must be a list of two numbers [width, height] in the manifest's unit")
-    size = (_number(size[0], f"{where}.size[0]", 0.0, low_open=True), _number(size[1], f"{where}.size[1]", 0.0, low_open=True))
+    size = tuple(_number(size[i], f"{where}.size[{i}]", 0.0, low_open=True) for i in range(2))
     scale = _number(value.get("height_scale", 1.0), f"{where}.height_scale", 0.0, low_open=True)
     strength = _number(value.get("strength", 1.0), f"{where}.strength", 0.0, 1000.0)
     return HeightToNormal(size, scale, strength)
@@ -327,7 +327,8 @@ def load(path):
     if not os.path.isfile(path):
         raise ManifestError(f"manifest '{path}' does not exist")
     if os.path.getsize(path) > MAX_MANIFEST_BYTES:
-        raise ManifestError(f"manifest '{os.path.basename(path)}' is larger than {MAX_MANIFEST_BYTES // 1024 // 1024} MiB")
+        limit = MAX_MANIFEST_BYTES // 1024 // 1024
+        raise ManifestError(f"manifest '{os.path.basename(path)}' is larger than {limit} MiB")
     try:
         with open(path, "rb") as handle:
             text = handle.read().decode("utf-8")

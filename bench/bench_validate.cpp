@@ -92,8 +92,10 @@ double median_ms(int runs, F&& f) {
 
 int main(int argc, char** argv) {
   const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
-  std::printf("| triangles (3 layers) | Strata, 1 thread (ms) | Strata, %u threads (ms) | CGAL PMP on Surface_mesh, 1 thread (ms) | Strata %u threads / CGAL | result |\n",
-              std::max(1u, std::thread::hardware_concurrency()), std::max(1u, std::thread::hardware_concurrency()));
+  std::printf(
+      "| triangles (3 layers) | Strata, 1 thread (ms) | Strata, %u threads (ms) | CGAL PMP on Surface_mesh, 1 thread "
+      "(ms) | Strata %u threads / CGAL | result |\n",
+      std::max(1u, std::thread::hardware_concurrency()), std::max(1u, std::thread::hardware_concurrency()));
   std::printf("| ---: | ---: | ---: | ---: | ---: | --- |\n");
   for (int detail = 0; detail <= 2; ++detail) {
     std::vector<Layer> layers;

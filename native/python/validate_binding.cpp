@@ -12,18 +12,24 @@ namespace {
 
 const char* orientation_name(Orientation o) {
   switch (o) {
-    case Orientation::outward: return "OUTWARD";
-    case Orientation::inward: return "INWARD";
-    case Orientation::unknown: break;
+    case Orientation::outward:
+      return "OUTWARD";
+    case Orientation::inward:
+      return "INWARD";
+    case Orientation::unknown:
+      break;
   }
   return "UNKNOWN";
 }
 
 const char* nesting_name(Nesting n) {
   switch (n) {
-    case Nesting::inside: return "INSIDE";
-    case Nesting::not_inside: return "NOT_INSIDE";
-    case Nesting::unknown: break;
+    case Nesting::inside:
+      return "INSIDE";
+    case Nesting::not_inside:
+      return "NOT_INSIDE";
+    case Nesting::unknown:
+      break;
   }
   return "UNKNOWN";
 }
@@ -82,7 +88,8 @@ PyObject* layer_dict(const LayerValidation& r) {
 PyObject* pair_dict(const PairValidation& p) {
   PyObject* d = PyDict_New();
   if (!d) return nullptr;
-  const bool ok = set_item(d, "outer", PyLong_FromSize_t(p.outer)) && set_item(d, "inner", PyLong_FromSize_t(p.inner)) &&
+  const bool ok = set_item(d, "outer", PyLong_FromSize_t(p.outer)) &&
+                  set_item(d, "inner", PyLong_FromSize_t(p.inner)) &&
                   set_item(d, "intersections", PyLong_FromSize_t(p.intersections)) &&
                   set_item(d, "intersections_complete", PyBool_FromLong(p.intersections_complete)) &&
                   set_item(d, "nesting", PyUnicode_FromString(nesting_name(p.nesting))) &&
@@ -211,7 +218,8 @@ PyObject* normal_result(PyObject* module, const std::vector<float>& rgba, int wi
   PyObject* result = PyDict_New();
   if (!result) return nullptr;
   const bool ok = set_item(result, "pixels", vector_array(rgba, "f")) &&
-                  set_item(result, "width", PyLong_FromLong(width)) && set_item(result, "height", PyLong_FromLong(height));
+                  set_item(result, "width", PyLong_FromLong(width)) &&
+                  set_item(result, "height", PyLong_FromLong(height));
   if (!ok) {
     Py_DECREF(result);
     return nullptr;
@@ -219,18 +227,19 @@ PyObject* normal_result(PyObject* module, const std::vector<float>& rgba, int wi
   return result;
 }
 
-PyDoc_STRVAR(height_to_normal_doc,
-             "height_to_normal(pixels, width, height, *, size_u, size_v, height_scale=1.0, strength=1.0) -> dict\n--\n\n"
-             "Tangent-space normal map from a height map given as Blender image pixels (float32 RGBA,\n"
-             "bottom row first; the red channel is the height). The map spans size_u x size_v on the\n"
-             "surface and a pixel value of 1.0 is `height_scale` high, in the same unit (e.g. mm).\n"
-             "`strength` scales the relief. Returns {'pixels': float32 RGBA array.array, 'width', 'height'}\n"
-             "with (n + 1) / 2 in RGB: +X along U, +Y along V (Blender's Normal Map node).");
+PyDoc_STRVAR(
+    height_to_normal_doc,
+    "height_to_normal(pixels, width, height, *, size_u, size_v, height_scale=1.0, strength=1.0) -> dict\n--\n\n"
+    "Tangent-space normal map from a height map given as Blender image pixels (float32 RGBA,\n"
+    "bottom row first; the red channel is the height). The map spans size_u x size_v on the\n"
+    "surface and a pixel value of 1.0 is `height_scale` high, in the same unit (e.g. mm).\n"
+    "`strength` scales the relief. Returns {'pixels': float32 RGBA array.array, 'width', 'height'}\n"
+    "with (n + 1) / 2 in RGB: +X along U, +Y along V (Blender's Normal Map node).");
 
 PyObject* height_to_normal_entry(PyObject* module, PyObject* args, PyObject* kwargs) {
   return guarded(module, [&]() -> PyObject* {
-    static const char* keywords[] = {"pixels", "width", "height", "size_u", "size_v", "height_scale", "strength",
-                                     nullptr};
+    static const char* keywords[] = {"pixels", "width",        "height",   "size_u",
+                                     "size_v", "height_scale", "strength", nullptr};
     PyObject* pixels_object = nullptr;
     int width = 0, height = 0;
     double size_u = 0, size_v = 0, height_scale = 1.0, strength = 1.0;
@@ -252,7 +261,8 @@ PyObject* height_to_normal_entry(PyObject* module, PyObject* args, PyObject* kwa
     std::vector<float> rgba;
     const Status status = run_without_gil(nullptr, [&] {
       std::vector<float> heights(pixels.count());
-      for (std::size_t i = 0; i < heights.size(); ++i) heights[i] = static_cast<float>(pixels.floats()[4 * i] * height_scale);
+      for (std::size_t i = 0; i < heights.size(); ++i)
+        heights[i] = static_cast<float>(pixels.floats()[4 * i] * height_scale);
       return strata::height_to_normal(heights.data(), width, height, size_u / width, size_v / height, strength, rgba);
     });
     if (!status.ok()) return raise_status(module, status), nullptr;
@@ -272,8 +282,8 @@ PyObject* height_file_to_normal(PyObject* module, PyObject* args, PyObject* kwar
     static const char* keywords[] = {"path", "size_u", "size_v", "height_scale", "strength", nullptr};
     const char* path = nullptr;
     double size_u = 0, size_v = 0, height_scale = 1.0, strength = 1.0;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "s|$dddd:height_file_to_normal", const_cast<char**>(keywords),
-                                     &path, &size_u, &size_v, &height_scale, &strength))
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "s|$dddd:height_file_to_normal", const_cast<char**>(keywords), &path,
+                                     &size_u, &size_v, &height_scale, &strength))
       return nullptr;
     if (!check_scale(module, size_u, "size_u") || !check_scale(module, size_v, "size_v") ||
         !check_scale(module, height_scale, "height_scale"))
@@ -284,7 +294,8 @@ PyObject* height_file_to_normal(PyObject* module, PyObject* args, PyObject* kwar
     const Status status = run_without_gil(nullptr, [&]() -> Status {
       STRATA_TRY(read_image(file, image));
       std::vector<float> heights(static_cast<std::size_t>(image.width) * image.height);
-      for (std::size_t i = 0; i < heights.size(); ++i) heights[i] = static_cast<float>(image.rgba[4 * i] * height_scale);
+      for (std::size_t i = 0; i < heights.size(); ++i)
+        heights[i] = static_cast<float>(image.rgba[4 * i] * height_scale);
       image.rgba.clear();
       image.rgba.shrink_to_fit();
       return strata::height_to_normal(heights.data(), image.width, image.height, size_u / image.width,
@@ -315,6 +326,8 @@ PyMethodDef validate_methods[] = {
 
 }  // namespace
 
-int add_validate_functions(PyObject* module) { return PyModule_AddFunctions(module, validate_methods); }
+int add_validate_functions(PyObject* module) {
+  return PyModule_AddFunctions(module, validate_methods);
+}
 
 }  // namespace strata::py

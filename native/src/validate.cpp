@@ -34,7 +34,8 @@ using Triangle = Kernel::Triangle_3;
 using Segment = Kernel::Segment_3;
 using SurfaceMesh = CGAL::Surface_mesh<Point>;
 using Tri = std::array<uint32_t, 3>;
-using Box = CGAL::Box_intersection_d::Box_with_info_d<double, 3, uint32_t, CGAL::Box_intersection_d::ID_FROM_BOX_ADDRESS>;
+using Box =
+    CGAL::Box_intersection_d::Box_with_info_d<double, 3, uint32_t, CGAL::Box_intersection_d::ID_FROM_BOX_ADDRESS>;
 using Clock = std::chrono::steady_clock;
 
 // raised inside CGAL's box callbacks to stop a count early; never leaves this file
@@ -51,7 +52,7 @@ struct Soup {
 struct Analysed {
   Soup soup;
   LayerValidation report;
-  std::vector<uint32_t> component;  // per triangle of soup.tris
+  std::vector<uint32_t> component;    // per triangle of soup.tris
   std::unique_ptr<SurfaceMesh> mesh;  // only for closed, manifold, consistently oriented layers
   double bbox_volume = 0.0;
 };
@@ -114,7 +115,9 @@ struct UnionFind {
   }
 };
 
-int corner_of(const Tri& t, uint32_t v) { return t[0] == v ? 0 : (t[1] == v ? 1 : 2); }
+int corner_of(const Tri& t, uint32_t v) {
+  return t[0] == v ? 0 : (t[1] == v ? 1 : 2);
+}
 
 // border / non-manifold / inconsistent edges, non-manifold vertices, components
 void analyse_topology(Analysed& a) {
@@ -135,9 +138,8 @@ void analyse_topology(Analysed& a) {
       edges.push_back({(uint64_t(lo) << 32) | hi, t, u < v});
     }
   }
-  std::sort(edges.begin(), edges.end(), [](const Edge& x, const Edge& y) {
-    return x.key != y.key ? x.key < y.key : x.tri < y.tri;
-  });
+  std::sort(edges.begin(), edges.end(),
+            [](const Edge& x, const Edge& y) { return x.key != y.key ? x.key < y.key : x.tri < y.tri; });
   UnionFind faces(n), corners(n * 3);
   for (std::size_t i = 0; i < edges.size();) {
     std::size_t j = i;
@@ -183,8 +185,8 @@ void build_surface_mesh(Analysed& a) {
   mesh->reserve(a.soup.points.size(), a.soup.tris.size() * 3 / 2, a.soup.tris.size());
   for (const Point& p : a.soup.points) mesh->add_vertex(p);
   for (const Tri& t : a.soup.tris) {
-    const SurfaceMesh::Face_index f =
-        mesh->add_face(SurfaceMesh::Vertex_index(t[0]), SurfaceMesh::Vertex_index(t[1]), SurfaceMesh::Vertex_index(t[2]));
+    const SurfaceMesh::Face_index f = mesh->add_face(SurfaceMesh::Vertex_index(t[0]), SurfaceMesh::Vertex_index(t[1]),
+                                                     SurfaceMesh::Vertex_index(t[2]));
     if (f == SurfaceMesh::null_face()) return;  // a configuration the halfedge structure refuses
   }
   a.mesh = std::move(mesh);
@@ -196,12 +198,13 @@ void measure_orientation(Analysed& a) {
   for (const Tri& t : a.soup.tris) {
     const Point &p = a.soup.points[t[0]], &q = a.soup.points[t[1]], &s = a.soup.points[t[2]];
     volume += (p.x() * (q.y() * s.z() - q.z() * s.y()) - p.y() * (q.x() * s.z() - q.z() * s.x()) +
-               p.z() * (q.x() * s.y() - q.y() * s.x())) / 6.0;
+               p.z() * (q.x() * s.y() - q.y() * s.x())) /
+              6.0;
   }
   if (r.closed) r.volume = volume;
   if (!a.mesh) return;
-  r.orientation = CGAL::Polygon_mesh_processing::is_outward_oriented(*a.mesh) ? Orientation::outward
-                                                                             : Orientation::inward;
+  r.orientation =
+      CGAL::Polygon_mesh_processing::is_outward_oriented(*a.mesh) ? Orientation::outward : Orientation::inward;
 }
 
 std::vector<Box> make_boxes(const Soup& soup) {
@@ -223,10 +226,11 @@ std::vector<const Box*> box_pointers(const std::vector<Box>& boxes) {
 
 // counts calls and found pairs; throws StopCount at the bound, the deadline or a cancel
 class Budget {
-public:
+ public:
   Budget(const ValidateOptions& options, Progress* progress)
-      : max_pairs_(options.max_pairs), deadline_(Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                                              std::chrono::duration<double>(options.time_budget_seconds))),
+      : max_pairs_(options.max_pairs),
+        deadline_(Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                     std::chrono::duration<double>(options.time_budget_seconds))),
         progress_(progress) {}
   void tick() {
     if ((++calls_ & 1023u) != 0) return;
@@ -249,7 +253,7 @@ public:
   bool complete() const { return complete_; }
   bool cancelled() const { return cancelled_; }
 
-private:
+ private:
   std::size_t max_pairs_;
   Clock::time_point deadline_;
   Progress* progress_;
@@ -403,7 +407,9 @@ Status parallel_for(std::size_t count, unsigned threads, Task&& task) {
   return {};
 }
 
-std::string layer_name(std::size_t i) { return "layer " + std::to_string(i); }
+std::string layer_name(std::size_t i) {
+  return "layer " + std::to_string(i);
+}
 
 }  // namespace
 
@@ -415,8 +421,7 @@ bool ValidationReport::ok() const {
   return true;
 }
 
-Status validate_layer(const MeshView& mesh, const ValidateOptions& options, LayerValidation& out,
-                      Progress* progress) {
+Status validate_layer(const MeshView& mesh, const ValidateOptions& options, LayerValidation& out, Progress* progress) {
   Analysed a;
   STRATA_TRY(analyse(mesh, "mesh", a));
   STRATA_TRY(count_self_intersections(a.soup, options, a.report, progress));
@@ -425,8 +430,8 @@ Status validate_layer(const MeshView& mesh, const ValidateOptions& options, Laye
   return {};
 }
 
-Status validate_layers(const MeshView* layers, std::size_t count, const ValidateOptions& options,
-                       ValidationReport& out, Progress* progress) {
+Status validate_layers(const MeshView* layers, std::size_t count, const ValidateOptions& options, ValidationReport& out,
+                       Progress* progress) {
   if (count > 0 && !layers) return Status::invalid("layers: no meshes given");
   out = ValidationReport{};
   // progress in units of triangles: analysis + self test per layer, then the pair tests
@@ -478,7 +483,8 @@ Status nesting_order(const MeshView* meshes, std::size_t count, std::vector<std:
   }
   std::vector<std::unique_ptr<CGAL::Side_of_triangle_mesh<SurfaceMesh, Kernel>>> sides(count);
   for (std::size_t i = 0; i < count; ++i)
-    if (analysed[i].mesh) sides[i] = std::make_unique<CGAL::Side_of_triangle_mesh<SurfaceMesh, Kernel>>(*analysed[i].mesh);
+    if (analysed[i].mesh)
+      sides[i] = std::make_unique<CGAL::Side_of_triangle_mesh<SurfaceMesh, Kernel>>(*analysed[i].mesh);
   std::vector<std::size_t> depth(count, 0);
   constexpr std::size_t samples = 7;
   for (std::size_t b = 0; b < count; ++b) {

@@ -41,7 +41,8 @@ TEST(HeightToNormal, ParaboloidGivesAnalyticNormalsInTheInterior) {
   // central differences are exact for a quadratic, so only float rounding remains
   const int w = 64, h = 48;
   const double tu = 0.01, tv = 0.02, a = 3.0, cu = 0.3, cv = 0.5, strength = 1.5;
-  const auto heights = field(w, h, tu, tv, [&](double u, double v) { return a * ((u - cu) * (u - cu) + (v - cv) * (v - cv)); });
+  const auto heights =
+      field(w, h, tu, tv, [&](double u, double v) { return a * ((u - cu) * (u - cu) + (v - cv) * (v - cv)); });
   std::vector<float> rgba;
   ASSERT_TRUE(strata::height_to_normal(heights.data(), w, h, tu, tv, strength, rgba).ok());
   ASSERT_EQ(rgba.size(), std::size_t(w) * h * 4);
@@ -60,7 +61,8 @@ TEST(HeightToNormal, SineBumpsGiveAnalyticNormalsWithinDiscretisationError) {
   // wavelength 32 texels: central differences underestimate the slope by (k t)^2 / 6 < 0.7 %
   const int w = 128, h = 128;
   const double t = 0.05, amplitude = 0.2, k = 2 * pi / (32 * t);
-  const auto heights = field(w, h, t, t, [&](double u, double v) { return amplitude * std::sin(k * u) * std::cos(k * v); });
+  const auto heights =
+      field(w, h, t, t, [&](double u, double v) { return amplitude * std::sin(k * u) * std::cos(k * v); });
   std::vector<float> rgba;
   ASSERT_TRUE(strata::height_to_normal(heights.data(), w, h, t, t, 1.0, rgba).ok());
   double worst = 0.0;

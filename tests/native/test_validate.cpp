@@ -1,10 +1,9 @@
 // Validation of layer sets: each defect a user can have is detected and counted, and the CGAL-based
 // results agree with the brute-force checker of test_validate_fixtures.hpp on small meshes.
-#include <gtest/gtest.h>
-
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Surface_mesh.h>
+#include <gtest/gtest.h>
 
 #include <iterator>
 
@@ -15,13 +14,13 @@ namespace vf = validate_fixtures;
 
 namespace {
 
-using vf::Mesh;
 using strata::LayerValidation;
 using strata::Nesting;
 using strata::Orientation;
 using strata::PairValidation;
 using strata::ValidateOptions;
 using strata::ValidationReport;
+using vf::Mesh;
 
 LayerValidation validate_one(const Mesh& m, ValidateOptions options = {}) {
   LayerValidation out;
@@ -86,7 +85,8 @@ TEST(ValidateLayer, SeamVerticesAtIdenticalPositionsAreWeldedBeforeCountingEdges
   const Mesh welded = vf::box(0, 0, 0, 1);
   Mesh split;
   for (int32_t v : welded.tris) {
-    split.positions.insert(split.positions.end(), welded.positions.begin() + 3 * v, welded.positions.begin() + 3 * v + 3);
+    split.positions.insert(split.positions.end(), welded.positions.begin() + 3 * v,
+                           welded.positions.begin() + 3 * v + 3);
     split.tris.push_back(static_cast<int32_t>(split.tris.size()));
   }
   const LayerValidation r = validate_one(split);
@@ -250,7 +250,8 @@ TEST(ValidateLayers, ParallelValidationGivesTheSameReportAsOneThread) {
   open.drop_triangles(0, 2);
   Mesh crossing = vf::box(0, 0, 0, 1);
   crossing.append(vf::box(1.0f, 0.5f, 0.25f, 1));
-  const std::vector<Mesh> meshes = {open, vf::sphere(0, 0, 0, 3.0, 24, 12), crossing, vf::sphere(0.2, 0, 0, 0.4, 16, 8, 2.5)};
+  const std::vector<Mesh> meshes = {open, vf::sphere(0, 0, 0, 3.0, 24, 12), crossing,
+                                    vf::sphere(0.2, 0, 0, 0.4, 16, 8, 2.5)};
   std::vector<strata::MeshView> views;
   for (const Mesh& m : meshes) views.push_back(m.view());
   ValidationReport one, many;

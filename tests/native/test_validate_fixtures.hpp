@@ -93,9 +93,15 @@ inline Mesh sphere(double cx, double cy, double cz, double r, int segments, int 
 struct V3 {
   double x, y, z;
 };
-inline V3 sub(V3 a, V3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-inline V3 cross(V3 a, V3 b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
-inline double dot(V3 a, V3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+inline V3 sub(V3 a, V3 b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+inline V3 cross(V3 a, V3 b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+inline double dot(V3 a, V3 b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
 inline V3 vertex(const Mesh& m, int32_t i) {
   return {m.positions[3 * i], m.positions[3 * i + 1], m.positions[3 * i + 2]};
 }
@@ -164,9 +170,8 @@ inline bool naive_inside(const Mesh& m, V3 p) {
   const V3 far = {p.x + 1000.0, p.y + 1.234567, p.z + 0.7654321};
   int crossings = 0;
   for (std::size_t t = 0; t < m.tris.size(); t += 3)
-    crossings += segment_hits_triangle(p, far, vertex(m, m.tris[t]), vertex(m, m.tris[t + 1]), vertex(m, m.tris[t + 2]))
-                     ? 1
-                     : 0;
+    crossings +=
+        segment_hits_triangle(p, far, vertex(m, m.tris[t]), vertex(m, m.tris[t + 1]), vertex(m, m.tris[t + 2])) ? 1 : 0;
   return crossings % 2 == 1;
 }
 

@@ -36,7 +36,7 @@ enum class Nesting {
 };
 
 struct LayerValidation {
-  std::size_t vertex_count = 0;           // after welding bit-identical positions
+  std::size_t vertex_count = 0;  // after welding bit-identical positions
   std::size_t triangle_count = 0;
   std::size_t degenerate_triangles = 0;   // a repeated vertex or zero area (skipped by the tests below)
   std::size_t border_edges = 0;           // edges of exactly one triangle (holes)
@@ -47,8 +47,8 @@ struct LayerValidation {
   bool closed = false;                    // no border edges (and at least one triangle)
   bool manifold = false;                  // no non-manifold edge or vertex
   Orientation orientation = Orientation::unknown;
-  double volume = 0.0;                    // signed enclosed volume (scene units^3) when closed
-  std::size_t self_intersections = 0;     // pairs of triangles that cross (not just share an edge/vertex)
+  double volume = 0.0;                      // signed enclosed volume (scene units^3) when closed
+  std::size_t self_intersections = 0;       // pairs of triangles that cross (not just share an edge/vertex)
   bool self_intersections_complete = true;  // false: the pair bound or the time budget stopped the count
   bool ok() const {
     return closed && manifold && orientation == Orientation::outward && self_intersections == 0 &&
@@ -57,11 +57,11 @@ struct LayerValidation {
 };
 
 struct PairValidation {
-  std::size_t outer = 0, inner = 0;         // layer indices (inner = outer + 1)
-  std::size_t intersections = 0;            // pairs of triangles (one of each layer) that touch or cross
-  bool intersections_complete = true;       // false: stopped at the bound or the time budget
+  std::size_t outer = 0, inner = 0;    // layer indices (inner = outer + 1)
+  std::size_t intersections = 0;       // pairs of triangles (one of each layer) that touch or cross
+  bool intersections_complete = true;  // false: stopped at the bound or the time budget
   Nesting nesting = Nesting::unknown;
-  std::size_t components_outside = 0;       // pieces of the inner layer found outside the outer one
+  std::size_t components_outside = 0;  // pieces of the inner layer found outside the outer one
 };
 
 struct ValidationReport {
@@ -71,15 +71,15 @@ struct ValidationReport {
 };
 
 struct ValidateOptions {
-  std::size_t max_pairs = 10000;       // stop counting intersecting triangle pairs here (per layer / pair)
-  double time_budget_seconds = 20.0;   // for each intersection count; the count is then marked incomplete
-  unsigned threads = 0;                 // layers (and pairs) validated in parallel; 0: one thread per core
+  std::size_t max_pairs = 10000;      // stop counting intersecting triangle pairs here (per layer / pair)
+  double time_budget_seconds = 20.0;  // for each intersection count; the count is then marked incomplete
+  unsigned threads = 0;               // layers (and pairs) validated in parallel; 0: one thread per core
 };
 
 // `layers`: `count` meshes, outermost first (layer 0 first), world space. Progress runs 0..1
 // over the whole report; a cancel returns Status::cancelled().
-Status validate_layers(const MeshView* layers, std::size_t count, const ValidateOptions& options,
-                       ValidationReport& out, Progress* progress = nullptr);
+Status validate_layers(const MeshView* layers, std::size_t count, const ValidateOptions& options, ValidationReport& out,
+                       Progress* progress = nullptr);
 
 // one layer only (closed, manifold, orientation, self-intersections)
 Status validate_layer(const MeshView& mesh, const ValidateOptions& options, LayerValidation& out,
