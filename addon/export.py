@@ -217,8 +217,9 @@ class STRATA_OT_export_print(bpy.types.Operator):
         wm = context.window_manager
         if event.type == "ESC":
             self._progress.cancel()  # the worker stops soon and removes what it wrote
-        if event.type != "TIMER":
             return {"RUNNING_MODAL"}
+        if event.type != "TIMER":
+            return {"PASS_THROUGH"}  # the rest of Blender stays usable meanwhile
         wm.progress_update(int(100 * self._progress.fraction))
         if self._thread.is_alive():
             return {"RUNNING_MODAL"}

@@ -8,6 +8,7 @@
 // Results go to BENCHMARKS.md ("Print export").
 #include <benchmark/benchmark.h>
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -106,6 +107,15 @@ Scene& scene() {
 std::map<std::string, double> best_seconds;
 std::vector<std::pair<std::string, double>> last_timings;  // stages of the last whole export
 
+// user + system CPU seconds of the whole process (all threads): what the work costs, whatever
+// else the machine is running
+double cpu_seconds() {
+  struct rusage u {};
+  ::getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+std::map<std::string, double> best_cpu;
+
 void record(const std::string& name, double seconds) {
   auto it = best_seconds.find(name);
   if (it == best_seconds.end() || seconds < it->second) best_seconds[name] = seconds;
@@ -119,6 +129,7 @@ void BM_WholeExport(benchmark::State& state) {
   o.inset = 0.004;
   strata::PrintReport report;
   for (auto _ : state) {
+    const double cpu0 = cpu_seconds();
     const auto t0 = std::chrono::steady_clock::now();
     const strata::Status st = strata::export_print(inputs, s.windows.data(), 2, {"A", "B"}, o, report);
     const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -128,6 +139,11 @@ void BM_WholeExport(benchmark::State& state) {
     }
     state.SetIterationTime(dt);
     record("whole export", dt);
+    {
+      const double cpu = cpu_seconds() - cpu0;
+      auto it = best_cpu.find("whole export");
+      if (it == best_cpu.end() || cpu < it->second) best_cpu["whole export"] = cpu;
+    }
   }
   std::size_t out = 0, texels = 0;
   bool closed = true;
@@ -153,6 +169,7 @@ void BM_WholeExportWithout3MF(benchmark::State& state) {
   o.write_3mf = false;
   strata::PrintReport report;
   for (auto _ : state) {
+    const double cpu0 = cpu_seconds();
     const auto t0 = std::chrono::steady_clock::now();
     const strata::Status st = strata::export_print(inputs, s.windows.data(), 2, {"A", "B"}, o, report);
     const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -162,6 +179,11 @@ void BM_WholeExportWithout3MF(benchmark::State& state) {
     }
     state.SetIterationTime(dt);
     record("whole export without 3MF (STL, PNG, OBJ+MTL, report)", dt);
+    {
+      const double cpu = cpu_seconds() - cpu0;
+      auto it = best_cpu.find("whole export without 3MF (STL, PNG, OBJ+MTL, report)");
+      if (it == best_cpu.end() || cpu < it->second) best_cpu["whole export without 3MF (STL, PNG, OBJ+MTL, report)"] = cpu;
+    }
   }
 }
 
@@ -226,6 +248,7 @@ void BM_BaselineWriteUnclippedStlAndPng(benchmark::State& state) {
   o.write_obj = o.write_3mf = false;
   strata::PrintReport report;
   for (auto _ : state) {
+    const double cpu0 = cpu_seconds();
     const auto t0 = std::chrono::steady_clock::now();
     // no window: no clip, no rewrite; the writers and the edge checks still run
     const strata::Status st = strata::export_print(inputs, nullptr, 0, {}, o, report);
@@ -236,6 +259,11 @@ void BM_BaselineWriteUnclippedStlAndPng(benchmark::State& state) {
     }
     state.SetIterationTime(dt);
     record("baseline: unclipped STL + PNG", dt);
+    {
+      const double cpu = cpu_seconds() - cpu0;
+      auto it = best_cpu.find("baseline: unclipped STL + PNG");
+      if (it == best_cpu.end() || cpu < it->second) best_cpu["baseline: unclipped STL + PNG"] = cpu;
+    }
   }
 }
 
@@ -255,6 +283,8 @@ int main(int argc, char** argv) {
   benchmark::Shutdown();
   std::printf("\nbest of 3 (seconds):\n");
   for (const auto& [name, seconds] : best_seconds) std::printf("  %-48s %.3f\n", name.c_str(), seconds);
+  std::printf("\nCPU seconds (user + system, all threads; best of 3; wall time on 2 idle cores >= CPU / 2):\n");
+  for (const auto& [name, seconds] : best_cpu) std::printf("  %-48s %.3f\n", name.c_str(), seconds);
   std::printf("\nstages of the last whole export (wall seconds of each task; tasks overlap on the threads):\n");
   for (const auto& [name, seconds] : last_timings) std::printf("  %-48s %.3f\n", name.c_str(), seconds);
   if (best_seconds.count("whole export") && best_seconds.count("baseline: unclipped STL + PNG"))
