@@ -146,6 +146,18 @@ class AgingTest(unittest.TestCase):
         self.assertEqual(aging.shown_mesh(coating, 150.0), coating.data)
         self.assertEqual(len(evaluated_positions("Coating")) // 3, len(coating.data.vertices))
 
+    def test_aging_panel_lists_each_aged_layer_with_the_nearest_epoch_marked(self):
+        from test_validate import FakeLayout
+
+        set_epoch(90.0)
+        panel = type("Panel", (), {"layout": FakeLayout()})()
+        self.assertTrue(aging.STRATA_PT_aging.poll(bpy.context))
+        aging.STRATA_PT_aging.draw(panel, bpy.context)
+        lines = panel.layout.lines
+        self.assertIn(("PROP", "epoch"), lines)
+        self.assertIn(("NONE", "0, [100], 200"), lines)
+        self.assertIn(("NONE", "0, [150]"), lines)
+
 
 class AgingExportTest(unittest.TestCase):
     def test_print_export_writes_the_epoch_currently_shown(self):

@@ -175,6 +175,52 @@ class WorkerThreadTest(unittest.TestCase):
         self.assertNotIn("report", outcome)
 
 
+class FakeLayout:
+    """Records what a panel's draw() puts on screen (labels with their icons)."""
+
+    def __init__(self, lines=None):
+        self.lines = [] if lines is None else lines
+        self.enabled = True
+        self.use_property_split = False
+
+    def row(self, **_kwargs):
+        return FakeLayout(self.lines)
+
+    column = box = row
+
+    def label(self, text="", icon="NONE"):
+        self.lines.append((icon, text))
+
+    def operator(self, idname, **_kwargs):
+        self.lines.append(("OPERATOR", idname))
+
+    def prop(self, _data, name, **_kwargs):
+        self.lines.append(("PROP", name))
+
+
+class ValidationPanelTest(unittest.TestCase):
+    def draw(self):
+        panel = type("Panel", (), {"layout": FakeLayout()})()
+        validation.STRATA_PT_validation.draw(panel, bpy.context)
+        return panel.layout.lines
+
+    def test_panel_shows_per_layer_icons_and_counts(self):
+        reset_scene()
+        bpy.context.scene.pop(validation.SCENE_KEY, None)
+        outer = helpers.add_cube("Outer", size=4.0, layer_index=0)
+        edit(outer, delete_one_face)
+        helpers.add_cube("Inner", size=1.0, layer_index=1)
+        self.assertIn(("INFO", "Not validated yet"), self.draw())
+        validate()
+        lines = self.draw()
+        self.assertIn(("OPERATOR", "strata.validate_layers"), lines)
+        self.assertIn(("ERROR", "Outer"), lines)
+        self.assertIn(("NONE", "4 open edges"), lines)
+        self.assertIn(("CHECKMARK", "Inner"), lines)
+        self.assertTrue(any(icon == "QUESTION" and "nesting of 'Inner' unknown" in text for icon, text in lines), lines)
+        self.assertTrue(any("12 triangles, 0 open edges, 0 self-intersections" in text for _, text in lines), lines)
+
+
 class BindingArgumentTest(unittest.TestCase):
     def test_bad_arguments_raise_strata_errors_naming_them(self):
         from array import array
