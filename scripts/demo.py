@@ -36,15 +36,17 @@ def clear_scene(bpy):
 
 
 def add_camera(bpy, scene):
-    from mathutils import Euler, Vector
+    from mathutils import Vector
 
     data = bpy.data.cameras.new("Demo Camera")
     data.lens = 50
     camera = bpy.data.objects.new("Demo Camera", data)
     scene.collection.objects.link(camera)
-    # three-quarter view of the vessel (0.67 m tall), from the front-left, slightly above
-    camera.location = Vector((-1.15, -1.65, 0.75))
-    camera.rotation_euler = Euler((1.41, 0.0, -0.61))
+    # three-quarter view of the vessel (0.67 m tall), from the front-left, slightly above,
+    # aimed at its middle so it fills the frame
+    camera.location = Vector((-0.62, -0.88, 0.62))
+    target = Vector((0.0, 0.0, 0.33))
+    camera.rotation_euler = (target - camera.location).to_track_quat("-Z", "Y").to_euler()
     scene.camera = camera
     scene.render.resolution_x = 1024
     scene.render.resolution_y = 1024
