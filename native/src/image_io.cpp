@@ -80,6 +80,10 @@ Status read_image(const std::string& path, ImageFile& out) {
     std::string why = in->geterror();
     return Status::io("cannot read image '" + path + "': " + (why.empty() ? "truncated or corrupt data" : why));
   }
+  // some readers (libjpeg: "Premature end of JPEG file") fill the missing part with grey and
+  // only leave a message: a truncated file must not become a silently wrong texture
+  const std::string warning = in->geterror();
+  if (!warning.empty()) return Status::io("cannot read image '" + path + "': truncated or corrupt (" + warning + ")");
   out.rgba.assign(static_cast<std::size_t>(w) * h * 4, 1.0f);
   for (int y = 0; y < h; ++y) {
     const float* src_row = file_pixels.data() + static_cast<std::size_t>(h - 1 - y) * w * nc;  // file is top first
