@@ -307,7 +307,13 @@ Status read_metaimage(const std::string& path, Volume& out, Progress* progress) 
       return Status::invalid(what + ": slice-list data files are not supported (one data file only)");
     data_path = (fs::path(path).parent_path() / file).string();
     offset = 0;
-    if (!field("HeaderSize").empty() && field("HeaderSize") != "-1") offset = std::stoul(field("HeaderSize"));
+    if (!field("HeaderSize").empty() && field("HeaderSize") != "-1") {
+      std::istringstream s(field("HeaderSize"));
+      long long header = -1;
+      if (!(s >> header) || header < 0 || !(s >> std::ws).eof())
+        return Status::invalid(what + ": HeaderSize '" + field("HeaderSize") + "' is not a byte count (or -1)");
+      offset = static_cast<std::size_t>(header);
+    }
   }
   if (field("HeaderSize") == "-1") {  // the data is the file's last bytes
     std::error_code ec;
