@@ -3,8 +3,9 @@
     blender --background --factory-startup --python scripts/demo.py -- --build build --out out/demo
 
 Builds the painted three-layer vessel, makes its layers (outermost first), adds a camera and
-a print window, saves OUT/artifact.blend and prints the layer table with the native mesh
-check's figures. Each later step (renders, print export) adds its section below.
+a print window, saves OUT/artifact.blend, prints the layer table with the native mesh check's
+figures, renders the paper's figure configurations with the native renderer into OUT/ and
+exports the transparent print into OUT/print/.
 """
 
 import argparse
@@ -70,17 +71,10 @@ def layer_table(bpy, scene):
     return rows
 
 
-def main():
-    args = parse_args()
-    enable_addon(args.build)
-    import bpy
-
-    os.makedirs(args.out, exist_ok=True)
+def build_sample_scene(bpy):
+    """The painted vessel as layers, a camera and a print window, in an emptied scene."""
     scene = bpy.context.scene
     clear_scene(bpy)
-    started = time.monotonic()
-
-    # 1. the sample artifact and its layers
     bpy.ops.strata.add_sample_artifact(kind="VESSEL")
     layer_objects = [o for o in scene.objects if o.type == "MESH"]
     for obj in bpy.context.view_layer.objects:
@@ -88,14 +82,29 @@ def main():
     bpy.context.view_layer.objects.active = layer_objects[0]
     bpy.ops.strata.make_layers()
     add_camera(bpy, scene)
+    bpy.ops.strata.add_window()  # opens the front of the vessel
+    return scene
 
-    # 2. a print window opening the front of the vessel
-    bpy.ops.strata.add_window()
 
+def main():
+    args = parse_args()
+    enable_addon(args.build)
+    import bpy
+    from strata import render
+
+    os.makedirs(args.out, exist_ok=True)
+    started = time.monotonic()
+
+    # 1. the sample artifact, its layers, a camera and a print window
+    scene = build_sample_scene(bpy)
     blend_path = os.path.abspath(os.path.join(args.out, "artifact.blend"))
     bpy.ops.wm.save_as_mainfile(filepath=blend_path)
     print(f"\ndemo: saved {blend_path}\n")
     layer_table(bpy, scene)
+
+    # 2. the paper's Figure 1 (a/b/c), 2 (a/b/c) and 3 configurations, rendered natively
+    paths = render.render_figures(bpy.context, os.path.abspath(args.out))
+    print(f"\ndemo: rendered {', '.join(os.path.basename(p) for p in paths)} into {os.path.abspath(args.out)}")
 
     # 3. the transparent print export into OUT/print/ (STL, PNG, OBJ+MTL, 3MF, report.json)
     print_dir = os.path.abspath(os.path.join(args.out, "print"))
@@ -104,4 +113,5 @@ def main():
     print(f"\ndemo: done in {time.monotonic() - started:.1f} s")
 
 
-main()
+if __name__ == "__main__":
+    main()
