@@ -12,6 +12,7 @@
 //
 //   bench_render [--quick]   prints Markdown tables (as in BENCHMARKS.md)
 //   bench_render --target    the target configuration only, both paths (for a profiler)
+//   bench_render --once      one single-threaded per-layer render of it (for callgrind)
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -290,6 +291,13 @@ EmbreeResult embree_all_hits(const Artifact& a, const strata::RenderSettings& s,
 int main(int argc, char** argv) {
   const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
   const bool target_only = argc > 1 && std::strcmp(argv[1], "--target") == 0;
+  if (argc > 1 && std::strcmp(argv[1], "--once") == 0) {  // one per-layer render of the target (for callgrind)
+    const Artifact a(3, lods[2]);
+    strata::RenderSettings s = camera(1.0);
+    s.threads = 1;
+    strata::RenderResult r;
+    return strata::render(a.layers, s, r).ok() ? 0 : 1;
+  }
   const int runs = quick ? 3 : 7;
   if (target_only) {  // the target configuration alone (for profiling)
     const Artifact a(3, lods[2]);

@@ -113,6 +113,8 @@ void prepare_material(const MaterialView& view, const std::vector<DecodedImage>&
   out.roughness = texture_of(view.roughness, view.roughness_channel, decoded);
   out.metallic = texture_of(view.metallic, view.metallic_channel, decoded);
   out.occlusion = texture_of(view.occlusion, view.occlusion_channel, decoded);
+  out.orm_shared = !out.roughness.empty() && out.roughness.texels == out.metallic.texels &&
+                   out.roughness.texels == out.occlusion.texels;
   out.base_color_factor = {view.base_color_factor[0], view.base_color_factor[1], view.base_color_factor[2]};
   out.normal_strength = view.normal_strength;
   out.roughness_factor = view.roughness_factor;
@@ -166,17 +168,27 @@ Vec3 shade_fragment(const Scene& scene, std::size_t layer_index, const Hit& hit,
       sample(mat.base_color, uv[0], uv[1], texel, 3);
       s.base_color = s.base_color * load3(texel);
     }
-    if (!mat.roughness.empty()) {
-      sample(mat.roughness, uv[0], uv[1], texel, 1);
-      s.roughness *= texel[0];
-    }
-    if (!mat.metallic.empty()) {
-      sample(mat.metallic, uv[0], uv[1], texel, 1);
-      s.metallic *= texel[0];
-    }
-    if (!mat.occlusion.empty()) {
-      sample(mat.occlusion, uv[0], uv[1], texel, 1);
-      s.occlusion = texel[0];
+    if (mat.orm_shared) {  // one image holds roughness, metallic and occlusion (glTF's ORM)
+      Texture all = mat.roughness;
+      all.channel = 0;
+      float rgba[4];
+      sample(all, uv[0], uv[1], rgba, 4);
+      s.roughness *= rgba[mat.roughness.channel];
+      s.metallic *= rgba[mat.metallic.channel];
+      s.occlusion = rgba[mat.occlusion.channel];
+    } else {
+      if (!mat.roughness.empty()) {
+        sample(mat.roughness, uv[0], uv[1], texel, 1);
+        s.roughness *= texel[0];
+      }
+      if (!mat.metallic.empty()) {
+        sample(mat.metallic, uv[0], uv[1], texel, 1);
+        s.metallic *= texel[0];
+      }
+      if (!mat.occlusion.empty()) {
+        sample(mat.occlusion, uv[0], uv[1], texel, 1);
+        s.occlusion = texel[0];
+      }
     }
   }
   if (mode != ShadingMode::geometry && mesh.loop_uvs && !mat.normal.empty()) {

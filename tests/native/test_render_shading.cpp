@@ -114,6 +114,32 @@ TEST(RenderPbr, ATexturedQuadGivesTheAnalyticColourOfEveryTexelWithin1Over255) {
   EXPECT_NEAR(pixel(r, 1, 2)[0], srgb_encode(expected_face_on(0.9, 1.0, 1.0, 1.0, 0)), 1e-4);
 }
 
+TEST(RenderPbr, OneOrmImageFeedsOcclusionRoughnessAndMetallicFromItsChannels) {
+  constexpr int n = 4;
+  // glTF's packing: occlusion in R, roughness in G, metallic in B
+  const std::vector<float> orm = image(n, n, [](int x, int y, int c) {
+    const float values[4] = {1.0f - 0.1f * float(x), 0.6f + 0.1f * float(y), 0.05f * float(x + y), 1.0f};
+    return values[c];
+  });
+  strata::MaterialView m = flat(0.5f, 0.4f, 0.3f, 1.0f, 1.0f);
+  m.roughness = m.metallic = m.occlusion = {orm.data(), n, n, false};
+  m.occlusion_channel = 0, m.roughness_channel = 1, m.metallic_channel = 2;
+  const Quad quad;
+  std::vector<strata::LayerView> layers(1);
+  layers[0].mesh = quad.view();
+  layers[0].materials = {m};
+  strata::RenderResult r;
+  ASSERT_TRUE(strata::render(layers, face_on_camera(n, strata::ShadingMode::pbr), r).ok());
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      const float* t = orm.data() + (std::size_t(y) * n + x) * 4;
+      for (int c = 0; c < 3; ++c) {
+        const double linear = expected_face_on(m.base_color_factor[c], t[1], t[2], t[0], c);
+        EXPECT_NEAR(pixel(r, x, y)[c], srgb_encode(linear), 1e-4) << x << ", " << y << " channel " << c;
+      }
+    }
+}
+
 TEST(RenderNormalMap, TangentSpaceFollowsBlendersConventionRedAlongUGreenAlongV) {
   using strata::shading::perturb_normal;
   const float s = std::sin(0.5f), c = std::cos(0.5f);
