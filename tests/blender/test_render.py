@@ -162,6 +162,33 @@ class RenderLayerViewTest(unittest.TestCase):
             bpy.ops.strata.render_layer_view(width=SIZE, height=SIZE, filepath=os.path.join(helpers.temp_dir("r"), "x.jpg"))
         self.assertIn(".png or .exr", str(caught.exception))
 
+    def test_a_render_on_a_worker_thread_reports_progress_and_a_cancelled_one_raises(self):
+        import threading
+
+        from strata import _strata, render
+
+        arguments = render.render_arguments(bpy.context, width=SIZE, height=SIZE)
+        progress = _strata.Progress()
+        done = {}
+        worker = threading.Thread(target=lambda: done.update(result=_strata.render(**arguments, progress=progress)))
+        worker.start()
+        worker.join(60)
+        self.assertEqual(progress.fraction, 1.0)
+        self.assertEqual(len(done["result"]["pixels"]), SIZE * SIZE * 4)
+        cancelled = _strata.Progress()
+        cancelled.cancel()
+        with self.assertRaises(_strata.Cancelled):
+            _strata.render(**arguments, progress=cancelled)
+
+    def test_diagnostics_count_the_fragments_of_the_nested_cubes(self):
+        from strata import _strata, render
+
+        result = _strata.render(**render.render_arguments(bpy.context, width=SIZE, height=SIZE, diagnostics=True))
+        centre = 16 * SIZE + 16
+        self.assertEqual(result["fragment_count"][centre], 4)  # two closed cubes: in and out of each
+        self.assertEqual(result["front_layer"][centre], 0)
+        self.assertEqual(result["front_layer"][1 * SIZE + 1], -1)
+
     def test_the_paper_figures_are_written_and_the_settings_restored(self):
         from strata import render
 
