@@ -9,6 +9,9 @@
 #pragma once
 
 #include <cmath>
+#if defined(__SSE__)
+#include <xmmintrin.h>
+#endif
 
 namespace strata::shading {
 
@@ -21,9 +24,19 @@ inline Vec3 operator*(Vec3 a, float s) { return {a.x * s, a.y * s, a.z * s}; }
 inline Vec3 operator*(Vec3 a, Vec3 b) { return {a.x * b.x, a.y * b.y, a.z * b.z}; }
 inline float dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
 inline Vec3 cross(Vec3 a, Vec3 b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
+// 1 / sqrt(x) for x > 0: the SSE estimate refined by one Newton step (relative error ~2e-7,
+// far below what 8-bit output can show; GLSL's normalize is no more exact)
+inline float inverse_sqrt(float x) {
+#if defined(__SSE__)
+  const float y = _mm_cvtss_f32(_mm_rsqrt_ss(_mm_set_ss(x)));
+  return y * (1.5f - 0.5f * x * y * y);
+#else
+  return 1.0f / std::sqrt(x);
+#endif
+}
 inline Vec3 normalize(Vec3 a) {
   const float len2 = dot(a, a);
-  return len2 > 0 ? a * (1.0f / std::sqrt(len2)) : Vec3{0, 0, 1};
+  return len2 > 1e-30f ? a * inverse_sqrt(len2) : Vec3{0, 0, 1};
 }
 inline Vec3 mix(Vec3 a, Vec3 b, float t) { return a * (1.0f - t) + b * t; }
 
