@@ -299,6 +299,9 @@ class STRATA_PT_aging(bpy.types.Panel):
         layout = self.layout
         layout.use_property_split = True
         layout.prop(context.scene.strata, "epoch")
+        labels = sorted({c["strata_epoch_label"] for c in bpy.data.collections if "strata_epoch_label" in c})
+        if labels:
+            layout.label(text=f"Epochs count in: {', '.join(labels)}", icon="TIME")
         for obj in context.scene.objects:
             found = epochs_of(obj) if OBJECT_KEY in obj else None
             if found is None:

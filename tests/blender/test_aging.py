@@ -155,6 +155,7 @@ class AgingTest(unittest.TestCase):
         aging.STRATA_PT_aging.draw(panel, bpy.context)
         lines = panel.layout.lines
         self.assertIn(("PROP", "epoch"), lines)
+        self.assertIn(("TIME", "Epochs count in: year"), lines)
         self.assertIn(("NONE", "0, [100], 200"), lines)
         self.assertIn(("NONE", "0, [150]"), lines)
 
