@@ -185,7 +185,14 @@ Status convert_to_rgba8(const ImageView& source, SourceEncoding encoding, bool f
   const float* src = source.rgba;
   uint8_t* dst = out.pixels.data();
   if (encoding == SourceEncoding::srgb) {
-    for (std::size_t i = 0; i < n * 4; ++i) dst[i] = quantise(src[i]);  // vectorises
+    // fixed-size chunks so that -O2 vectorises; max(0, NaN) is 0, so NaN becomes 0
+    std::size_t i = 0;
+    for (; i + 16 <= n * 4; i += 16)
+      for (int k = 0; k < 16; ++k) {
+        const float c = std::min(255.0f, std::max(0.0f, src[i + std::size_t(k)] * 255.0f + 0.5f));
+        dst[i + std::size_t(k)] = uint8_t(int32_t(c));
+      }
+    for (; i < n * 4; ++i) dst[i] = quantise(src[i]);
   } else {
     for (std::size_t i = 0; i < n * 4; ++i) {
       const float v = src[i];

@@ -272,6 +272,24 @@ TEST(TextureRewrite, ConvertsSrgbBytesExactlyAndEncodesLinearFloats) {
   EXPECT_EQ(out.pixels[6], 255);  // clamped
 }
 
+TEST(TextureRewrite, NonFiniteAndOutOfRangeTexelsAreClampedInLargeImagesToo) {
+  std::vector<float> px(8 * 8 * 4, 0.5f);
+  px[0] = std::numeric_limits<float>::quiet_NaN();
+  px[1] = -3.0f;
+  px[2] = 7.0f;
+  px[100] = std::numeric_limits<float>::infinity();
+  strata::ImageView view;
+  view.rgba = px.data();
+  view.width = view.height = 8;
+  strata::ImageRGBA8 out;
+  ASSERT_TRUE(strata::convert_to_rgba8(view, strata::SourceEncoding::srgb, false, out).ok());
+  EXPECT_EQ(out.pixels[0], 0);
+  EXPECT_EQ(out.pixels[1], 0);
+  EXPECT_EQ(out.pixels[2], 255);
+  EXPECT_EQ(out.pixels[100], 255);
+  EXPECT_EQ(out.pixels[101], 128);
+}
+
 TEST(TextureRewrite, RefusesNonFiniteUVs) {
   const float uvs[] = {0.1f, 0.1f, std::numeric_limits<float>::quiet_NaN(), 0.1f, 0.5f, 0.9f};
   const uint64_t inside[] = {1};
