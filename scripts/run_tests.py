@@ -5,7 +5,8 @@
 2. tests/blender/ in Debian's Blender 3.4 (--background --factory-startup)
 3. tests/blender/ in the bpy 4.5 LTS module (.venv)
 4. tests/viewport/ in a real Blender 3.4 window under xvfb-run
-5. tests/python/ (code that needs no Blender) with plain Python, when present
+5. tests/python/ (code and files that need no Blender: docs, figures) with the venv's Python
+6. the C++ unit tests again, built with ASan + UBSan (scripts/sanitize.sh, build-asan/)
 
 Each runner's counts are collected; the last line is "N passed, N failed[, N skipped]".
 Exits 1 when anything failed or a runner could not report. Run scripts/setup.sh first
@@ -81,9 +82,40 @@ def plain_python_tests():
     path = os.path.join(RESULTS, "python.json")
     if os.path.exists(path):
         os.remove(path)
-    code = run("plain Python tests", [sys.executable, os.path.join(folder, "runner.py"), "--build", BUILD,
-                                      "--results", path], 600)
+    # the project venv's Python: its matplotlib makes the benchmark plots the figure test regenerates
+    code = run("plain Python tests", [VENV_PYTHON, os.path.join(folder, "runner.py"), "--build", BUILD,
+                                      "--results", path], 1800)
     return from_json(path, code)
+
+
+# --- sanitizers: the core, the binding and the C++ tests built with ASan + UBSan (build-asan/,
+# scripts/sanitize.sh, docs/hardening.md); STRATA_SKIP_SANITIZE=1 leaves this suite out
+def sanitized_ctest():
+    if os.environ.get("STRATA_SKIP_SANITIZE") == "1":
+        print("\n=== C++ under ASan + UBSan: skipped (STRATA_SKIP_SANITIZE=1)", flush=True)
+        return (0, 0, 1)
+    junit = os.path.join(RESULTS, "ctest-asan.xml")
+    if os.path.exists(junit):
+        os.remove(junit)
+    env_junit = dict(os.environ, STRATA_ASAN_JUNIT=junit)
+    print("\n=== C++ under ASan + UBSan: scripts/sanitize.sh", flush=True)
+    started = time.monotonic()
+    try:
+        code = subprocess.run(["scripts/sanitize.sh"], cwd=ROOT, env=env_junit, timeout=3000).returncode
+    except subprocess.TimeoutExpired:
+        code = -1
+    print(f"=== C++ under ASan + UBSan: exit {code} in {time.monotonic() - started:.1f} s", flush=True)
+    try:
+        suite = ET.parse(junit).getroot()
+    except (OSError, ET.ParseError):
+        return (0, 1, 0)
+    total = int(suite.get("tests", 0))
+    failed = int(suite.get("failures", 0)) + int(suite.get("errors", 0))
+    skipped = int(suite.get("skipped", 0) or suite.get("disabled", 0) or 0)
+    if code != 0 and failed == 0:
+        failed = 1
+    return (total - failed - skipped, failed, skipped)
+# --- end of sanitizers
 
 
 def main():
@@ -101,6 +133,7 @@ def main():
             "Blender 3.4 window (xvfb)", ["xvfb-run", "-a", "-s", "-screen 0 1280x1024x24", BLENDER,
                                           "--factory-startup"] + viewport_script, "viewport.json")),
         ("plain Python", plain_python_tests),
+        ("C++ under ASan + UBSan", sanitized_ctest),
     ]
     totals = [0, 0, 0]
     rows = []

@@ -13,10 +13,13 @@ APT_PACKAGES=(
   lib3mf-dev libzip-dev libgtest-dev libgmock-dev libbenchmark-dev libembree-dev
   blender xvfb xauth libgl1-mesa-dri
   admesh cura-engine cura  # print export tests: STL checks, CuraEngine slicing with cura's fdmprinter definition
+  xdotool  # make figures: clicks the Strata tab of the sidebar (Blender 3.4 has no API for it)
 )
-# PyPI packages for the project venv (.venv): Blender 4.5 LTS as a module for the second test run
+# PyPI packages for the project venv (.venv): Blender 4.5 LTS as a module for the second test
+# run, matplotlib for the benchmark plots of docs/figures/
 PIP_PACKAGES=(
   "bpy==4.5.*"
+  "matplotlib==3.9.*"
 )
 
 as_root() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }

@@ -1,0 +1,227 @@
+"""Regenerates docs/figures/ from the sample artifact (the README's `make figures`).
+
+    xvfb-run -a -s "-screen 0 1280x1024x24" blender --factory-startup --python scripts/figures.py -- \
+        [--build build] [--out docs/figures] [--size 768]
+
+Runs in a real Blender window (screenshots need one): the paper's Figures 1-3 from the native
+renderer, Figure 4 (the print preview with its stepped transparent window, in Blender's own
+Material Preview), and screenshots of the Strata tab with the live layer view on. The Figure 5
+plots come from BENCHMARKS.md through scripts/plot_benchmarks.py (run by `make figures`).
+Every step is driven from a timer, so Blender draws between steps as it would for a user.
+"""
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import traceback
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+
+
+def parse_args():
+    argv = sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else []
+    parser = argparse.ArgumentParser(prog="figures.py")
+    parser.add_argument("--build", default="build")
+    parser.add_argument("--out", default=os.path.join("docs", "figures"))
+    parser.add_argument("--size", type=int, default=768)
+    return parser.parse_args(argv)
+
+
+ARGS = parse_args()
+OUT = os.path.abspath(ARGS.out)
+PANEL_DRAWS = []  # filled by a wrapper around the Strata panel's draw(): tells us the tab is shown
+
+
+def view3d():
+    import bpy
+
+    window = bpy.context.window_manager.windows[0]
+    area = max((a for a in window.screen.areas if a.type == "VIEW_3D"), key=lambda a: a.width * a.height)
+    return window, area, next(r for r in area.regions if r.type == "WINDOW")
+
+
+def frame_camera_view():
+    """The 3D View looks from the scene camera's position at the vessel (no camera frame)."""
+    import bpy
+    from mathutils import Vector
+
+    _window, area, _region = view3d()
+    r3d = area.spaces.active.region_3d
+    camera = bpy.context.scene.camera
+    r3d.view_perspective = "PERSP"
+    r3d.view_rotation = camera.matrix_world.to_quaternion()
+    target = Vector((0.0, 0.0, 0.33))
+    r3d.view_location = target
+    r3d.view_distance = (camera.location - target).length * 0.95
+
+
+def redraw(times=2):
+    import bpy
+
+    bpy.ops.wm.redraw_timer(type="DRAW_WIN_SWAP", iterations=times)
+
+
+def screenshot_window(name):
+    import bpy
+
+    window, _area, _region = view3d()
+    path = os.path.join(OUT, name)
+    with bpy.context.temp_override(window=window):
+        bpy.ops.screen.screenshot(filepath=path)
+    return path
+
+
+def screenshot_view(name):
+    import bpy
+
+    window, area, _region = view3d()
+    path = os.path.join(OUT, name)
+    with bpy.context.temp_override(window=window, area=area):
+        bpy.ops.screen.screenshot_area(filepath=path)
+    return path
+
+
+def setup():
+    import addon_utils
+    import bpy
+
+    sys.path.insert(0, os.path.abspath(ARGS.build))
+    if addon_utils.enable("strata", default_set=True) is None:
+        raise RuntimeError("the strata add-on failed to enable")
+    import demo
+
+    os.makedirs(OUT, exist_ok=True)
+    demo.build_sample_scene(bpy)
+    panel = bpy.types.STRATA_PT_main
+    original = panel.draw
+
+    def draw(self, context):
+        PANEL_DRAWS.append(1)
+        original(self, context)
+
+    panel.draw = draw
+    bpy.context.scene.camera.hide_set(True)  # the view stands where the camera is
+    _window, area, _region = view3d()
+    area.spaces.active.show_region_ui = True
+    frame_camera_view()
+
+
+def renders():
+    import bpy
+    from strata import render
+
+    for path in render.render_figures(bpy.context, OUT, width=ARGS.size, height=ARGS.size):
+        print(f"figures: wrote {path}")
+
+
+def click_strata_tab():
+    """Clicks the sidebar's tabs from the bottom up until the Strata panel draws (Blender 3.4
+    has no API to pick a sidebar tab)."""
+    window, area, _region = view3d()
+    sidebar = next(r for r in area.regions if r.type == "UI")
+    x = sidebar.x + sidebar.width - 8
+    top = window.height - (sidebar.y + sidebar.height)
+    for offset in range(30, 400, 14):
+        PANEL_DRAWS.clear()
+        subprocess.run(["xdotool", "mousemove", str(x), str(top + offset), "click", "1"], check=True)
+        yield 0.3
+        redraw(1)
+        if PANEL_DRAWS:
+            subprocess.run(["xdotool", "mousemove", str(window.width // 3), str(window.height // 2)], check=True)
+            return
+    raise RuntimeError("could not find the Strata tab in the sidebar")
+
+
+def layer_view_on():
+    import bpy
+
+    window, area, region = view3d()
+    with bpy.context.temp_override(window=window, area=area, region=region):
+        bpy.ops.strata.layer_view_toggle()
+    redraw(3)
+
+
+def screenshots_layer_view():
+    import bpy
+
+    settings = bpy.context.scene.strata
+    layers = [o for o in bpy.context.scene.objects if o.type == "MESH" and o.strata.is_layer]
+    layers[1].strata.highlight = True
+    layers[1].strata.tint_strength = 0.6
+    settings.v_alpha = 0.75
+    redraw(3)
+    print(f"figures: wrote {screenshot_window('screen_strata_tab.png')}")
+    print(f"figures: wrote {screenshot_view('screen_layer_view.png')}")
+    settings.view_mode = "ALPHA_BLEND"
+    redraw(3)
+    print(f"figures: wrote {screenshot_view('screen_alpha_blend.png')}")
+    settings.view_mode = "LAYERS"
+
+
+def print_preview():
+    import bpy
+
+    window, area, region = view3d()
+    with bpy.context.temp_override(window=window, area=area, region=region):
+        bpy.ops.strata.layer_view_toggle()  # off: Blender draws the preview objects itself
+    folder = tempfile.mkdtemp(prefix="strata_figures_print_")
+    bpy.ops.strata.export_print(directory=folder)
+    bpy.ops.strata.preview_print(directory=folder, hide_layers=True)
+    for obj in bpy.context.scene.objects:
+        if obj.type == "EMPTY":
+            obj.hide_set(True)
+    space = area.spaces.active
+    space.shading.type = "MATERIAL"
+    space.overlay.show_overlays = False
+    space.show_region_ui = False
+    frame_camera_view()
+    yield 1.0
+    redraw(4)  # Material Preview compiles its shaders on the first draws
+    yield 1.0
+    redraw(2)
+    print(f"figures: wrote {screenshot_view('figure4_print_preview.png')}")
+
+
+def steps():
+    setup()
+    yield 1.0
+    renders()
+    yield 0.5
+    yield from click_strata_tab()
+    layer_view_on()
+    yield 0.5
+    screenshots_layer_view()
+    yield 0.5
+    yield from print_preview()
+
+
+RUNNING = steps()
+
+
+def tick():
+    try:
+        return next(RUNNING)
+    except StopIteration:
+        print("figures: done")
+        sys.stdout.flush()
+        os._exit(0)
+    except Exception:
+        traceback.print_exc()
+        sys.stdout.flush()
+        os._exit(1)
+
+
+def main():
+    import bpy
+
+    if bpy.app.background:
+        print("figures.py needs a window: run it under xvfb-run without --background")
+        sys.exit(1)
+    bpy.context.preferences.view.show_splash = False
+    bpy.app.timers.register(tick, first_interval=1.0)
+
+
+main()
