@@ -149,6 +149,17 @@ class ImportRefusalTest(unittest.TestCase):
         self.data["layers"][2]["mesh"] = "../outside.stl"
         self.assert_refused_unchanged("layers[2].mesh:", "leaves the manifest's folder")
 
+    def test_every_malformed_field_leaves_the_scene_unchanged(self):
+        from test_manifest import MALFORMED_FIELDS
+
+        with open(os.path.join(EXAMPLE, "manifest.json"), encoding="utf-8") as handle:
+            original = handle.read()
+        for change, fragment in MALFORMED_FIELDS:
+            with self.subTest(fragment=fragment):
+                self.data = json.loads(original)
+                change(self.data)
+                self.assert_refused_unchanged(fragment)
+
     def test_unknown_key_and_version_mismatch_are_refused(self):
         self.data["layers"][0]["colour"] = "red"
         self.assert_refused_unchanged("layers[0].colour: unknown key")
@@ -182,6 +193,16 @@ class ImportRefusalTest(unittest.TestCase):
         write_png(os.path.join(self.folder, "textures", "big.png"), 16, 16, lambda x, y: (1, 2, 3))
         self.data["layers"][0]["epochs"][2]["textures"]["base_color"] = "textures/big.png"
         self.assert_refused_unchanged("layers[0].epochs[2].textures.base_color:", "16 x 16", "8 x 8")
+
+    def test_absolute_path_and_symbolic_link_leaving_the_folder_are_refused(self):
+        outside = os.path.join(os.path.dirname(self.folder), "outside.png")
+        shutil.copy(os.path.join(self.folder, "textures", "paint_color.png"), outside)
+        self.data["layers"][0]["textures"]["base_color"] = outside
+        self.assert_refused_unchanged("layers[0].textures.base_color:", "is an absolute path")
+        if hasattr(os, "symlink"):
+            os.symlink(outside, os.path.join(self.folder, "textures", "link.png"))
+            self.data["layers"][0]["textures"]["base_color"] = "textures/link.png"
+            self.assert_refused_unchanged("layers[0].textures.base_color:", "is a link that leads outside")
 
     def test_missing_file_is_refused(self):
         os.remove(os.path.join(self.folder, "coating_cracked.ply"))

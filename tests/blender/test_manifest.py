@@ -37,6 +37,49 @@ def example_data():
         return json.load(handle)
 
 
+# (change to the example manifest, the message fragment it must give); also run through the
+# import operator by test_import.py, which checks that the scene is left unchanged
+MALFORMED_FIELDS = [
+    (lambda d: d.pop("strata_manifest"), "strata_manifest: is required"),
+    (lambda d: d.update(strata_manifest=2), "strata_manifest: version 2 is not supported"),
+    (lambda d: d.update(strata_manifest="1"), "strata_manifest: must be the format version number"),
+    (lambda d: d.update(colour="red"), "colour: unknown key"),
+    (lambda d: d.update(name=""), "name: must not be empty"),
+    (lambda d: d.update(unit="furlong"), "unit: must be one of"),
+    (lambda d: d.update(up_axis="X"), "up_axis: must be 'Y' or 'Z'"),
+    (lambda d: d.update(layers={}), "layers: must be a list, got an object"),
+    (lambda d: d.update(layers=[]), "layers: must name at least one layer"),
+    (lambda d: d["layers"][0].update(meshh="x.obj"), "layers[0].meshh: unknown key"),
+    (lambda d: d["layers"][1].pop("name"), "layers[1].name: is required"),
+    (lambda d: d["layers"][2].pop("mesh"), "layers[2].mesh: is required"),
+    (lambda d: d["layers"][1].update(name="Paint"), "layers[1].name: 'Paint' is used by another layer"),
+    (lambda d: d["layers"][0].update(tint=[1, 0]), "layers[0].tint: must be a list of three numbers"),
+    (lambda d: d["layers"][0].update(tint=[1, 2, 0]), "layers[0].tint[1]: must be at most 1"),
+    (lambda d: d["layers"][0].update(tint_strength="high"), "layers[0].tint_strength: must be a number, got a string"),
+    (lambda d: d["layers"][0].update(highlight=1), "layers[0].highlight: must be true or false"),
+    (lambda d: d["layers"][0].update(normal_strength=-1), "layers[0].normal_strength: must be at least 0"),
+    (lambda d: d["layers"][0].update(epochs={}), "layers[0].epochs: must be a list"),
+    (lambda d: d["layers"][0]["epochs"][1].pop("time"), "layers[0].epochs[1].time: is required"),
+    (lambda d: d["layers"][0]["epochs"][2].update(time=50), "layers[0].epochs[2].time: must be greater than"),
+    (lambda d: d["layers"][0]["epochs"][1].update(when=3), "layers[0].epochs[1].when: unknown key"),
+    (lambda d: d["layers"][1]["epochs"][1].update(textures={"roughness": "textures/paint_roughness.png"}),
+     "layers[1].epochs[1].textures.roughness: the layer has no textures.roughness"),
+    (lambda d: d["layers"][0]["textures"].update(albedo="textures/paint_color.png"),
+     "layers[0].textures.albedo: unknown key"),
+    (lambda d: d["layers"][0]["textures"]["roughness"].update(color_space="XYZ"),
+     "layers[0].textures.roughness.color_space: must be one of"),
+    (lambda d: d["layers"][0]["textures"]["roughness"].pop("path"), "layers[0].textures.roughness.path: is required"),
+    (lambda d: d["layers"][0]["textures"].update(normal=7), "layers[0].textures.normal: must be an object, got a number"),
+    (lambda d: d["layers"][1].pop("textures"), "layers[1].height_to_normal: needs a height map"),
+    (lambda d: d["layers"][1]["height_to_normal"].update(size=[-1, 2]),
+     "layers[1].height_to_normal.size[0]: must be greater than 0"),
+    (lambda d: d["layers"][1]["height_to_normal"].update(size=3), "layers[1].height_to_normal.size: must be a list of two"),
+    (lambda d: d["layers"][1]["textures"].update(normal="textures/paint_normal.png"),
+     "layers[1].height_to_normal: would replace textures.normal"),
+    (lambda d: d["layers"][1]["epochs"][1].update(mesh="paint.gltf"), "layers[1].epochs[1].mesh: file 'paint.gltf' does not exist"),
+]
+
+
 class ExampleFolder:
     """A copy of the example in a temporary folder, inside a parent folder that has a file of its
     own (the target of escape attempts)."""
@@ -120,45 +163,7 @@ class MalformedManifestTest(unittest.TestCase):
         return data
 
     def test_every_malformed_field_is_refused_with_a_message_naming_it(self):
-        cases = [
-            (lambda d: d.pop("strata_manifest"), "strata_manifest: is required"),
-            (lambda d: d.update(strata_manifest=2), "strata_manifest: version 2 is not supported"),
-            (lambda d: d.update(strata_manifest="1"), "strata_manifest: must be the format version number"),
-            (lambda d: d.update(colour="red"), "colour: unknown key"),
-            (lambda d: d.update(name=""), "name: must not be empty"),
-            (lambda d: d.update(unit="furlong"), "unit: must be one of"),
-            (lambda d: d.update(up_axis="X"), "up_axis: must be 'Y' or 'Z'"),
-            (lambda d: d.update(layers={}), "layers: must be a list, got an object"),
-            (lambda d: d.update(layers=[]), "layers: must name at least one layer"),
-            (lambda d: d["layers"][0].update(meshh="x.obj"), "layers[0].meshh: unknown key"),
-            (lambda d: d["layers"][1].pop("name"), "layers[1].name: is required"),
-            (lambda d: d["layers"][2].pop("mesh"), "layers[2].mesh: is required"),
-            (lambda d: d["layers"][1].update(name="Paint"), "layers[1].name: 'Paint' is used by another layer"),
-            (lambda d: d["layers"][0].update(tint=[1, 0]), "layers[0].tint: must be a list of three numbers"),
-            (lambda d: d["layers"][0].update(tint=[1, 2, 0]), "layers[0].tint[1]: must be at most 1"),
-            (lambda d: d["layers"][0].update(tint_strength="high"), "layers[0].tint_strength: must be a number, got a string"),
-            (lambda d: d["layers"][0].update(highlight=1), "layers[0].highlight: must be true or false"),
-            (lambda d: d["layers"][0].update(normal_strength=-1), "layers[0].normal_strength: must be at least 0"),
-            (lambda d: d["layers"][0].update(epochs={}), "layers[0].epochs: must be a list"),
-            (lambda d: d["layers"][0]["epochs"][1].pop("time"), "layers[0].epochs[1].time: is required"),
-            (lambda d: d["layers"][0]["epochs"][2].update(time=50), "layers[0].epochs[2].time: must be greater than"),
-            (lambda d: d["layers"][0]["epochs"][1].update(when=3), "layers[0].epochs[1].when: unknown key"),
-            (lambda d: d["layers"][1]["epochs"][1].update(textures={"roughness": "textures/paint_roughness.png"}),
-             "layers[1].epochs[1].textures.roughness: the layer has no textures.roughness"),
-            (lambda d: d["layers"][0]["textures"].update(albedo="textures/paint_color.png"),
-             "layers[0].textures.albedo: unknown key"),
-            (lambda d: d["layers"][0]["textures"]["roughness"].update(color_space="XYZ"),
-             "layers[0].textures.roughness.color_space: must be one of"),
-            (lambda d: d["layers"][0]["textures"]["roughness"].pop("path"), "layers[0].textures.roughness.path: is required"),
-            (lambda d: d["layers"][0]["textures"].update(normal=7), "layers[0].textures.normal: must be an object, got a number"),
-            (lambda d: d["layers"][1].pop("textures"), "layers[1].height_to_normal: needs a height map"),
-            (lambda d: d["layers"][1]["height_to_normal"].update(size=[-1, 2]),
-             "layers[1].height_to_normal.size[0]: must be greater than 0"),
-            (lambda d: d["layers"][1]["height_to_normal"].update(size=3), "layers[1].height_to_normal.size: must be a list of two"),
-            (lambda d: d["layers"][1]["textures"].update(normal="textures/paint_normal.png"),
-             "layers[1].height_to_normal: would replace textures.normal"),
-            (lambda d: d["layers"][1]["epochs"][1].update(mesh="paint.gltf"), "layers[1].epochs[1].mesh: file 'paint.gltf' does not exist"),
-        ]
+        cases = MALFORMED_FIELDS
         for change, fragment in cases:
             with self.subTest(fragment=fragment):
                 self.assert_refused(self.mutated(change), fragment)
