@@ -282,21 +282,27 @@ def _gltf_box(path):
 
 
 class ImportGltfTest(unittest.TestCase):
-    def test_gltf_layer_is_read_with_blenders_gltf_importer(self):
+    def test_gltf_layer_is_read_with_blenders_gltf_importer_or_refused_cleanly(self):
         reset_scene()
         folder, data = example_copy()
         _gltf_box(os.path.join(folder, "tet.gltf"))
         # the glTF importer of Debian's Blender 3.4 breaks on Debian's numpy (np.bool): probe it first
-        probe_before = set(bpy.data.objects)
         try:
             bpy.ops.import_scene.gltf(filepath=os.path.join(folder, "tet.gltf"))
-        except (RuntimeError, AttributeError) as error:
-            self.skipTest(f"this Blender's glTF importer does not work here: {str(error).splitlines()[-1][:80]}")
-        for obj in [o for o in bpy.data.objects if o not in probe_before]:
-            bpy.data.objects.remove(obj)
+            works = True
+        except (RuntimeError, AttributeError):
+            works = False
         reset_scene()
         data["layers"] = [{"name": "Tet", "mesh": "tet.gltf"}]
-        self.assertEqual(bpy.ops.strata.import_artifact(filepath=write_manifest(folder, data)), {"FINISHED"})
+        path = write_manifest(folder, data)
+        if not works:
+            before = scene_state()
+            with self.assertRaises(RuntimeError) as caught:
+                bpy.ops.strata.import_artifact(filepath=path)
+            self.assertIn("layers[0].mesh: Blender could not read 'tet.gltf'", str(caught.exception))
+            self.assertEqual(scene_state(), before)
+            return
+        self.assertEqual(bpy.ops.strata.import_artifact(filepath=path), {"FINISHED"})
         tet = bpy.data.objects["Tet"]
         self.assertEqual(len(tet.data.polygons), 4)
         self.assertTrue(tet.strata.is_layer)
