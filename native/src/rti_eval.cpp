@@ -32,23 +32,23 @@ void normalise_light(const float in[3], double& x, double& y, double& z) {
   z /= len;
 }
 
+// written without trigonometry (cos/sin of phi from x, y; cos theta = z), the same values as
+// the polar form in the GLSL twin; theta stays below 90 - 0.57 degrees as in RTIViewer
 void hsh_weights(int terms, double x, double y, double z, float* w) {
-  double phi = std::atan2(y, x);
-  if (phi < 0) phi += 2.0 * pi;
-  const double theta = std::min(std::acos(std::min(1.0, z)), pi / 2.0 - 0.01);
-  const double ct = std::cos(theta), ct2 = ct * ct;
+  const double ct = std::max(std::min(z, 1.0), std::sin(0.01)), ct2 = ct * ct;
+  const double rho = std::sqrt(x * x + y * y);
+  const double cp = rho > 1e-12 ? x / rho : 1.0, sp = rho > 1e-12 ? y / rho : 0.0;
   const double s = std::sqrt(std::max(0.0, ct - ct2));
-  const double cp = std::cos(phi), sp = std::sin(phi);
   w[0] = float(1.0 / std::sqrt(2.0 * pi));
   w[1] = float(std::sqrt(6.0 / pi) * cp * s);
   w[2] = float(std::sqrt(3.0 / (2.0 * pi)) * (2.0 * ct - 1.0));
   w[3] = float(std::sqrt(6.0 / pi) * sp * s);
   if (terms <= 4) return;
-  w[4] = float(std::sqrt(30.0 / pi) * std::cos(2.0 * phi) * (ct2 - ct));
+  w[4] = float(std::sqrt(30.0 / pi) * (cp * cp - sp * sp) * (ct2 - ct));
   w[5] = float(std::sqrt(30.0 / pi) * cp * (2.0 * ct - 1.0) * s);
   w[6] = float(std::sqrt(5.0 / (2.0 * pi)) * (1.0 - 6.0 * ct + 6.0 * ct2));
   w[7] = float(std::sqrt(30.0 / pi) * sp * (2.0 * ct - 1.0) * s);
-  w[8] = float(std::sqrt(30.0 / pi) * std::sin(2.0 * phi) * (ct2 - ct));
+  w[8] = float(std::sqrt(30.0 / pi) * (2.0 * sp * cp) * (ct2 - ct));
 }
 
 // colour (3 channels) of pixel `i` for precomputed basis weights
@@ -152,7 +152,7 @@ struct HshSearch {
     }
     double x = points[best][0], y = points[best][1];
     double step = 1.0 / grid;
-    for (int it = 0; it < 14; ++it) {
+    for (int it = 0; it < 12; ++it) {
       bool moved = false;
       for (int d = 0; d < 8; ++d) {
         static const int dx[8] = {1, -1, 0, 0, 1, 1, -1, -1}, dy[8] = {0, 0, 1, -1, 1, -1, 1, -1};

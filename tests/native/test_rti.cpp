@@ -331,3 +331,68 @@ TEST(RtiErrors, BrokenRelightFoldersAreRefused) {
 }
 
 }  // namespace
+
+namespace {
+
+// every prefix of a valid file and header bytes flipped one at a time: refused or read, never a
+// crash or an out-of-bounds read (the sanitizer build runs this too)
+TEST(RtiErrors, EveryTruncationAndHeaderCorruptionIsHandled) {
+  const Surface s = make_surface(6, 5);
+  const std::string ptm = temp_path("fuzz_src.ptm"), hsh = temp_path("fuzz_src.rti");
+  ASSERT_TRUE(strata::write_ptm(ptm, fit_rti(s, RtiBasis::ptm, RtiColor::rgb, 6)).ok());
+  ASSERT_TRUE(strata::write_hsh(hsh, fit_rti(s, RtiBasis::hsh, RtiColor::rgb, 9)).ok());
+  for (const std::string& source : {ptm, hsh}) {
+    std::ifstream in(source, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::string path = temp_path("fuzz.bin");
+    for (std::size_t n = 0; n < bytes.size(); n += (n < 120 ? 1 : 37)) {
+      write_file("fuzz.bin", bytes.substr(0, n));
+      Rti rti;
+      EXPECT_FALSE(strata::read_rti(path, rti).ok()) << source << " cut at " << n;
+    }
+    for (std::size_t i = 0; i < std::min<std::size_t>(bytes.size(), 90); ++i)
+      for (char c : {'9', '-', ' ', '\n', '\0', 'x'}) {
+        std::string copy = bytes;
+        copy[i] = c;
+        write_file("fuzz.bin", copy);
+        Rti rti;
+        const strata::Status st = strata::read_rti(path, rti);
+        if (st.ok()) {
+          EXPECT_TRUE(rti.validate().ok());
+        }
+      }
+  }
+}
+
+}  // namespace
+
+namespace {
+
+// the polar form of the HSH basis, as shaders/strata_rti_lib.glsl writes it: the C++ evaluation
+// (written without trigonometry) must give the same weights
+TEST(RtiBasisTwin, HshWeightsMatchThePolarFormOfTheShader) {
+  const float lights[][3] = {{0, 0, 1}, {0.3f, 0.4f, 0.866f}, {-0.9f, 0.1f, 0.42f}, {0.2f, -0.95f, 0.24f},
+                             {1, 0, 0}, {0.0f, -1.0f, 0.0f}, {-0.5f, -0.5f, 0.707f}};
+  for (const auto& l : lights) {
+    const double len = std::sqrt(double(l[0]) * l[0] + double(l[1]) * l[1] + double(l[2]) * l[2]);
+    const double x = l[0] / len, y = l[1] / len, z = std::max(0.0, l[2] / len);
+    double phi = std::atan2(y, x);
+    if (phi < 0) phi += 2 * pi;
+    const double theta = std::min(std::acos(std::min(1.0, z)), pi / 2 - 0.01);
+    const double ct = std::cos(theta), ct2 = ct * ct, s = std::sqrt(std::max(0.0, ct - ct2));
+    const double expected[9] = {1 / std::sqrt(2 * pi),
+                                std::sqrt(6 / pi) * std::cos(phi) * s,
+                                std::sqrt(3 / (2 * pi)) * (2 * ct - 1),
+                                std::sqrt(6 / pi) * std::sin(phi) * s,
+                                std::sqrt(30 / pi) * std::cos(2 * phi) * (ct2 - ct),
+                                std::sqrt(30 / pi) * std::cos(phi) * (2 * ct - 1) * s,
+                                std::sqrt(5 / (2 * pi)) * (1 - 6 * ct + 6 * ct2),
+                                std::sqrt(30 / pi) * std::sin(phi) * (2 * ct - 1) * s,
+                                std::sqrt(30 / pi) * std::sin(2 * phi) * (ct2 - ct)};
+    float w[9];
+    strata::rti_weights(RtiBasis::hsh, 9, l, w);
+    for (int t = 0; t < 9; ++t) EXPECT_NEAR(w[t], expected[t], 2e-6) << "term " << t << " light " << l[0] << "," << l[1];
+  }
+}
+
+}  // namespace
