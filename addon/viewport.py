@@ -361,9 +361,11 @@ class Renderer:
                 gpu.state.depth_mask_set(False)
                 gpu.state.blend_set("ALPHA_PREMULT")
                 shader.bind()
-                for obj, layer, w in zip(objects, gpus, weights):
-                    if w > 0.0:
-                        self._draw_layer(shader, layer, obj, w)
+                # one opacity for all layers (the panel's Blend Opacity), as the CPU renderer
+                opacity = float(settings.blend_opacity)
+                for obj, layer in zip(objects, gpus):
+                    if opacity > 0.0:
+                        self._draw_layer(shader, layer, obj, opacity)
                 gpu.state.blend_set("NONE")
             with t["composite_fb"].bind():
                 blend = self.shaders["blend"]
@@ -417,9 +419,118 @@ class Renderer:
         data = t["composite_tx"].read()
         try:
             flat = memoryview(data).cast("B").cast("f")
-        except TypeError:  # a Buffer without the buffer protocol
-            flat = [v for row in data.to_list() for px in row for v in px]
+        except TypeError:  # Blender 3.4's Buffer has no buffer protocol: copy through lists (tests only)
+            from itertools import chain
+
+            flat = memoryview(array("f", chain.from_iterable(chain.from_iterable(data.to_list()))))
         return flat, width, height
+
+
+# --- the CPU renderer's image of the same view (fallback, and the tests' reference)
+
+_MAP_KEYS = ("base_color", "normal", "roughness", "metallic", "occlusion")
+
+
+def native_layers(objects, depsgraph):
+    """The layers as ``_strata.render`` takes them, read exactly as the GPU path reads them
+    (same meshes, same images and sRGB flags, same factors, same tint rule)."""
+    out = []
+    for obj in objects:
+        mats = []
+        for maps in materials.layer_materials(obj):
+            material = {
+                "base_color_factor": tuple(maps["base_color_factor"]),
+                "normal_strength": float(maps["normal_strength"]),
+                "roughness_factor": float(maps["roughness_factor"]),
+                "metallic_factor": float(maps["metallic_factor"]),
+            }
+            for key in _MAP_KEYS:
+                image = maps[key]
+                if image is None:
+                    continue
+                try:
+                    pixels, width, height = materials.image_pixels(image)
+                except ValueError:
+                    continue  # the GPU path reads a missing image as no map too
+                material[key] = (pixels, width, height, materials.is_srgb(image))
+            mats.append(material)
+        layer = {
+            "mesh": bridge.mesh_arrays(obj, depsgraph, uvs=True, normals=True),
+            "materials": mats,
+            "highlight": bool(obj.strata.highlight),
+            "name": obj.name,
+        }
+        if obj.strata.tint_strength > 0.0:
+            layer["tint"] = tuple(obj.strata.tint)
+            layer["tint_strength"] = float(obj.strata.tint_strength)
+        out.append(layer)
+    return out
+
+
+def native_image(context, objects, width, height):
+    """The CPU renderer's image (sRGB straight-alpha float32 RGBA, bottom row first) of the
+    region's current view with the scene's settings."""
+    from . import _strata
+
+    settings = context.scene.strata
+    region_data = context.region_data
+    depsgraph = context.evaluated_depsgraph_get()
+    result = _strata.render(
+        native_layers(objects, depsgraph),
+        bridge.matrix_rows(region_data.view_matrix),
+        bridge.matrix_rows(region_data.window_matrix),
+        width,
+        height,
+        mode=settings.view_mode,
+        shading=settings.shading,
+        v_alpha=float(settings.v_alpha),
+        blend_opacity=float(settings.blend_opacity) if settings.view_mode == "ALPHA_BLEND" else None,
+    )
+    return result["pixels"]
+
+
+class _Fallback:
+    """The CPU renderer's image over the viewport, while the GPU path is unavailable. Rendered
+    again only when the view, the size or the scene changed."""
+
+    def __init__(self):
+        self.key = None
+        self.texture = None
+        self.frames = 0
+        self.error = None
+
+    def draw(self, context, objects, width, height):
+        import gpu
+        from gpu_extras.presets import draw_texture_2d
+        from mathutils import Matrix
+
+        settings = context.scene.strata
+        key = (
+            tuple(v for row in context.region_data.perspective_matrix for v in row),
+            width, height, settings.view_mode, settings.shading, round(settings.v_alpha, 6),
+            round(settings.blend_opacity, 6), _scene_generation,
+            tuple((o.name, o.strata.highlight, tuple(o.strata.tint), o.strata.tint_strength) for o in objects),
+        )
+        if key != self.key:
+            pixels = native_image(context, objects, width, height)
+            data = gpu.types.Buffer("FLOAT", len(pixels), pixels)
+            self.texture = gpu.types.GPUTexture((width, height), format="SRGB8_A8", data=data)
+            self.key = key
+        gpu.state.blend_set("ALPHA")
+        gpu.state.depth_test_set("NONE")
+        with gpu.matrix.push_pop(), gpu.matrix.push_pop_projection():
+            gpu.matrix.load_identity()
+            gpu.matrix.load_projection_matrix(Matrix.Identity(4))
+            draw_texture_2d(self.texture, (-1.0, -1.0), 2.0, 2.0)
+        self.frames += 1
+
+
+_fallback = _Fallback()
+_scene_generation = 0  # bumped by every depsgraph update: the fallback image is then redone
+
+
+def fallback():
+    return _fallback
 
 
 def _draw_callback():
@@ -444,13 +555,24 @@ def _draw_callback():
             gpu.state.depth_mask_get(),
             gpu.state.viewport_get(),
         )
-        if _error is not None:
-            return
-        if _renderer is None:
-            _renderer = Renderer()
         objects = visible_layers(context.scene)
         if not objects:
             _frame_ms[space.as_pointer()] = 0.0
+            return
+        if _error is None and _renderer is None:
+            try:
+                _renderer = Renderer()
+            except Exception as error:
+                _error = _describe(error)
+                print(f"Strata layer view: {_error}")
+        if _error is not None:
+            if _fallback.error is None:
+                try:
+                    _fallback.draw(context, objects, region.width, region.height)
+                except Exception as error:  # the CPU renderer refused the scene: say so, draw nothing
+                    _fallback.error = f"{type(error).__name__}: {error}"
+                    print(f"Strata layer view fallback: {_fallback.error}")
+            _frame_ms[space.as_pointer()] = (time.perf_counter() - started) * 1000.0
             return
         active = gpu.state.active_framebuffer_get()
         t = _renderer.render(context, space.as_pointer(), objects, region.width, region.height)
@@ -461,9 +583,10 @@ def _draw_callback():
         # the frame time includes the GPU's work: wait for it by reading one composite pixel
         t["composite_fb"].read_color(0, 0, 1, 1, 4, 0, "FLOAT")
         _frame_ms[space.as_pointer()] = (time.perf_counter() - started) * 1000.0
-    except Exception as error:  # never break the viewport: say why once, stop drawing
+    except Exception as error:  # never break the viewport: say why once, fall back
         _error = _describe(error)
         print(f"Strata layer view: {_error}")
+        _tag_redraw_all()
     finally:
         if gpu is not None and saved is not None:
             gpu.state.blend_set(saved[0])
@@ -511,6 +634,7 @@ def set_enabled(space, enabled, scene=None):
     if enabled:
         _enabled_spaces.add(key)
         _error = None  # a new try after a failure
+        _fallback.error = None
     else:
         _enabled_spaces.discard(key)
         _frame_ms.pop(key, None)
@@ -558,8 +682,13 @@ def draw_panel(layout, context):
     layout.operator("strata.layer_view_toggle", text="Layer View", icon="HIDE_OFF" if on else "HIDE_ON", depress=on)
     if _error is not None and on:
         box = layout.box()
-        box.label(text="Layer view unavailable, showing nothing:", icon="ERROR")
+        if _fallback.error is None:
+            box.label(text="GPU layer view unavailable: showing the CPU renderer's image", icon="ERROR")
+        else:
+            box.label(text="Layer view unavailable on this GPU and CPU render failed", icon="ERROR")
         box.label(text=_error[:200])
+        if _fallback.error is not None:
+            box.label(text=_fallback.error[:200])
     elif on:
         ms = frame_time_ms(space)
         layout.label(text=f"Frame time: {ms:.1f} ms" if ms is not None else "Frame time: -", icon="TIME")
@@ -570,6 +699,8 @@ def draw_panel(layout, context):
 
 @persistent
 def _on_depsgraph_update(scene, depsgraph):
+    global _scene_generation
+    _scene_generation += 1
     if _renderer is not None:
         for update in depsgraph.updates:
             data = update.id

@@ -12,7 +12,7 @@
  *
  * With opacity >= 0 the same stage serves the comparison mode (the paper's Figure 3): every
  * fragment of both facings, no depth test, premultiplied "over" blending in submission order,
- * each layer's Rule weight as its opacity (native/src/alpha_blend.cpp).
+ * one opacity for every fragment (native/src/alpha_blend.cpp with blend_opacity).
  *
  * Shading mirrors shade_fragment in native/src/material.cpp (keep in sync). */
 

@@ -211,6 +211,33 @@ class LayerViewTest(unittest.TestCase):
         covered, _mean = composite_stats(self.viewport, self.space)
         self.assertGreater(covered, 0)
 
+    def test_a_shader_compile_error_shows_one_message_and_the_cpu_image(self):
+        shaders = strata_module("gpu_shaders")
+        original = shaders.read_source
+
+        def broken(name):
+            text = original(name)
+            return text + "\n#error broken on purpose\n" if name == "strata_layer_frag.glsl" else text
+
+        shaders.read_source = broken
+        self.viewport._renderer = None  # the next draw compiles again
+        try:
+            self.toggle()
+            message = self.viewport.error_message()
+            self.assertIsNotNone(message)
+            self.assertIn("layer shader did not compile", message)
+            self.assertIsNone(self.viewport.fallback().error)
+            self.assertGreater(self.viewport.fallback().frames, 0, "the CPU renderer's image is drawn instead")
+            path = vh.screenshot_area("layer_view_fallback.png")
+            _w, _h, colours, brightness = vh.image_stats(path)
+            self.assertGreater(colours, 20)
+            vh.redraw(1)  # and the viewport keeps drawing
+        finally:
+            shaders.read_source = original
+            self.toggle()
+            self.viewport._renderer = None
+            self.viewport._error = None
+
     def test_z_deleting_a_layer_object_while_on_keeps_drawing(self):
         self.toggle()
         victim = self.layers[0]

@@ -1,0 +1,282 @@
+"""Frame time of the live layer view against alpha blending and Blender's own solid drawing.
+
+    xvfb-run -a -s "-screen 0 1280x1100x24" blender --factory-startup --window-geometry 0 0 1024 1024 \\
+        --python bench/bench_viewport.py -- [--build build] [--frames 3] [--out results.json] [--quick]
+
+One Blender session, one 3D View made full-window (no panels) so the region is about
+1024 x 1024, the paper's three plates (levels of detail 0/1/2: 46,530 / 186,120 / 744,480
+triangles), a fixed view direction zoomed so the artifact covers 50 / 75 / 100 % of the
+region. Each frame is a region redraw plus buffer swap (wm.redraw_timer DRAW_SWAP); the
+layer view waits for its GPU work inside its draw, so the times include the rasterizer's work
+(Mesa llvmpipe rasterizes on the CPU). Measured per configuration, same scene and view:
+  (a) Strata layer view   (b) Strata alpha blend   (c) Blender's solid drawing of the objects
+and, at level of detail 1 and 75 % coverage, 3 / 6 / 9 layers (copies of the plates, each a
+little larger so they overlap on screen). Ratios a/b and a/c are what carries over to real GPUs.
+Finally a cProfile of layer-view redraws at levels 0 and 2: the Python work per frame does not
+grow with the triangle count.
+"""
+
+import argparse
+import cProfile
+import json
+import os
+import pstats
+import sys
+import time
+import traceback
+
+
+def parse_args():
+    argv = sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else []
+    parser = argparse.ArgumentParser(prog="bench_viewport.py")
+    parser.add_argument("--build", default="build")
+    parser.add_argument("--frames", type=int, default=3, help="interleaved rounds per configuration")
+    parser.add_argument("--out", default=None)
+    parser.add_argument("--quick", action="store_true", help="level of detail 0 only (a smoke run)")
+    return parser.parse_args(argv)
+
+
+ARGS = parse_args()
+
+
+def view3d():
+    import bpy
+
+    window = bpy.context.window_manager.windows[0]
+    area = max((a for a in window.screen.areas if a.type == "VIEW_3D"), key=lambda a: a.width * a.height)
+    region = next(r for r in area.regions if r.type == "WINDOW")
+    return window, area, region
+
+
+def frame_ms(frames):
+    """Mean wall time of `frames` region redraws with buffer swap, in ms."""
+    import bpy
+
+    window, area, region = view3d()
+    with bpy.context.temp_override(window=window, area=area, region=region):
+        start = time.perf_counter()
+        bpy.ops.wm.redraw_timer(type="DRAW_SWAP", iterations=frames)
+    return (time.perf_counter() - start) * 1000.0 / frames
+
+
+def set_view(on):
+    import bpy
+
+    viewport = sys.modules["strata.viewport"]
+    window, area, region = view3d()
+    if viewport.is_enabled(area.spaces.active) != on:
+        with bpy.context.temp_override(window=window, area=area, region=region):
+            bpy.ops.strata.layer_view_toggle()
+
+
+def coverage():
+    """Fraction of the region that the layer view's composite covers (all layers present)."""
+    import bpy
+
+    viewport = sys.modules["strata.viewport"]
+    window, area, region = view3d()
+    with bpy.context.temp_override(window=window, area=area, region=region):
+        bpy.ops.wm.redraw_timer(type="DRAW", iterations=1)
+    flat, width, height = viewport.renderer().read_composite(area.spaces.active.as_pointer())
+    alpha = flat[3::4]
+    return sum(1 for a in alpha if a > 0.0) / float(width * height)
+
+
+def distance_for(target):
+    """View distance at which the plates cover `target` of the region (bisection)."""
+    _w, area, _r = view3d()
+    r3d = area.spaces.active.region_3d
+    lo, hi = 0.05, 20.0
+    for _ in range(10):
+        mid = (lo * hi) ** 0.5
+        r3d.view_distance = mid
+        if coverage() >= target:
+            lo = mid
+        else:
+            hi = mid
+    r3d.view_distance = lo
+    return lo, coverage()
+
+
+def clear_scene():
+    import bpy
+
+    for obj in list(bpy.data.objects):
+        bpy.data.objects.remove(obj)
+    for mesh in list(bpy.data.meshes):
+        bpy.data.meshes.remove(mesh)
+
+
+def add_plates(detail, sets=1):
+    """The three plates; `sets` > 1 adds scaled copies as layers 3, 4, ... (shared meshes)."""
+    import bpy
+
+    assert bpy.ops.strata.add_sample_artifact(kind="PLATES", detail=detail) == {"FINISHED"}
+    base = sys.modules["strata.bridge"].layer_objects(bpy.context.scene)
+    for s in range(1, sets):
+        for obj in base:
+            copy = obj.copy()
+            bpy.context.scene.collection.objects.link(copy)
+            copy.scale = [1.0 + 0.04 * s] * 3
+            copy.strata.layer_index = obj.strata.layer_index + 3 * s
+    return sys.modules["strata.bridge"].layer_objects(bpy.context.scene)
+
+
+def _mode(name):
+    import bpy
+
+    if name == "solid":
+        set_view(False)
+    else:
+        bpy.context.scene.strata.view_mode = "LAYERS" if name == "layers" else "ALPHA_BLEND"
+        set_view(True)
+
+
+def _median(values):
+    values = sorted(values)
+    return values[len(values) // 2]
+
+
+def measure_modes(rounds):
+    """(a) layer view, (b) alpha blend, (c) Blender's solid drawing: medians over `rounds`
+    interleaved rounds of one frame each (the machine is shared: interleaving spreads the
+    load over the three), in ms per frame."""
+    import bpy
+
+    viewport = sys.modules["strata.viewport"]
+    _w, area, _r = view3d()
+    times = {"layers": [], "blend": [], "solid": []}
+    inner = {"layers": [], "blend": []}
+    for name in times:  # warm: batches and targets are built on the first frame
+        _mode(name)
+        frame_ms(1)
+    for _ in range(rounds):
+        for name in times:
+            _mode(name)
+            times[name].append(frame_ms(1))
+            if name in inner:
+                inner[name].append(viewport.frame_time_ms(area.spaces.active))
+    bpy.context.scene.strata.view_mode = "LAYERS"
+    set_view(False)
+    a, b, c = (_median(times[n]) for n in ("layers", "blend", "solid"))
+    return {
+        "layers_ms": a, "blend_ms": b, "solid_ms": c,
+        "layers_draw_ms": _median(inner["layers"]), "blend_draw_ms": _median(inner["blend"]),
+        "layers_vs_blend": a / b, "layers_vs_solid": a / c,
+    }
+
+
+def profile_frames(frames):
+    """Python function calls per layer-view frame and the top entries of a cProfile."""
+    set_view(True)
+    frame_ms(1)  # warm
+    profiler = cProfile.Profile()
+    profiler.enable()
+    frame_ms(frames)
+    profiler.disable()
+    stats = pstats.Stats(profiler)
+    calls = stats.total_calls / frames
+    rows = sorted(stats.stats.items(), key=lambda item: -item[1][3])[:12]
+    top = [
+        {"function": f"{os.path.basename(k[0])}:{k[1]}({k[2]})", "calls": v[1], "cumulative_ms": v[3] * 1000.0}
+        for k, v in rows
+    ]
+    set_view(False)
+    return {"calls_per_frame": calls, "top": top}
+
+
+def run():
+    import addon_utils
+    import bpy
+
+    results = {"blender": bpy.app.version_string, "frames": ARGS.frames}
+    try:
+        sys.path.insert(0, os.path.abspath(ARGS.build))
+        if addon_utils.enable("strata", default_set=True) is None:
+            raise RuntimeError("the strata add-on failed to enable")
+        import gpu
+
+        results["gpu"] = f"{gpu.platform.renderer_get()} / {gpu.platform.version_get()}"
+        window, area, region = view3d()
+        with bpy.context.temp_override(window=window, area=area, region=region):
+            bpy.ops.screen.screen_full_area(use_hide_panels=True)
+        window, area, region = view3d()
+        space = area.spaces.active
+        space.overlay.show_overlays = True
+        r3d = space.region_3d
+        from mathutils import Euler
+
+        r3d.view_perspective = "PERSP"
+        r3d.view_rotation = Euler((0.45, 0.0, 0.35)).to_quaternion()
+        r3d.view_location = (0.0, 0.0, 0.0)
+        results["region"] = [region.width, region.height]
+        print(f"bench_viewport: region {region.width} x {region.height}, {results['gpu']}")
+
+        clear_scene()
+        add_plates(0)
+        set_view(True)
+        distances = {}
+        for target in (0.5, 0.75, 1.0):
+            distances[target], got = distance_for(min(target, 0.9999))
+            print(f"bench_viewport: coverage {target:.0%}: distance {distances[target]:.3f}, measured {got:.4f}")
+        set_view(False)
+        results["distances"] = {str(k): v for k, v in distances.items()}
+
+        details = (0,) if ARGS.quick else (0, 1, 2)
+        rows = []
+        for detail in details:
+            clear_scene()
+            add_plates(detail)
+            for target in (0.5, 0.75, 1.0):
+                r3d.view_distance = distances[target]
+                row = {"detail": detail, "triangles": (46530, 186120, 744480)[detail], "coverage": target, "layers": 3}
+                row.update(measure_modes(ARGS.frames))
+                rows.append(row)
+                print("bench_viewport:", json.dumps(row))
+        results["lod"] = rows
+
+        layer_rows = []
+        detail = 0 if ARGS.quick else 1
+        r3d.view_distance = distances[0.75]
+        for sets in (1, 2, 3):
+            clear_scene()
+            add_plates(detail, sets)
+            row = {"detail": detail, "layers": 3 * sets, "coverage": 0.75}
+            row.update(measure_modes(ARGS.frames))
+            layer_rows.append(row)
+            print("bench_viewport:", json.dumps(row))
+        results["layer_count"] = layer_rows
+
+        profiles = {}
+        r3d.view_distance = distances[0.75]
+        for detail in (0,) if ARGS.quick else (0, 2):
+            clear_scene()
+            add_plates(detail)
+            profiles[str(detail)] = profile_frames(ARGS.frames)
+            print(f"bench_viewport: profile detail {detail}: {profiles[str(detail)]['calls_per_frame']:.0f} calls/frame")
+            for entry in profiles[str(detail)]["top"]:
+                print(f"    {entry['cumulative_ms']:9.1f} ms {entry['calls']:6d}  {entry['function']}")
+        results["profile"] = profiles
+        results["error"] = sys.modules["strata.viewport"].error_message()
+        if ARGS.out:
+            with open(ARGS.out, "w", encoding="utf-8") as handle:
+                json.dump(results, handle, indent=1)
+        code = 0
+    except Exception:
+        traceback.print_exc()
+        code = 1
+    sys.stdout.flush()
+    os._exit(code)
+
+
+def main():
+    import bpy
+
+    if bpy.app.background:
+        print("bench_viewport: needs a window (run under xvfb-run without --background)")
+        sys.exit(1)
+    bpy.context.preferences.view.show_splash = False
+    bpy.app.timers.register(run, first_interval=1.0)
+
+
+main()

@@ -1,0 +1,228 @@
+"""The GPU layer view against the CPU renderer (native/src/render.cpp) on the same view,
+the same inputs and the same settings: the shading model and the selection rule are written
+twice (shaders/strata_shading_lib.glsl and native/src/shading.cpp), and must agree.
+
+For every case, over the pixels both images cover: mean absolute error <= 1/255 and at least
+99.5 % of the pixels within 3/255 in every channel; and the pixels covered by one image only
+(rasterization differences) are at most 0.5 % of the covered pixels, each of them on a
+silhouette (a pixel whose 3 x 3 neighbourhood in the CPU image holds covered and uncovered
+pixels). Why not exact: llvmpipe's and the CPU renderer's rasterizers both sample pixel centres
+with a top-left rule, but on different fixed-point grids, so an edge pixel can fall on either
+side; the GPU depth buffer is 32-bit float like the CPU's depth, yet the interpolation order
+differs, so a layer's two nearly coincident fragments can swap; sRGB 8-bit texture decoding is
+done by the GPU's table instead of the CPU's; float rounding of the shading differs slightly.
+The metrics of each case are printed (and written to comparison.json next to the screenshots).
+"""
+
+import json
+import math
+import os
+import sys
+import unittest
+
+import bpy
+
+import viewport_helpers as vh
+
+try:
+    import numpy
+except ImportError:  # Blender without numpy: the comparison needs it for a million pixels
+    numpy = None
+
+MAE_LIMIT = 1.0 / 255.0
+WITHIN = 3.0 / 255.0
+WITHIN_FRACTION = 0.995
+COVERAGE_MISMATCH_FRACTION = 0.005
+
+RESULTS = []
+
+
+def strata_module(name):
+    return sys.modules[f"strata.{name}"]
+
+
+def compare(gpu_pixels, cpu_pixels, width, height):
+    """Metrics of two sRGB straight-alpha RGBA images (bottom row first)."""
+    gpu = numpy.frombuffer(gpu_pixels, dtype=numpy.float32).reshape(height, width, 4)
+    cpu = numpy.frombuffer(cpu_pixels, dtype=numpy.float32).reshape(height, width, 4)
+    gpu_covered, cpu_covered = gpu[..., 3] > 0.0, cpu[..., 3] > 0.0
+    both = gpu_covered & cpu_covered
+    one = gpu_covered ^ cpu_covered
+    # silhouettes: CPU coverage changes within the 3 x 3 neighbourhood
+    padded = numpy.pad(cpu_covered, 1, mode="edge")
+    any_covered = numpy.zeros_like(cpu_covered)
+    all_covered = numpy.ones_like(cpu_covered)
+    for dy in (0, 1, 2):
+        for dx in (0, 1, 2):
+            window = padded[dy : dy + height, dx : dx + width]
+            any_covered |= window
+            all_covered &= window
+    silhouette = any_covered & ~all_covered
+    diff = numpy.abs(gpu[both] - cpu[both])  # rgba of pixels both cover
+    worst = diff.max(axis=1) if diff.size else numpy.zeros(0)
+    covered = int(cpu_covered.sum())
+    return {
+        "covered": covered,
+        "both": int(both.sum()),
+        "mae": float(diff.mean()) if diff.size else 0.0,
+        "within_3": float((worst <= WITHIN + 1e-6).mean()) if worst.size else 1.0,
+        "max_diff_255": float(worst.max() * 255.0) if worst.size else 0.0,
+        "coverage_mismatch": int(one.sum()),
+        "coverage_mismatch_off_silhouette": int((one & ~silhouette).sum()),
+    }
+
+
+@unittest.skipIf(numpy is None, "numpy is not available in this Blender")
+class CompareWithNativeRendererTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.window, cls.area, cls.region = vh.view3d_area()
+        cls.space = cls.area.spaces.active
+
+    def setUp(self):
+        self.viewport = strata_module("viewport")
+        settings = bpy.context.scene.strata
+        settings.view_mode, settings.shading, settings.v_alpha, settings.blend_opacity = "LAYERS", "PBR", 0.5, 0.5
+
+    def tearDown(self):
+        if self.viewport.is_enabled(self.space):
+            with bpy.context.temp_override(window=self.window, area=self.area, region=self.region):
+                bpy.ops.strata.layer_view_toggle()
+        vh.redraw(1)
+
+    def new_scene(self, kind, **options):
+        for obj in list(bpy.data.objects):
+            bpy.data.objects.remove(obj)
+        if kind == "HOLE":
+            self.build_hole_scene()
+        else:
+            self.assertEqual(bpy.ops.strata.add_sample_artifact(kind=kind, **options), {"FINISHED"})
+        self.layers = strata_module("bridge").layer_objects(bpy.context.scene)
+        with bpy.context.temp_override(window=self.window, area=self.area, region=self.region):
+            bpy.ops.view3d.view_all()
+            self.assertEqual(bpy.ops.strata.layer_view_toggle(), {"FINISHED"})
+
+    def build_hole_scene(self):
+        """An outer sphere with a hole in its top, around a smaller sphere: looking into the hole
+        the outer layer's nearest fragment is back facing (absent), the core shows."""
+        import bmesh
+
+        for index, (radius, cut) in enumerate(((1.0, 0.55), (0.6, None))):
+            mesh = bpy.data.meshes.new(f"hole layer {index}")
+            bm = bmesh.new()
+            bmesh.ops.create_uvsphere(bm, u_segments=48, v_segments=24, radius=radius)
+            if cut is not None:
+                bmesh.ops.delete(bm, geom=[f for f in bm.faces if f.calc_center_median().z > cut], context="FACES")
+            bm.to_mesh(mesh)
+            bm.free()
+            for polygon in mesh.polygons:
+                polygon.use_smooth = True
+            obj = bpy.data.objects.new(f"Hole Layer {index}", mesh)
+            bpy.context.scene.collection.objects.link(obj)
+            material = bpy.data.materials.new(f"hole material {index}")
+            material.use_nodes = True
+            bsdf = material.node_tree.nodes.get("Principled BSDF")
+            bsdf.inputs["Base Color"].default_value = ((0.8, 0.3, 0.2, 1.0), (0.2, 0.5, 0.8, 1.0))[index]
+            mesh.materials.append(material)
+            obj.strata.is_layer = True
+            obj.strata.layer_index = index
+
+    def set_view(self, rotation, distance_scale=1.0, perspective="PERSP"):
+        from mathutils import Euler
+
+        r3d = self.space.region_3d
+        r3d.view_perspective = perspective
+        r3d.view_rotation = Euler(rotation).to_quaternion()
+        r3d.view_distance *= distance_scale
+
+    def check(self, name):
+        vh.redraw(1)
+        self.assertIsNone(self.viewport.error_message())
+        gpu_pixels, width, height = self.viewport.renderer().read_composite(self.space.as_pointer())
+        objects = self.viewport.visible_layers(bpy.context.scene)
+        with bpy.context.temp_override(window=self.window, area=self.area, region=self.region):
+            cpu_pixels = self.viewport.native_image(bpy.context, objects, width, height)
+        metrics = compare(gpu_pixels, cpu_pixels, width, height)
+        metrics["case"] = name
+        metrics["size"] = [width, height]
+        RESULTS.append(metrics)
+        print(f"compare {name}: {json.dumps(metrics)}")
+        out = os.environ.get("STRATA_SCREENSHOTS")
+        if out:
+            vh.screenshot_area(f"compare_{name}.png")
+            with open(os.path.join(out, "comparison.json"), "w", encoding="utf-8") as handle:
+                json.dump(RESULTS, handle, indent=1)
+        self.assertGreater(metrics["covered"], 1000, "the scene is in view")
+        self.assertLessEqual(metrics["mae"], MAE_LIMIT, name)
+        self.assertGreaterEqual(metrics["within_3"], WITHIN_FRACTION, name)
+        self.assertLessEqual(metrics["coverage_mismatch"], COVERAGE_MISMATCH_FRACTION * metrics["covered"], name)
+        self.assertEqual(metrics["coverage_mismatch_off_silhouette"], 0, f"{name}: only silhouettes differ")
+        return metrics
+
+    def test_vessel_pbr_equal_weights_front_view(self):
+        self.new_scene("VESSEL")
+        self.set_view((math.radians(90), 0.0, 0.0))
+        self.check("vessel_pbr_front")
+
+    def test_vessel_highlighted_core_from_above_at_an_angle(self):
+        self.new_scene("VESSEL")
+        self.set_view((math.radians(55), 0.0, math.radians(40)), 0.8)
+        self.layers[2].strata.highlight = True
+        bpy.context.scene.strata.v_alpha = 0.8
+        try:
+            self.check("vessel_highlight_core")
+        finally:
+            self.layers[2].strata.highlight = False
+
+    def test_vessel_normal_map_shading(self):
+        self.new_scene("VESSEL")
+        self.set_view((math.radians(80), 0.0, math.radians(-30)))
+        bpy.context.scene.strata.shading = "NORMAL"
+        self.check("vessel_normal")
+
+    def test_vessel_geometry_shading_with_a_tinted_layer(self):
+        self.new_scene("VESSEL")
+        self.set_view((math.radians(100), 0.0, math.radians(20)))
+        bpy.context.scene.strata.shading = "GEOMETRY"
+        self.layers[1].strata.tint = (0.2, 0.6, 0.9)
+        self.layers[1].strata.tint_strength = 0.7
+        try:
+            self.check("vessel_geometry_tint")
+        finally:
+            self.layers[1].strata.tint_strength = 0.0
+
+    def test_vessel_orthographic_top_view(self):
+        self.new_scene("VESSEL")
+        self.set_view((0.0, 0.0, 0.0), 1.0, "ORTHO")
+        self.check("vessel_ortho_top")
+
+    def test_vessel_cut_open_by_the_near_plane(self):
+        self.new_scene("VESSEL")
+        self.set_view((math.radians(90), 0.0, 0.0))
+        clip_start = self.space.clip_start
+        self.space.clip_start = 0.97 * self.space.region_3d.view_distance  # just in front of the centre
+        try:
+            self.check("vessel_near_plane_cut")
+        finally:
+            self.space.clip_start = clip_start
+
+    def test_vessel_alpha_blend_comparison_mode(self):
+        self.new_scene("VESSEL")
+        self.set_view((math.radians(70), 0.0, math.radians(30)))
+        bpy.context.scene.strata.view_mode = "ALPHA_BLEND"
+        self.check("vessel_alpha_blend")
+
+    def test_plates_pbr(self):
+        self.new_scene("PLATES", detail=0)
+        self.set_view((math.radians(50), 0.0, math.radians(25)))
+        self.check("plates_pbr")
+
+    def test_hole_in_the_outer_layer_shows_the_core_like_the_cpu_renderer(self):
+        self.new_scene("HOLE")
+        self.set_view((math.radians(30), 0.0, 0.0))
+        self.layers[1].strata.highlight = True
+        bpy.context.scene.strata.v_alpha = 1.0  # only the core: the outer layer adds nothing
+        self.check("hole_core_only")
+        bpy.context.scene.strata.v_alpha = 0.5
+        self.layers[1].strata.highlight = False
+        self.check("hole_equal")
