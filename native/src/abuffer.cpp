@@ -19,6 +19,7 @@ inline bool nearer(const Fragment& a, const Fragment& b) {
 }
 
 void sort_fragments(Fragment* begin, Fragment* end) {
+  if (end - begin < 2) return;  // also a tile without fragments, where begin is null
   if (end - begin > 24) {
     std::sort(begin, end, nearer);
     return;
