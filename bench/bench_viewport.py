@@ -33,6 +33,7 @@ def parse_args():
     parser.add_argument("--frames", type=int, default=3, help="interleaved rounds per configuration")
     parser.add_argument("--out", default=None)
     parser.add_argument("--quick", action="store_true", help="level of detail 0 only (a smoke run)")
+    parser.add_argument("--profile-only", action="store_true", help="only the redraw profiles")
     return parser.parse_args(argv)
 
 
@@ -176,13 +177,16 @@ def profile_frames(frames):
     profiler.disable()
     stats = pstats.Stats(profiler)
     calls = stats.total_calls / frames
+    # time spent running Python code itself (tottime of Python functions, not of the gpu module's
+    # C methods, where llvmpipe does its rasterizing)
+    python_ms = sum(v[2] for k, v in stats.stats.items() if k[0] != "~") * 1000.0 / frames
     rows = sorted(stats.stats.items(), key=lambda item: -item[1][3])[:12]
     top = [
         {"function": f"{os.path.basename(k[0])}:{k[1]}({k[2]})", "calls": v[1], "cumulative_ms": v[3] * 1000.0}
         for k, v in rows
     ]
     set_view(False)
-    return {"calls_per_frame": calls, "top": top}
+    return {"calls_per_frame": calls, "python_ms_per_frame": python_ms, "top": top}
 
 
 def run():
@@ -216,13 +220,13 @@ def run():
         add_plates(0)
         set_view(True)
         distances = {}
-        for target in (0.5, 0.75, 1.0):
+        for target in (0.75,) if ARGS.profile_only else (0.5, 0.75, 1.0):
             distances[target], got = distance_for(min(target, 0.9999))
             print(f"bench_viewport: coverage {target:.0%}: distance {distances[target]:.3f}, measured {got:.4f}")
         set_view(False)
         results["distances"] = {str(k): v for k, v in distances.items()}
 
-        details = (0,) if ARGS.quick else (0, 1, 2)
+        details = () if ARGS.profile_only else (0,) if ARGS.quick else (0, 1, 2)
         rows = []
         for detail in details:
             clear_scene()
@@ -238,7 +242,7 @@ def run():
         layer_rows = []
         detail = 0 if ARGS.quick else 1
         r3d.view_distance = distances[0.75]
-        for sets in (1, 2, 3):
+        for sets in () if ARGS.profile_only else (1, 2, 3):
             clear_scene()
             add_plates(detail, sets)
             row = {"detail": detail, "layers": 3 * sets, "coverage": 0.75}
@@ -253,7 +257,8 @@ def run():
             clear_scene()
             add_plates(detail)
             profiles[str(detail)] = profile_frames(ARGS.frames)
-            print(f"bench_viewport: profile detail {detail}: {profiles[str(detail)]['calls_per_frame']:.0f} calls/frame")
+            print(f"bench_viewport: profile detail {detail}: {profiles[str(detail)]['calls_per_frame']:.0f} calls/frame, "
+                  f"{profiles[str(detail)]['python_ms_per_frame']:.2f} ms Python per frame")
             for entry in profiles[str(detail)]["top"]:
                 print(f"    {entry['cumulative_ms']:9.1f} ms {entry['calls']:6d}  {entry['function']}")
         results["profile"] = profiles
