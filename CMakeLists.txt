@@ -141,3 +141,27 @@ if(STRATA_BUILD_BENCH)
     endif()
   endforeach()
 endif()
+
+# --- fuzzing (STRATA_BUILD_FUZZ): one libFuzzer target per native entry point, tests/fuzz/*.cpp.
+# Needs clang (Debian: clang, libclang-rt-dev); see scripts/fuzz.sh and docs/hardening.md. The
+# core is instrumented for coverage (fuzzer-no-link) and checked by ASan + UBSan.
+option(STRATA_BUILD_FUZZ "Build the libFuzzer targets in tests/fuzz (clang only)" OFF)
+if(STRATA_BUILD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "STRATA_BUILD_FUZZ needs clang: configure with -DCMAKE_CXX_COMPILER=clang++ "
+                        "-DCMAKE_C_COMPILER=clang (or run scripts/fuzz.sh)")
+  endif()
+  set(STRATA_FUZZ_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+  target_compile_options(strata_core PRIVATE -fsanitize=fuzzer-no-link ${STRATA_FUZZ_FLAGS})
+  file(GLOB STRATA_FUZZ_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/fuzz_*.cpp")
+  add_custom_target(fuzz)
+  foreach(src ${STRATA_FUZZ_SOURCES})
+    get_filename_component(name "${src}" NAME_WE)
+    add_executable(${name} "${src}")
+    target_compile_options(${name} PRIVATE -fsanitize=fuzzer ${STRATA_FUZZ_FLAGS} ${STRATA_WARNINGS})
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_libraries(${name} PRIVATE strata_core)
+    add_dependencies(fuzz ${name})
+  endforeach()
+endif()
+# --- end of fuzzing

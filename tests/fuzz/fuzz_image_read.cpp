@@ -1,0 +1,36 @@
+// libFuzzer target: read_image_info + read_image (OpenImageIO through strata/image_io.hpp) on
+// arbitrary bytes saved under a PNG, JPEG, EXR, TIFF, TGA, BMP or HDR name. The first byte picks
+// the extension; OpenImageIO also sniffs the content, so corrupt files of every kind are reached.
+#include <OpenImageIO/imageio.h>
+
+#include "fuzz_common.hpp"
+#include "strata/image_io.hpp"
+
+namespace {
+const char* const extensions[] = {".png", ".jpg", ".exr", ".tif", ".tga", ".bmp", ".hdr", ".jpeg"};
+}
+
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  OIIO::attribute("threads", 1);  // one thread: reproducible and fair to the other fuzzers
+  return 0;
+}
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  if (size < 1) return 0;
+  static strata_fuzz::TempFile files[8] = {
+      strata_fuzz::TempFile(extensions[0]), strata_fuzz::TempFile(extensions[1]), strata_fuzz::TempFile(extensions[2]),
+      strata_fuzz::TempFile(extensions[3]), strata_fuzz::TempFile(extensions[4]), strata_fuzz::TempFile(extensions[5]),
+      strata_fuzz::TempFile(extensions[6]), strata_fuzz::TempFile(extensions[7])};
+  strata_fuzz::TempFile& file = files[data[0] & 7];
+  const std::string& path = file.write(data + 1, size - 1);
+  strata::ImageFile info;
+  const strata::Status header = strata::read_image_info(path, info);
+  strata::ImageFile image;
+  const strata::Status status = strata::read_image(path, image);
+  if (status.ok()) {
+    if (image.width <= 0 || image.height <= 0) __builtin_trap();
+    if (image.rgba.size() != std::size_t(image.width) * image.height * 4) __builtin_trap();
+    if (!header.ok()) __builtin_trap();  // a readable image has a readable header
+  }
+  return 0;
+}
