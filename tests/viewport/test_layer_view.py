@@ -78,6 +78,32 @@ class LayerViewTest(unittest.TestCase):
         self.assertGreater(colours, 20)
         self.assertGreater(brightness, 0.05)
 
+    def test_panel_rows_show_the_toggle_and_the_frame_time(self):
+        class Layout:  # records what the panel asks Blender's UILayout to draw
+            def __init__(self):
+                self.items = []
+
+            def operator(self, idname, **kw):
+                self.items.append(("operator", idname, kw.get("depress")))
+
+            def label(self, text="", **_kw):
+                self.items.append(("label", text))
+
+            def box(self):
+                return self
+
+        def rows():
+            layout = Layout()
+            with bpy.context.temp_override(window=self.window, area=self.area, region=self.region):
+                self.viewport.draw_panel(layout, bpy.context)
+            return layout.items
+
+        self.assertEqual(rows(), [("operator", "strata.layer_view_toggle", False)])
+        self.toggle()
+        items = rows()
+        self.assertEqual(items[0], ("operator", "strata.layer_view_toggle", True))
+        self.assertRegex(items[1][1], r"^Frame time: \d+\.\d ms$")
+
     def test_switching_on_hides_the_layer_objects_and_off_restores_each_exactly(self):
         hidden_before = self.layers[1]
         hidden_before.hide_set(True)
