@@ -47,7 +47,9 @@ Status MeshView::validate(const std::string& what) const {
                              std::to_string(v) + " but there are " + std::to_string(vertex_count) +
                              " vertices");
   }
-  if (tri_loops) {
+  // corner indices matter only when there is per-corner data to index (a mesh without UVs and
+  // normals may still come with Blender's loop indices)
+  if (tri_loops && any_loop_data) {
     for (std::size_t i = 0; i < triangle_count * 3; ++i) {
       const int32_t l = tri_loops[i];
       if (l < 0 || static_cast<std::size_t>(l) >= loop_count)

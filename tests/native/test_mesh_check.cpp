@@ -82,6 +82,16 @@ TEST(MeshCheck, RefusesNegativeIndicesAndLoopIndicesOutOfRange) {
   EXPECT_NE(s.message().find("corner (loop) 7"), std::string::npos) << s.message();
 }
 
+TEST(MeshCheck, AcceptsLoopIndicesWithoutPerCornerData) {
+  // an STL layer: Blender's loop indices come along, but there are no UVs or normals to index
+  strata::MeshView v = view_of(tet_positions, tet_triangles);
+  std::vector<int32_t> loops(12);
+  for (int i = 0; i < 12; ++i) loops[i] = i;
+  v.tri_loops = loops.data();
+  strata::MeshCheck check;
+  EXPECT_TRUE(strata::check_mesh(v, check).ok());
+}
+
 TEST(MeshCheck, RefusesMaterialIndicesBeyondTheMaterialCount) {
   strata::MeshView v = view_of(tet_positions, tet_triangles);
   std::vector<int32_t> materials = {0, 1, 2, 1};
