@@ -180,6 +180,34 @@ TEST(VolumeLayers, ShellAndCoreFromTiffStackGiveTwoNestedClosedSpheres) {
   expect_shell_and_core(v, "TIFF stack");
 }
 
+TEST(VolumeLayers, MultiPageTiffReadsLikeTheSliceFolder) {
+  namespace OIIO = OIIO_NAMESPACE;
+  const strata::Volume original = shell_and_core();
+  const std::string path = temp_dir("multipage") + "/stack.tif";
+  {
+    auto out = OIIO::ImageOutput::create(path);
+    ASSERT_TRUE(out && out->supports("multiimage"));
+    std::vector<OIIO::ImageSpec> specs(original.nz, OIIO::ImageSpec(original.nx, original.ny, 1, OIIO::TypeDesc::UINT16));
+    ASSERT_TRUE(out->open(path, int(specs.size()), specs.data()));
+    std::vector<uint16_t> rows(std::size_t(original.nx) * original.ny);
+    for (int z = 0; z < original.nz; ++z) {
+      if (z > 0) {
+        ASSERT_TRUE(out->open(path, specs[z], OIIO::ImageOutput::AppendSubimage));
+      }
+      for (int row = 0; row < original.ny; ++row)
+        for (int x = 0; x < original.nx; ++x)
+          rows[std::size_t(row) * original.nx + x] = uint16_t(original.at(x, original.ny - 1 - row, z));
+      ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT16, rows.data()));
+    }
+    out->close();
+  }
+  strata::Volume v;
+  const strata::Status st = strata::read_volume(path, v);
+  ASSERT_TRUE(st.ok()) << st.message();
+  EXPECT_EQ(v.nz, original.nz);
+  EXPECT_EQ(v.values, original.values);
+}
+
 TEST(VolumeLayers, HollowWithInclusionGivesThreeShellsInTheOuterLayer) {
   // a hollow ball (material between 8 and 12 mm) with a dense inclusion (r = 3 mm) in the cavity
   const strata::Volume v =
