@@ -322,7 +322,9 @@ def show_alpha(material):
         return
     tree.links.new(image.outputs["Alpha"], bsdf.inputs["Alpha"])
     if hasattr(material, "blend_method"):
-        material.blend_method = "BLEND"
+        # window texels are fully clear or opaque: alpha clip keeps the depth test between the
+        # layers (blended objects do not write depth, so an outer layer would draw over a core)
+        material.blend_method = "CLIP"
     if hasattr(material, "shadow_method"):
         material.shadow_method = "HASHED"
 
