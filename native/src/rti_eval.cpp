@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <thread>
+#include <vector>
 
 #include "strata/rti.hpp"
 
@@ -184,6 +186,33 @@ std::array<float, 3> pixel_normal(const Rti& rti, std::size_t i, const HshSearch
 
 float clamp01(float v) { return std::isfinite(v) ? std::min(1.0f, std::max(0.0f, v)) : 0.0f; }
 
+// runs body(i) for every pixel on up to 8 threads (contiguous chunks); the first chunk reports
+// progress, every chunk stops early on a cancel. body must not throw.
+template <class F>
+Status for_each_pixel(std::size_t pixels, Progress* progress, F&& body) {
+  const std::size_t hardware = std::max(1u, std::thread::hardware_concurrency());
+  const std::size_t threads = std::min<std::size_t>({hardware, 8, pixels / 65536 + 1});
+  const std::size_t chunk = (pixels + threads - 1) / threads;
+  auto run = [&](std::size_t t) {
+    const std::size_t begin = t * chunk, end = std::min(pixels, begin + chunk);
+    for (std::size_t i = begin; i < end; ++i) {
+      if ((i - begin) % 16384 == 0) {
+        if (t == 0 && !Progress::step(progress, double(i - begin) / double(std::max<std::size_t>(1, end - begin))))
+          return;
+        if (Progress::cancelled(progress)) return;
+      }
+      body(i);
+    }
+  };
+  std::vector<std::thread> workers;
+  for (std::size_t t = 1; t < threads; ++t) workers.emplace_back(run, t);
+  run(0);
+  for (std::thread& w : workers) w.join();
+  if (Progress::cancelled(progress)) return Status::cancelled();
+  Progress::step(progress, 1.0);
+  return {};
+}
+
 }  // namespace
 
 void rti_weights(RtiBasis basis, int terms, const float light[3], float* weights) {
@@ -233,8 +262,7 @@ Status rti_relight(const Rti& rti, const RelightParams& params, std::vector<floa
     owned = std::make_unique<HshSearch>(rti.terms);
     search = owned.get();
   }
-  for (std::size_t i = 0; i < pixels; ++i) {
-    if ((i & 0xffff) == 0 && !Progress::step(progress, double(i) / double(pixels))) return Status::cancelled();
+  return for_each_pixel(pixels, progress, [&](std::size_t i) {
     float* out = rgba_out.data() + i * 4;
     float rgb[3];
     if (!needs_normal) {
@@ -257,9 +285,7 @@ Status rti_relight(const Rti& rti, const RelightParams& params, std::vector<floa
       }
     }
     for (int c = 0; c < 3; ++c) out[c] = clamp01(rgb[c]);
-  }
-  Progress::step(progress, 1.0);
-  return {};
+  });
 }
 
 Status rti_normals_albedo(const Rti& rti, std::vector<float>& normals_out, std::vector<float>& albedo_out,
@@ -270,8 +296,7 @@ Status rti_normals_albedo(const Rti& rti, std::vector<float>& normals_out, std::
   albedo_out.resize(pixels * 3);
   std::unique_ptr<HshSearch> search;
   if (rti.basis == RtiBasis::hsh) search = std::make_unique<HshSearch>(rti.terms);
-  for (std::size_t i = 0; i < pixels; ++i) {
-    if ((i & 0x3fff) == 0 && !Progress::step(progress, double(i) / double(pixels))) return Status::cancelled();
+  return for_each_pixel(pixels, progress, [&](std::size_t i) {
     const std::array<float, 3> n = pixel_normal(rti, i, search.get());
     float rgb[3];
     rti_evaluate(rti, i, n.data(), rgb);
@@ -279,9 +304,7 @@ Status rti_normals_albedo(const Rti& rti, std::vector<float>& normals_out, std::
       normals_out[i * 3 + c] = n[c];
       albedo_out[i * 3 + c] = clamp01(rgb[c]);
     }
-  }
-  Progress::step(progress, 1.0);
-  return {};
+  });
 }
 
 }  // namespace strata

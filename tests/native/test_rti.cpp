@@ -396,3 +396,20 @@ TEST(RtiBasisTwin, HshWeightsMatchThePolarFormOfTheShader) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(RtiModes, CancelledRelightStopsWithCancelled) {
+  const Surface s = make_surface(300, 300);  // enough pixels for several worker threads
+  const Rti rti = exact_ptm(s, RtiColor::lrgb);
+  strata::Progress progress;
+  progress.cancel = true;
+  std::vector<float> rgba, normals, albedo;
+  EXPECT_EQ(strata::rti_relight(rti, {}, rgba, &progress).code(), strata::StatusCode::cancelled);
+  EXPECT_EQ(strata::rti_normals_albedo(rti, normals, albedo, &progress).code(), strata::StatusCode::cancelled);
+  strata::Progress fresh;
+  ASSERT_TRUE(strata::rti_relight(rti, {}, rgba, &fresh).ok());
+  EXPECT_DOUBLE_EQ(fresh.fraction.load(), 1.0);
+}
+
+}  // namespace
