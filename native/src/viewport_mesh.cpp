@@ -39,9 +39,14 @@ Status expand_corners(const MeshView& mesh, CornerMesh& out) {
     return Status::invalid("mesh: " + std::to_string(tris) + " triangles are too many for one GPU batch");
 
   // material of each triangle, clamped to the slots; counting sort keeps source order per material
+  // one counter per slot is allocated: an index near 2^31 must not ask for gigabytes (or overflow)
+  constexpr int32_t max_materials = 32767;  // Blender's limit of material slots
   int32_t materials = std::max<int32_t>(mesh.material_count, 1);
   if (mesh.material_count <= 0 && mesh.tri_materials)
-    for (std::size_t t = 0; t < tris; ++t) materials = std::max(materials, mesh.tri_materials[t] + 1);
+    for (std::size_t t = 0; t < tris; ++t) materials = std::max(materials, std::min(mesh.tri_materials[t], max_materials) + 1);
+  if (materials > max_materials)
+    return Status::invalid("mesh: " + std::to_string(materials) + " material slots are more than Blender's " +
+                           std::to_string(max_materials));
   const auto material_of = [&](std::size_t t) -> std::size_t {
     if (!mesh.tri_materials) return 0;
     return std::size_t(std::clamp<int32_t>(mesh.tri_materials[t], 0, materials - 1));
