@@ -80,9 +80,13 @@ void emit_setup(const Scene& scene, const ClipVertex& v0, const ClipVertex& v1, 
     // clipping keeps x, y inside the frustum up to rounding: clamp, then round to fixed point
     const float x = std::min(std::max((v[i]->c[0] * inv + 1.0f) * w_scale, 0.0f), max_x);
     const float y = std::min(std::max((v[i]->c[1] * inv + 1.0f) * h_scale, 0.0f), max_y);
+    const float depth = v[i]->c[2] * inv;
+    // finite inputs can still overflow to inf - inf (a camera with huge entries): such a
+    // vertex has no place in the image, and a NaN depth would break the depth sort's ordering
+    if (std::isnan(x) || std::isnan(y) || std::isnan(depth)) return;
     s.x[i] = static_cast<int32_t>(x + 0.5f);
     s.y[i] = static_cast<int32_t>(y + 0.5f);
-    s.z[i] = std::min(std::max(v[i]->c[2] * inv * 0.5f + 0.5f, 0.0f), 1.0f);
+    s.z[i] = std::min(std::max(depth * 0.5f + 0.5f, 0.0f), 1.0f);
     s.inv_w[i] = inv;
     s.b1[i] = v[i]->b1;
     s.b2[i] = v[i]->b2;
