@@ -167,17 +167,37 @@ double now_ms() {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
+double cpu_ms() {
+  timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) * 1e3 + double(t.tv_nsec) * 1e-6;
+}
+
+// CPU time (all threads) of the last median_ms call's runs, median; on a machine shared with
+// other work wall times stretch, CPU time much less
+double last_cpu_ms = 0;
+
 template <class F>
 double median_ms(int runs, F&& f) {
-  std::vector<double> t;
+  std::vector<double> t, c;
   f();  // warm-up
   for (int i = 0; i < runs; ++i) {
-    const double a = now_ms();
+    const double a = now_ms(), ca = cpu_ms();
     f();
     t.push_back(now_ms() - a);
+    c.push_back(cpu_ms() - ca);
   }
   std::sort(t.begin(), t.end());
+  std::sort(c.begin(), c.end());
+  last_cpu_ms = c[c.size() / 2];
   return t[t.size() / 2];
+}
+
+// "wall (cpu)" of a render, as a table cell
+std::string cell(double wall) {
+  char text[64];
+  std::snprintf(text, sizeof text, "%.0f (%.0f)", wall, last_cpu_ms);
+  return text;
 }
 
 double render_ms(const Artifact& a, strata::RenderSettings s, int runs) {
@@ -222,7 +242,7 @@ void collect_hit(const RTCFilterFunctionNArguments* args) {
 }
 
 struct EmbreeResult {
-  double build_ms = 0, collect_ms = 0;
+  double build_ms = 0, collect_ms = 0, collect_cpu_ms = 0;
   std::size_t fragments = 0;
 };
 
@@ -279,6 +299,7 @@ EmbreeResult embree_all_hits(const Artifact& a, const strata::RenderSettings& s,
       });
     for (std::thread& th : pool) th.join();
   });
+  out.collect_cpu_ms = last_cpu_ms;
   for (std::size_t c : counts) out.fragments += c;
   rtcReleaseScene(scene);
   rtcReleaseDevice(device);
@@ -315,7 +336,8 @@ int main(int argc, char** argv) {
     return 0;
   }
   const unsigned threads = std::max(1u, std::thread::hardware_concurrency());
-  std::printf("# bench_render: %u hardware threads, median of %d runs, 1024 x 1024, times in ms\n\n", threads, runs);
+  std::printf("# bench_render: %u hardware threads, median of %d runs, 1024 x 1024, times in ms as\n"
+              "# wall (CPU time of all threads)\n\n", threads, runs);
 
   using strata::RenderPath;
   using strata::ShadingMode;
@@ -329,17 +351,23 @@ int main(int argc, char** argv) {
   std::printf("## Figure 5a: triangles x screen coverage (3 layers, full PBR)\n\n");
   std::printf("| triangles | coverage (measured) | fragments / pixel | per-layer | A-buffer | A-buffer / per-layer |\n");
   std::printf("| ---: | ---: | ---: | ---: | ---: | ---: |\n");
-  double target_per_layer = 0, target_abuffer = 0;
+  double target_per_layer = 0, target_abuffer = 0, target_per_layer_cpu = 0, target_abuffer_cpu = 0;
   for (const Lod& lod : lods) {
     const Artifact a(3, lod);
     for (double coverage : {0.5, 0.75, 1.0}) {
       double measured = 0, fpp = 0;
       measure(a, settings(coverage, RenderPath::per_layer, ShadingMode::pbr), measured, fpp);
       const double pl = render_ms(a, settings(coverage, RenderPath::per_layer, ShadingMode::pbr), runs);
+      const std::string plc = cell(pl);
+      const double pl_cpu = last_cpu_ms;
       const double ab = render_ms(a, settings(coverage, RenderPath::abuffer, ShadingMode::pbr), runs);
-      std::printf("| %s | %.0f %% | %.2f | %.1f | %.1f | %.2f |\n", lod.name, measured * 100, fpp, pl, ab, ab / pl);
+      std::printf("| %s | %.0f %% | %.2f | %s | %s | %.2f |\n", lod.name, measured * 100, fpp, plc.c_str(),
+                  cell(ab).c_str(), ab / pl);
       std::fflush(stdout);
-      if (&lod == &lods[2] && coverage == 1.0) target_per_layer = pl, target_abuffer = ab;
+      if (&lod == &lods[2] && coverage == 1.0) {
+        target_per_layer = pl, target_abuffer = ab;
+        target_per_layer_cpu = pl_cpu, target_abuffer_cpu = last_cpu_ms;
+      }
     }
   }
 
@@ -349,9 +377,10 @@ int main(int argc, char** argv) {
   for (int k : {3, 6, 9}) {
     const Artifact a(k, lods[1]);
     const double pl = render_ms(a, settings(1.0, RenderPath::per_layer, ShadingMode::pbr), runs);
+    const std::string plc = cell(pl);
     const double ab = render_ms(a, settings(1.0, RenderPath::abuffer, ShadingMode::pbr), runs);
     if (k == 3) base3 = pl;
-    std::printf("| %d | %zu | %.1f | %.1f | %.2f |\n", k, a.triangles, pl, ab, pl / base3);
+    std::printf("| %d | %zu | %s | %s | %.2f |\n", k, a.triangles, plc.c_str(), cell(ab).c_str(), pl / base3);
     std::fflush(stdout);
   }
 
@@ -361,14 +390,18 @@ int main(int argc, char** argv) {
   for (const Lod& lod : lods) {
     const Artifact a(3, lod);
     const double pg = render_ms(a, settings(1.0, RenderPath::per_layer, ShadingMode::geometry), runs);
+    const std::string pgc = cell(pg);
     const double pp = render_ms(a, settings(1.0, RenderPath::per_layer, ShadingMode::pbr), runs);
+    const std::string ppc = cell(pp);
     const double ag = render_ms(a, settings(1.0, RenderPath::abuffer, ShadingMode::geometry), runs);
+    const std::string agc = cell(ag);
     const double ap = render_ms(a, settings(1.0, RenderPath::abuffer, ShadingMode::pbr), runs);
+    const std::string apc = cell(ap);
     strata::RenderSettings blend = settings(1.0, RenderPath::per_layer, ShadingMode::pbr);
     blend.mode = strata::ViewMode::alpha_blend;
     const double bl = render_ms(a, blend, runs);
-    std::printf("| %s | %.1f | %.1f | %.2f | %.1f | %.1f | %.1f | %.2f |\n", lod.name, pg, pp, pp / pg, ag, ap, bl,
-                bl / pp);
+    std::printf("| %s | %s | %s | %.2f | %s | %s | %s | %.2f |\n", lod.name, pgc.c_str(), ppc.c_str(), pp / pg,
+                agc.c_str(), apc.c_str(), cell(bl).c_str(), bl / pp);
     std::fflush(stdout);
   }
 
@@ -379,24 +412,29 @@ int main(int argc, char** argv) {
     const EmbreeResult e = embree_all_hits(a, camera(1.0), runs, int(threads));
     double coverage = 0, fpp = 0;
     measure(a, settings(1.0, RenderPath::abuffer, ShadingMode::geometry), coverage, fpp);
-    const double ag = render_ms(a, settings(1.0, RenderPath::abuffer, ShadingMode::geometry), runs);
-    const double ap = render_ms(a, settings(1.0, RenderPath::abuffer, ShadingMode::pbr), runs);
-    const double pp = render_ms(a, settings(1.0, RenderPath::per_layer, ShadingMode::pbr), runs);
-    std::printf("| what | ms | ratio to Embree collect + sort | fragments |\n| --- | ---: | ---: | ---: |\n");
-    const double peer = e.collect_ms;
-    std::printf("| Embree BVH build (not in the ratio) | %.1f | | |\n", e.build_ms);
-    std::printf("| Embree all hits + per-pixel sort | %.1f | 1.00 | %zu |\n", peer, e.fragments);
-    std::printf("| Embree build + all hits + sort | %.1f | %.2f | |\n", e.build_ms + peer, (e.build_ms + peer) / peer);
-    std::printf("| ours, A-buffer, geometry shading (complete image) | %.1f | %.2f | %.0f |\n", ag, ag / peer,
-                fpp * 1024 * 1024);
-    std::printf("| ours, A-buffer, full PBR (complete image) | %.1f | %.2f | |\n", ap, ap / peer);
-    std::printf("| ours, per-layer, full PBR (complete image) | %.1f | %.2f | |\n", pp, pp / peer);
+    std::printf("| what | wall ms | CPU ms | wall / Embree | CPU / Embree | fragments |\n"
+                "| --- | ---: | ---: | ---: | ---: | ---: |\n");
+    const double peer = e.collect_ms, peer_cpu = e.collect_cpu_ms;
+    std::printf("| Embree BVH build (not in the ratios) | %.0f | | | | |\n", e.build_ms);
+    std::printf("| Embree all hits + per-pixel sort | %.0f | %.0f | 1.00 | 1.00 | %zu |\n", peer, peer_cpu, e.fragments);
+    auto row = [&](const char* what, strata::RenderPath path, strata::ShadingMode shading, const char* fragments) {
+      const double wall = render_ms(a, settings(1.0, path, shading), runs);
+      std::printf("| %s | %.0f | %.0f | %.2f | %.2f | %s |\n", what, wall, last_cpu_ms, wall / peer,
+                  last_cpu_ms / peer_cpu, fragments);
+    };
+    const std::string ours = std::to_string(std::size_t(fpp * 1024 * 1024 + 0.5));
+    row("ours, A-buffer, geometry shading (complete image)", RenderPath::abuffer, ShadingMode::geometry, ours.c_str());
+    row("ours, A-buffer, full PBR (complete image)", RenderPath::abuffer, ShadingMode::pbr, "");
+    row("ours, per-layer, full PBR (complete image)", RenderPath::per_layer, ShadingMode::pbr, "");
   }
 #endif
 
   std::printf("\n## Targets (744,480 triangles, 3 layers, 1024 x 1024, 100 %% coverage, full PBR)\n\n");
-  std::printf("| path | median ms | target ms | met |\n| --- | ---: | ---: | --- |\n");
-  std::printf("| per-layer | %.1f | 150 | %s |\n", target_per_layer, target_per_layer <= 150 ? "yes" : "no");
-  std::printf("| A-buffer | %.1f | 400 | %s |\n", target_abuffer, target_abuffer <= 400 ? "yes" : "no");
+  std::printf("| path | wall ms (median) | CPU ms / %u threads | target ms | met (wall) |\n"
+              "| --- | ---: | ---: | ---: | --- |\n", threads);
+  std::printf("| per-layer | %.0f | %.0f | 150 | %s |\n", target_per_layer, target_per_layer_cpu / threads,
+              target_per_layer <= 150 ? "yes" : "no");
+  std::printf("| A-buffer | %.0f | %.0f | 400 | %s |\n", target_abuffer, target_abuffer_cpu / threads,
+              target_abuffer <= 400 ? "yes" : "no");
   return 0;
 }
