@@ -1,6 +1,9 @@
 #include <gtest/gtest.h>
 
 #include <Model/COM/NMR_DLLInterfaces.h>
+#if defined(__SANITIZE_ADDRESS__)
+#include <sanitizer/lsan_interface.h>
+#endif
 
 #include <cmath>
 #include <cstring>
@@ -144,6 +147,10 @@ TEST(Writers, Lib3mfReadsTheTexturedThreeMFBackManifoldAndOriented) {
       strata::write_3mf(dir + "/a.3mf", {&a, &b}, {dir + "/t0.png", dir + "/t1.png"}, {"t0.png", "t1.png"});
   ASSERT_TRUE(s.ok()) << s.message();
 
+#if defined(__SANITIZE_ADDRESS__)
+  // lib3mf 1.8's reader leaves 960 bytes of libzip state behind (its bug, not the writer's)
+  __lsan::ScopedDisabler lib3mf_reader_leaks;
+#endif
   NMR::PLib3MFModel* model = nullptr;
   ASSERT_EQ(NMR::lib3mf_createmodel(&model), LIB3MF_OK);
   NMR::PLib3MFModelReader* reader = nullptr;
