@@ -4,8 +4,10 @@
     .venv/bin/python scripts/plot_benchmarks.py [--benchmarks BENCHMARKS.md] [--out docs/figures]
 
 Reads the native renderer's tables from BENCHMARKS.md (written from bench/bench_render's
-output) by their header rows, and plots frames per second (1000 / median ms) as the paper
-does, with the machine named on every plot. Fails with a message naming the missing table.
+output) by their header rows. Cells read "wall ms (CPU ms of both threads)"; the machine was
+shared while the benchmarks ran, so the plots show the CPU time per frame (the figure that does
+not depend on the load) where a cell has one, else the wall time, with the machine named on
+every plot. Fails with a message naming the missing table.
 """
 
 import argparse
@@ -17,7 +19,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-MACHINE = "CPU renderer on a 2-core x86-64, 24 GiB, Debian bookworm, no GPU; 1024 x 1024"
+MACHINE = "Strata native CPU renderer, 1024 x 1024; 2-core x86-64, 24 GiB, Debian bookworm, no GPU (shared: CPU time shown)"
 
 
 def tables(text):
@@ -38,8 +40,9 @@ def tables(text):
 
 
 def table(all_tables, first_columns):
+    """The first table whose leading header cells start with ``first_columns``."""
     for header, rows in all_tables:
-        if header[: len(first_columns)] == first_columns:
+        if len(header) >= len(first_columns) and all(h.startswith(c) for h, c in zip(header, first_columns)):
             return header, rows
     sys.exit(f"plot_benchmarks: BENCHMARKS.md has no table starting with columns {first_columns}; "
              "run bench_render and record its output there")
@@ -49,8 +52,18 @@ def number(cell):
     return float(cell.replace(",", "").replace("%", "").replace("×", "").split()[0])
 
 
+def frame_ms(cell):
+    """CPU ms from "wall (cpu)", or the plain number."""
+    if "(" in cell:
+        return float(cell.split("(")[1].split(")")[0].replace(",", ""))
+    return number(cell)
+
+
 def column(header, name):
     return header.index(name)
+
+
+MS_LABEL = "CPU time per frame (ms, both threads)"
 
 
 def finish(ax, title, path):
@@ -74,15 +87,15 @@ def main():
         found = tables(handle.read())
 
     # 5a: triangles x coverage
-    header, rows = table(found, ["triangles", "coverage (measured)"])
+    header, rows = table(found, ["triangles", "coverage", "fragments"])
     fig, ax = plt.subplots(figsize=(6, 4))
     for name, key in (("per-layer", "per-layer"), ("A-buffer", "A-buffer")):
         for triangles in dict.fromkeys(r[0] for r in rows):
-            points = [(number(r[1]), 1000.0 / number(r[column(header, key)])) for r in rows if r[0] == triangles]
+            points = [(number(r[1]), frame_ms(r[column(header, key)])) for r in rows if r[0] == triangles]
             ax.plot(*zip(*points), marker="o", linestyle="-" if key == "per-layer" else "--",
                     label=f"{triangles} triangles, {name}")
     ax.set_xlabel("screen coverage (%)")
-    ax.set_ylabel("frames per second")
+    ax.set_ylabel(MS_LABEL)
     finish(ax, "Figure 5a: rendering performance per object and screen population", os.path.join(args.out, "figure5a_coverage.png"))
 
     # 5b: layers
@@ -90,9 +103,9 @@ def main():
     fig, ax = plt.subplots(figsize=(6, 4))
     layers = [number(r[0]) for r in rows]
     for key in ("per-layer", "A-buffer"):
-        ax.plot(layers, [1000.0 / number(r[column(header, key)]) for r in rows], marker="o", label=key)
+        ax.plot(layers, [frame_ms(r[column(header, key)]) for r in rows], marker="o", label=key)
     ax.set_xlabel("layers")
-    ax.set_ylabel("frames per second")
+    ax.set_ylabel(MS_LABEL)
     ax.set_xticks(layers)
     finish(ax, "Figure 5b: performance for multiple layer visualization", os.path.join(args.out, "figure5b_layers.png"))
 
@@ -105,12 +118,12 @@ def main():
         fig, ax = plt.subplots(figsize=(6, 4))
         width = 0.8 / len(series)
         for i, (label, key) in enumerate(series):
-            ax.bar([v + i * width for v in x], [1000.0 / number(r[column(header, key)]) for r in rows], width,
+            ax.bar([v + i * width for v in x], [frame_ms(r[column(header, key)]) for r in rows], width,
                    label=label)
         ax.set_xticks([v + width * (len(series) - 1) / 2 for v in x])
         ax.set_xticklabels(names)
         ax.set_xlabel("triangles (3 layers, 100 % coverage)")
-        ax.set_ylabel("frames per second")
+        ax.set_ylabel(MS_LABEL)
         finish(ax, title, path)
 
     bars("Figure 5c: multiple layer performance without PBR",
