@@ -59,6 +59,14 @@ struct Camera {
   }
 };
 
+// a pixel index from a coordinate that may lie far outside [0, size) (finite, e.g. 1e18, or
+// NaN): clamped to [-1, size] before the conversion to int, which is undefined out of range
+int to_index(double t, int size) {
+  if (!(t > -1.0)) return -1;
+  if (!(t < double(size))) return size;
+  return int(t);
+}
+
 bool setup_camera(const RtiBakeOptions& o, int width, int height, Camera& cam) {
   cam.view = o.view;
   cam.projection = o.projection;
@@ -98,10 +106,10 @@ void render_depth(const MeshView& mesh, Camera& cam) {
     if (!ok) continue;  // crosses the camera plane: skipped (it cannot hide the layer's own texels reliably)
     const double area = (s[1] - s[0]) * (t[2] - t[0]) - (s[2] - s[0]) * (t[1] - t[0]);
     if (std::fabs(area) < 1e-12) continue;
-    const int x0 = std::max(0, int(std::floor(std::min({s[0], s[1], s[2]})))),
-              x1 = std::min(cam.width - 1, int(std::ceil(std::max({s[0], s[1], s[2]}))));
-    const int y0 = std::max(0, int(std::floor(std::min({t[0], t[1], t[2]})))),
-              y1 = std::min(cam.height - 1, int(std::ceil(std::max({t[0], t[1], t[2]}))));
+    const int x0 = std::max(0, to_index(std::floor(std::min({s[0], s[1], s[2]})), cam.width)),
+              x1 = std::min(cam.width - 1, to_index(std::ceil(std::max({s[0], s[1], s[2]})), cam.width));
+    const int y0 = std::max(0, to_index(std::floor(std::min({t[0], t[1], t[2]})), cam.height)),
+              y1 = std::min(cam.height - 1, to_index(std::ceil(std::max({t[0], t[1], t[2]})), cam.height));
     for (int y = y0; y <= y1; ++y)
       for (int x = x0; x <= x1; ++x) {
         const double px = x + 0.5, py = y + 0.5;
@@ -133,6 +141,9 @@ Status rti_bake(const Rti& rti, const MeshView& mesh, const RtiBakeOptions& opti
   STRATA_TRY(rti.validate());
   STRATA_TRY(mesh.validate("layer"));
   if (!mesh.has_uvs()) return Status::invalid("layer: the mesh has no UV map to bake the RTI into");
+  for (std::size_t i = 0; i < mesh.vertex_count * 3; ++i)
+    if (!std::isfinite(mesh.positions[i]))
+      return Status::invalid("layer: vertex " + std::to_string(i / 3) + " has a non-finite coordinate (NaN or Inf)");
   STRATA_TRY(check_image_size(options.width, options.height, "baked RTI maps"));
   if (options.dilate < 0 || options.dilate > 64) return Status::invalid("bake: dilate must be 0 to 64 texels");
   Camera cam;
@@ -193,10 +204,10 @@ Status rti_bake(const Rti& rti, const MeshView& mesh, const RtiBakeOptions& opti
     double tx[3], ty[3];
     for (int c = 0; c < 3; ++c) tx[c] = u[c] * W, ty[c] = v[c] * H;
     const double area = (tx[1] - tx[0]) * (ty[2] - ty[0]) - (tx[2] - tx[0]) * (ty[1] - ty[0]);
-    const int x0 = std::max(0, int(std::floor(std::min({tx[0], tx[1], tx[2]})))),
-              x1 = std::min(W - 1, int(std::ceil(std::max({tx[0], tx[1], tx[2]}))));
-    const int y0 = std::max(0, int(std::floor(std::min({ty[0], ty[1], ty[2]})))),
-              y1 = std::min(H - 1, int(std::ceil(std::max({ty[0], ty[1], ty[2]}))));
+    const int x0 = std::max(0, to_index(std::floor(std::min({tx[0], tx[1], tx[2]})), W)),
+              x1 = std::min(W - 1, to_index(std::ceil(std::max({tx[0], tx[1], tx[2]})), W));
+    const int y0 = std::max(0, to_index(std::floor(std::min({ty[0], ty[1], ty[2]})), H)),
+              y1 = std::min(H - 1, to_index(std::ceil(std::max({ty[0], ty[1], ty[2]})), H));
     for (int y = y0; y <= y1; ++y)
       for (int x = x0; x <= x1; ++x) {
         const double px = x + 0.5, py = y + 0.5;
