@@ -91,7 +91,7 @@ def struct_seeds(out):
     # FuzzedDataProvider targets: a zero pattern, a ramp and an all-ones pattern are enough to
     # start; coverage guidance does the rest
     for target in ("fuzz_mesh_check", "fuzz_prepare_mesh", "fuzz_clip", "fuzz_texture_rewrite", "fuzz_render",
-                   "fuzz_validate", "fuzz_print_export", "fuzz_height_to_normal"):
+                   "fuzz_validate", "fuzz_print_export", "fuzz_height_to_normal", "fuzz_rti_bake"):
         folder = os.path.join(out, target)
         write(folder, "seed-zero", bytes(256))
         write(folder, "seed-ramp", bytes(i & 255 for i in range(1024)))

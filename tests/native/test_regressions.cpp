@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -171,6 +172,44 @@ TEST(Regressions, RenderWithAnOverflowingCameraGivesFinitePixels) {
     ASSERT_TRUE(strata::render({layer}, settings, out).ok());
     for (float v : out.rgba) ASSERT_TRUE(v >= 0.0f && v <= 1.0f) << v;
   }
+}
+
+}  // namespace
+
+#include "strata/rti.hpp"
+
+namespace {
+
+// finding (fuzz_rti_bake, UBSan): rti_bake converted texel and RTI-pixel coordinates to int
+// before clamping them, so finite UVs far outside [0, 1] (1e9) or a camera projecting a vertex
+// to 8e18 were undefined conversions; NaN vertices reached the same code. Coordinates are now
+// clamped first and non-finite vertices are refused by name.
+TEST(Regressions, RtiBakeWithHugeUvsAndNanVerticesIsSafe) {
+  strata::Rti rti;
+  rti.width = rti.height = 2;
+  rti.coefficients.assign(4 * 6, 0.5f);
+  rti.rgb.assign(4 * 3, 0.5f);
+  const float positions[] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+  const int32_t triangles[] = {0, 1, 2};
+  const float uvs[] = {-1e9f, -1e9f, 1e9f, 0.0f, 0.0f, 1e9f};
+  strata::MeshView mesh;
+  mesh.positions = positions;
+  mesh.vertex_count = 3;
+  mesh.tri_vertices = triangles;
+  mesh.triangle_count = 1;
+  mesh.loop_uvs = uvs;
+  mesh.loop_count = 3;
+  strata::RtiBakeOptions options;
+  options.width = options.height = 8;
+  strata::RtiBakeResult out;
+  ASSERT_TRUE(strata::rti_bake(rti, mesh, options, out).ok());
+  EXPECT_EQ(out.normal_rgba.size(), std::size_t(8 * 8 * 4));
+
+  const float nan_positions[] = {std::nanf(""), 0, 0, 1, 0, 0, 0, 1, 0};
+  mesh.positions = nan_positions;
+  const strata::Status status = strata::rti_bake(rti, mesh, options, out);
+  ASSERT_FALSE(status.ok());
+  EXPECT_NE(status.message().find("non-finite"), std::string::npos) << status.message();
 }
 
 }  // namespace
