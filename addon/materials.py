@@ -78,15 +78,16 @@ def material_maps(material):
         if material is not None:
             maps["base_color_factor"] = tuple(material.diffuse_color)
         return maps
+    # a linked socket ignores its own value in Blender: the image alone decides (factor 1)
     base = _input(node, "Base Color")
     if base is not None:
-        maps["base_color_factor"] = tuple(base.default_value)
         maps["base_color"], _ = linked_image(base)
+        maps["base_color_factor"] = (1.0, 1.0, 1.0, 1.0) if maps["base_color"] else tuple(base.default_value)
     for key in ("roughness", "metallic"):
         socket = _input(node, key.capitalize())
         if socket is not None:
-            maps[key + "_factor"] = float(socket.default_value)
             maps[key], _ = linked_image(socket)
+            maps[key + "_factor"] = 1.0 if maps[key] else float(socket.default_value)
     normal = _input(node, "Normal")
     if normal is not None and normal.is_linked:
         source = normal.links[0].from_node

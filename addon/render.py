@@ -136,6 +136,8 @@ def render_arguments(context, *, use_camera=True, width=0, height=0, method="PER
         "v_alpha": float(settings.v_alpha),
         "path": method,
         "diagnostics": diagnostics,
+        # the panel's Blend Opacity, as the GPU layer view uses it, so both show the same image
+        "blend_opacity": float(settings.blend_opacity) if settings.view_mode == "ALPHA_BLEND" else None,
     }
 
 

@@ -257,5 +257,20 @@ class LayersLogicTest(unittest.TestCase):
         self.assertEqual(layers.composite([(1, 0, 0), (0, 1, 0)], [True, True], w), (1.0, 0.0, 0.0))
 
 
+
+class MaterialMapsTest(unittest.TestCase):
+    def test_a_linked_image_replaces_the_sockets_own_value_as_in_blender(self):
+        from strata import materials, sample
+
+        helpers.reset_scene()
+        image = bpy.data.images.new("Paint", 4, 4)
+        material = sample.principled_material("Painted", base_color=(0.8, 0.8, 0.8, 1.0), roughness=0.5,
+                                              base_image=image)
+        maps = materials.material_maps(material)
+        self.assertEqual(maps["base_color"], image)
+        self.assertEqual(maps["base_color_factor"], (1.0, 1.0, 1.0, 1.0))
+        self.assertAlmostEqual(maps["roughness_factor"], 0.5, "unlinked: the socket's value")
+
+
 if __name__ == "__main__":
     unittest.main()
