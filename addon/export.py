@@ -18,12 +18,11 @@ thing as a function for command-line front ends.
 """
 
 import os
-import threading
 
 import bpy
 from bpy.props import BoolProperty, StringProperty
 
-from . import _strata, bridge, materials
+from . import _strata, bridge, jobs, materials
 
 # the last export's summary per scene name (kept outside the scene: exporting changes nothing)
 _last_summary = {}
@@ -173,8 +172,7 @@ class STRATA_OT_export_print(bpy.types.Operator):
         subtype="DIR_PATH",
     )
 
-    _thread = None
-    _timer = None
+    _job = None
 
     @classmethod
     def poll(cls, context):
@@ -196,43 +194,20 @@ class STRATA_OT_export_print(bpy.types.Operator):
         except (ExportError, _strata.Error, ValueError) as error:
             self.report({"ERROR"}, f"Print export failed: {error}")
             return {"CANCELLED"}
-        self._progress = _strata.Progress()
-        self._result = {}
-
-        def work():
-            try:
-                self._result["report"] = _strata.export_print(**arguments, progress=self._progress)
-            except Exception as error:  # reported on the main thread
-                self._result["error"] = error
-
-        self._thread = threading.Thread(target=work, name="strata-export", daemon=True)
-        self._thread.start()
-        wm = context.window_manager
-        wm.progress_begin(0, 100)
-        self._timer = wm.event_timer_add(0.1, window=context.window)
-        wm.modal_handler_add(self)
-        return {"RUNNING_MODAL"}
+        self._job = jobs.NativeJob(_strata.export_print, arguments, "strata-export", pass_events=True)
+        return self._job.start(self, context)
 
     def modal(self, context, event):
-        wm = context.window_manager
-        if event.type == "ESC":
-            self._progress.cancel()  # the worker stops soon and removes what it wrote
-            return {"RUNNING_MODAL"}
-        if event.type != "TIMER":
-            return {"PASS_THROUGH"}  # the rest of Blender stays usable meanwhile
-        wm.progress_update(int(100 * self._progress.fraction))
-        if self._thread.is_alive():
-            return {"RUNNING_MODAL"}
-        wm.event_timer_remove(self._timer)
-        wm.progress_end()
-        error = self._result.get("error")
-        if isinstance(error, _strata.Cancelled):
+        state = self._job.step(context, event)
+        if state is not None:
+            return state
+        if self._job.cancelled:
             self.report({"WARNING"}, "Print export cancelled: nothing was written")
             return {"CANCELLED"}
-        if error is not None:
-            self.report({"ERROR"}, f"Print export failed: {error}")
+        if self._job.error is not None:
+            self.report({"ERROR"}, f"Print export failed: {self._job.error}")
             return {"CANCELLED"}
-        return self._finish(context, self._result["report"])
+        return self._finish(context, self._job.result)
 
     def _finish(self, context, report):
         summary = summary_of(report)

@@ -19,12 +19,11 @@ a folder (the demo's renders).
 """
 
 import os
-import threading
 
 import bpy
 from bpy.props import BoolProperty, EnumProperty, IntProperty, StringProperty
 
-from . import _strata, bridge, materials, viewport
+from . import _strata, bridge, jobs, materials, viewport
 
 IMAGE_NAME = "Strata Layer View"
 MAX_SIDE = 16384
@@ -231,8 +230,7 @@ class STRATA_OT_render_layer_view(bpy.types.Operator):
         default="PER_LAYER",
     )
 
-    _thread = None
-    _timer = None
+    _job = None
 
     @classmethod
     def poll(cls, context):
@@ -257,43 +255,21 @@ class STRATA_OT_render_layer_view(bpy.types.Operator):
         except (RenderError, _strata.Error, ValueError) as error:
             self.report({"ERROR"}, f"Render Layer View failed: {error}")
             return {"CANCELLED"}
-        self._progress = _strata.Progress()
-        self._result = {}
-
-        def work():
-            try:
-                self._result["render"] = _strata.render(**arguments, progress=self._progress)
-            except Exception as error:  # reported on the main thread
-                self._result["error"] = error
-
-        self._thread = threading.Thread(target=work, name="strata-render", daemon=True)
-        self._thread.start()
-        wm = context.window_manager
-        wm.progress_begin(0, 100)
-        self._timer = wm.event_timer_add(0.1, window=context.window)
-        wm.modal_handler_add(self)
-        return {"RUNNING_MODAL"}
+        self._job = jobs.NativeJob(_strata.render, arguments, "strata-render")
+        return self._job.start(self, context)
 
     def modal(self, context, event):
-        wm = context.window_manager
-        if event.type == "ESC":
-            self._progress.cancel()
-        if event.type != "TIMER":
-            return {"RUNNING_MODAL"}
-        wm.progress_update(int(100 * self._progress.fraction))
-        if self._thread.is_alive():
-            return {"RUNNING_MODAL"}
-        wm.event_timer_remove(self._timer)
-        wm.progress_end()
-        error = self._result.get("error")
-        if isinstance(error, _strata.Cancelled):
+        state = self._job.step(context, event)
+        if state is not None:
+            return state
+        if self._job.cancelled:
             self.report({"WARNING"}, "Render Layer View cancelled")
             return {"CANCELLED"}
-        if error is not None:
-            self.report({"ERROR"}, f"Render Layer View failed: {error}")
+        if self._job.error is not None:
+            self.report({"ERROR"}, f"Render Layer View failed: {self._job.error}")
             return {"CANCELLED"}
         try:
-            result = self._result["render"]
+            result = self._job.result
             image = store_image(result, context=context)
             path = save_image(result, self.filepath) if self.filepath else None
         except (RenderError, _strata.Error, ValueError, OSError) as error:

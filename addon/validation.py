@@ -14,13 +14,12 @@ returns it. The report is plain JSON data: {"layers": [{"name", "objects", ...co
 """
 
 import json
-import threading
 import time
 from array import array
 
 import bpy
 
-from . import _strata, bridge, layers
+from . import _strata, bridge, jobs, layers
 
 SCENE_KEY = "strata_validation"
 
@@ -164,10 +163,7 @@ class STRATA_OT_validate_layers(bpy.types.Operator):
     bl_label = "Validate Layers"
     bl_options = {"REGISTER"}
 
-    _timer = None
-    _thread = None
-    _progress = None
-    _outcome = None
+    _job = None
 
     @classmethod
     def poll(cls, context):
@@ -191,50 +187,26 @@ class STRATA_OT_validate_layers(bpy.types.Operator):
         except _strata.Error as error:
             self.report({"ERROR"}, f"Validation failed: {error}")
             return {"CANCELLED"}
-        self._progress = _strata.Progress()
-        self._outcome = {}
         self._started = time.perf_counter()
-        outcome, progress = self._outcome, self._progress
-
-        def work():
-            try:
-                outcome["native"] = _strata.validate_layers(meshes, progress=progress)
-            except _strata.Cancelled:
-                outcome["cancelled"] = True
-            except _strata.Error as error:
-                outcome["error"] = str(error)
-
-        self._thread = threading.Thread(target=work, name="strata-validate", daemon=True)
-        self._thread.start()
-        wm = context.window_manager
-        wm.progress_begin(0, 100)
-        self._timer = wm.event_timer_add(0.1, window=context.window)
-        wm.modal_handler_add(self)
-        return {"RUNNING_MODAL"}
+        self._job = jobs.NativeJob(_strata.validate_layers, {"layers": meshes}, "strata-validate")
+        return self._job.start(self, context)
 
     def modal(self, context, event):
-        if event.type == "ESC":
-            self._progress.cancel()
-        if event.type != "TIMER":
-            return {"RUNNING_MODAL"}
-        context.window_manager.progress_update(int(100 * self._progress.fraction))
-        if self._thread.is_alive():
-            return {"RUNNING_MODAL"}
-        wm = context.window_manager
-        wm.event_timer_remove(self._timer)
-        wm.progress_end()
-        if "native" in self._outcome:
-            report = _report(self._names, self._groups, self._outcome["native"], context.scene,
+        state = self._job.step(context, event)
+        if state is not None:
+            return state
+        if self._job.error is None:
+            report = _report(self._names, self._groups, self._job.result, context.scene,
                              time.perf_counter() - self._started)
             store(context.scene, report)
             self._report_result(report)
             for area in context.screen.areas if context.screen else ():
                 area.tag_redraw()
             return {"FINISHED"}
-        if self._outcome.get("cancelled"):
+        if self._job.cancelled:
             self.report({"WARNING"}, "Validation cancelled")
         else:
-            self.report({"ERROR"}, f"Validation failed: {self._outcome.get('error', 'unknown error')}")
+            self.report({"ERROR"}, f"Validation failed: {self._job.error}")
         return {"CANCELLED"}
 
     def _report_result(self, report):
