@@ -203,7 +203,9 @@ Status sample_vessel_layer(int layer, int segments, int rings, PolyMesh& out) {
   if (layer < 0 || layer > 2) return Status::invalid("sample vessel: layer must be 0, 1 or 2");
   if (segments < 8 || rings < 4 || segments > 8192 || rings > 8192)
     return Status::invalid("sample vessel: segments must be 8..8192 and rings 4..8192");
-  static const double depth[3] = {0.0, 0.006, 0.018};  // coating 6 mm, clay core 18 mm below the surface
+  // coating 4 mm, clay core 9 mm below the surface: the offset profile must not fold at the
+  // lip, which is under 20 mm thick (Validate Layers finds such folds as self-intersections)
+  static const double depth[3] = {0.0, 0.004, 0.009};
   std::vector<double> v;
   const std::vector<ProfilePoint> profile = vessel_rings(rings, depth[layer], v);
   auto point = [&](int i, int j) -> std::array<double, 3> {

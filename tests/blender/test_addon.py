@@ -272,5 +272,21 @@ class MaterialMapsTest(unittest.TestCase):
         self.assertAlmostEqual(maps["roughness_factor"], 0.5, "unlinked: the socket's value")
 
 
+
+class SampleArtifactTest(unittest.TestCase):
+    def test_the_sample_vessel_passes_validate_layers_closed_outward_and_nested(self):
+        from strata import validation
+
+        helpers.reset_scene()
+        self.assertEqual(bpy.ops.strata.add_sample_artifact(kind="VESSEL"), {"FINISHED"})
+        report = validation.validate_scene(bpy.context.scene, bpy.context.evaluated_depsgraph_get())
+        self.assertEqual(len(report["layers"]), 3)
+        for layer in report["layers"]:
+            self.assertTrue(layer["closed"], layer["name"])
+            self.assertEqual(layer["orientation"], "OUTWARD", layer["name"])
+            self.assertEqual(layer["self_intersections"], 0, layer["name"])
+        self.assertEqual([p["nesting"] for p in report["pairs"]], ["INSIDE", "INSIDE"])
+
+
 if __name__ == "__main__":
     unittest.main()
