@@ -6,7 +6,8 @@
 3. tests/blender/ in the bpy 4.5 LTS module (.venv)
 4. tests/viewport/ in a real Blender 3.4 window under xvfb-run
 5. tests/python/ (code and files that need no Blender: docs, figures) with the venv's Python
-6. the C++ unit tests again, built with ASan + UBSan (scripts/sanitize.sh, build-asan/)
+6. the C++ unit tests again, built with ASan + UBSan (scripts/sanitize.sh --blender, build-asan/),
+   then tests/blender/ in Blender 3.4 and bpy 4.5 against that module (ASan runtime preloaded)
 
 Each runner's counts are collected; the last line is "N passed, N failed[, N skipped]".
 Exits 1 when anything failed or a runner could not report. Run scripts/setup.sh first
@@ -95,13 +96,15 @@ def sanitized_ctest():
         print("\n=== C++ under ASan + UBSan: skipped (STRATA_SKIP_SANITIZE=1)", flush=True)
         return (0, 0, 1)
     junit = os.path.join(RESULTS, "ctest-asan.xml")
-    if os.path.exists(junit):
-        os.remove(junit)
+    build_asan = os.path.join(ROOT, os.environ.get("STRATA_ASAN_BUILD_DIR", "build-asan"))
+    for stale in (junit, os.path.join(build_asan, "blender-asan.json"), os.path.join(build_asan, "bpy45-asan.json")):
+        if os.path.exists(stale):
+            os.remove(stale)
     env_junit = dict(os.environ, STRATA_ASAN_JUNIT=junit)
-    print("\n=== C++ under ASan + UBSan: scripts/sanitize.sh", flush=True)
+    print("\n=== C++ under ASan + UBSan: scripts/sanitize.sh --blender", flush=True)
     started = time.monotonic()
     try:
-        code = subprocess.run(["scripts/sanitize.sh"], cwd=ROOT, env=env_junit, timeout=3000).returncode
+        code = subprocess.run(["scripts/sanitize.sh", "--blender"], cwd=ROOT, env=env_junit, timeout=3000).returncode
     except subprocess.TimeoutExpired:
         code = -1
     print(f"=== C++ under ASan + UBSan: exit {code} in {time.monotonic() - started:.1f} s", flush=True)
@@ -112,9 +115,15 @@ def sanitized_ctest():
     total = int(suite.get("tests", 0))
     failed = int(suite.get("failures", 0)) + int(suite.get("errors", 0))
     skipped = int(suite.get("skipped", 0) or suite.get("disabled", 0) or 0)
+    passed = total - failed - skipped
+    for name in ("blender-asan.json", "bpy45-asan.json"):  # tests/blender/ against the sanitized module
+        path = os.path.join(ROOT, os.environ.get("STRATA_ASAN_BUILD_DIR", "build-asan"), name)
+        if os.path.exists(path):
+            counts = from_json(path, 0)
+            passed, failed, skipped = passed + counts[0], failed + counts[1], skipped + counts[2]
     if code != 0 and failed == 0:
         failed = 1
-    return (total - failed - skipped, failed, skipped)
+    return (passed, failed, skipped)
 # --- end of sanitizers
 
 

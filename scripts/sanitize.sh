@@ -2,8 +2,9 @@
 # ASan + UBSan build of the core, the Python binding and the C++ tests (build-asan/), then CTest.
 #
 #   scripts/sanitize.sh            build + every C++ test under the sanitizers
-#   scripts/sanitize.sh --blender  also run tests/blender/ once in Blender 3.4 against the sanitized
-#                                  module, with the ASan runtime preloaded (LD_PRELOAD)
+#   scripts/sanitize.sh --blender  also run tests/blender/ once in Blender 3.4 and in the bpy 4.5
+#                                  module against the sanitized module, with the ASan runtime
+#                                  preloaded (LD_PRELOAD)
 #
 # Any sanitizer report fails the run: UBSan is built with -fno-sanitize-recover, ASan aborts on
 # the first error. Leak checking is off: OpenImageIO 2.4 leaks a few bytes per unreadable file
@@ -41,4 +42,9 @@ if [ "$blender" = 1 ]; then
   LD_PRELOAD="$runtime $ubsan" \
     blender --background --factory-startup --python-exit-code 1 --python tests/blender/runner.py -- \
             --build "$BUILD" --results "$BUILD/blender-asan.json"
+  if [ -x .venv/bin/python ]; then  # the bpy 4.5 module, the same way
+    ASAN_OPTIONS=abort_on_error=1:detect_leaks=0:verify_asan_link_order=0 \
+    LD_PRELOAD="$runtime $ubsan" \
+      .venv/bin/python tests/blender/runner.py --build "$BUILD" --results "$BUILD/bpy45-asan.json"
+  fi
 fi
