@@ -16,7 +16,7 @@ from bpy.props import BoolProperty, FloatProperty, FloatVectorProperty, StringPr
 from bpy_extras.io_utils import ImportHelper
 from mathutils import Matrix
 
-from . import _strata, aging, layers, manifest
+from . import _strata, aging, layers, manifest, materials
 from .manifest import ManifestError
 
 # the datablock collections an importer may add to; checked before and after
@@ -489,18 +489,7 @@ class STRATA_OT_height_to_normal(bpy.types.Operator, ImportHelper):
 def connect_normal_image(obj, image):
     """Wire ``image`` into the Principled BSDF of each of the object's materials (one is made when
     it has none) through a Normal Map node, replacing what fed its Normal input."""
-    if not obj.material_slots or all(slot.material is None for slot in obj.material_slots):
-        obj.data.materials.clear()
-        obj.data.materials.append(build_material(f"{obj.name} Material", {}))
-    for slot in obj.material_slots:
-        material = slot.material
-        if material is None:
-            continue
-        material.use_nodes = True
-        tree = material.node_tree
-        principled = next((n for n in tree.nodes if n.type == "BSDF_PRINCIPLED"), None)
-        if principled is None:
-            continue
+    for tree, principled in materials.editable_principled(obj, lambda: build_material(f"{obj.name} Material", {})):
         node = tree.nodes.get(MAP_LABEL.format("normal")) or _image_node(
             tree, image, "normal", principled.location.x - 900, principled.location.y - 600)
         node.image = image

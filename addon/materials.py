@@ -107,6 +107,23 @@ def material_maps(material):
     return maps
 
 
+def editable_principled(obj, make_material):
+    """(node tree, Principled BSDF) of each of ``obj``'s materials that has one, for code that
+    wires new maps in. An object without materials first gets ``make_material()``."""
+    if not obj.material_slots or all(slot.material is None for slot in obj.material_slots):
+        obj.data.materials.clear()
+        obj.data.materials.append(make_material())
+    for slot in obj.material_slots:
+        material = slot.material
+        if material is None:
+            continue
+        material.use_nodes = True
+        tree = material.node_tree
+        principled = next((n for n in tree.nodes if n.type == "BSDF_PRINCIPLED"), None)
+        if principled is not None:
+            yield tree, principled
+
+
 def layer_materials(obj):
     """One maps dict per material slot of ``obj`` (at least one: a default material)."""
     slots = [slot.material for slot in obj.material_slots] or [None]

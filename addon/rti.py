@@ -19,7 +19,7 @@ from bpy.props import EnumProperty, FloatProperty, IntProperty, PointerProperty,
 from bpy.types import Operator, Panel, PropertyGroup
 from bpy_extras.io_utils import ImportHelper
 
-from . import _strata, bridge
+from . import _strata, bridge, materials
 
 NORMAL_NODE = "Strata RTI Normal"
 ALBEDO_NODE = "Strata RTI Albedo"
@@ -125,22 +125,15 @@ def _image(name, width, height, pixels, color_space):
     return image
 
 
+def _new_material(obj):
+    material = bpy.data.materials.new(f"{obj.name} Material")
+    material.use_nodes = True
+    return material
+
+
 def _wire_material(obj, albedo, normal):
     """Base colour and normal map of every material of ``obj`` (one is made if it has none)."""
-    if not obj.material_slots or all(slot.material is None for slot in obj.material_slots):
-        material = bpy.data.materials.new(f"{obj.name} Material")
-        material.use_nodes = True
-        obj.data.materials.clear()
-        obj.data.materials.append(material)
-    for slot in obj.material_slots:
-        material = slot.material
-        if material is None:
-            continue
-        material.use_nodes = True
-        tree = material.node_tree
-        principled = next((n for n in tree.nodes if n.type == "BSDF_PRINCIPLED"), None)
-        if principled is None:
-            continue
+    for tree, principled in materials.editable_principled(obj, lambda: _new_material(obj)):
         x, y = principled.location.x, principled.location.y
 
         def node(name, kind, location):
