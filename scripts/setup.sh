@@ -14,6 +14,7 @@ APT_PACKAGES=(
   blender xvfb xauth libgl1-mesa-dri
   admesh cura-engine cura  # print export tests: STL checks, CuraEngine slicing with cura's fdmprinter definition
   xdotool  # make figures: clicks the Strata tab of the sidebar (Blender 3.4 has no API for it)
+  python3-numpy  # tests only (the add-on never imports it): million-pixel image comparisons in Blender 3.4
 )
 # PyPI packages for the project venv (.venv): Blender 4.5 LTS as a module for the second test
 # run, matplotlib for the benchmark plots of docs/figures/
