@@ -28,11 +28,25 @@ BLENDER = os.environ.get("STRATA_BLENDER", "blender")
 VENV_PYTHON = os.path.join(ROOT, ".venv", "bin", "python")
 
 
+def child_environment():
+    """This environment without the running interpreter's own folders on PATH: Debian's Blender
+    derives its Python's home from the first python3 on PATH, and under pyenv (or a venv) that
+    one hides the system's dist-packages (numpy, which the pixel comparisons use)."""
+    own = {os.path.dirname(os.path.abspath(sys.executable))}
+    pyenv = os.environ.get("PYENV_ROOT")
+    keep = [p for p in os.environ.get("PATH", "").split(os.pathsep)
+            if p and os.path.abspath(p) not in own and not (pyenv and p.startswith(pyenv))]
+    return dict(os.environ, PATH=os.pathsep.join(keep))
+
+
 def run(name, command, timeout):
     print(f"\n=== {name}: {' '.join(command)}", flush=True)
     started = time.monotonic()
+    # Blender (directly, under xvfb-run, or from the figure test) must find the system's Python
+    blender = any("blender" in part or part == "xvfb-run" or part.endswith("runner.py") for part in command[:4])
     try:
-        code = subprocess.run(command, cwd=ROOT, timeout=timeout).returncode
+        code = subprocess.run(command, cwd=ROOT, timeout=timeout,
+                              env=child_environment() if blender else None).returncode
     except subprocess.TimeoutExpired:
         print(f"=== {name}: timed out after {timeout} s", flush=True)
         code = -1
