@@ -9,9 +9,10 @@ buffers, measured in the same session. Prints medians and the ratio.
 
 import argparse
 import os
-import statistics
 import sys
-import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bench_common import enable_staged_addon, median_time  # noqa: E402
 
 
 def parse_args():
@@ -23,21 +24,9 @@ def parse_args():
     return parser.parse_args(argv)
 
 
-def median_time(function, repeat):
-    times = []
-    for _ in range(repeat):
-        started = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - started)
-    return statistics.median(times)
-
-
 def main():
     args = parse_args()
-    import addon_utils
-
-    sys.path.insert(0, os.path.abspath(args.build))
-    addon_utils.enable("strata", default_set=True)
+    enable_staged_addon(args.build)
     import bpy
     from strata import _strata, validation
 
