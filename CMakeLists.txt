@@ -66,7 +66,9 @@ find_package(PkgConfig QUIET)
 if(PkgConfig_FOUND)
   pkg_check_modules(LIB3MF QUIET IMPORTED_TARGET lib3MF)
 endif()
-strata_require(LIB3MF_FOUND "lib3mf" "lib3mf-dev pkg-config")
+strata_require(LIB3MF_FOUND "lib3mf" "lib3mf-dev pkg-config")  # the tests read our 3MF back with it
+find_package(ZLIB QUIET)
+strata_require(ZLIB_FOUND "zlib" "zlib1g-dev")
 
 # --- the core: one static library, linked into the module, the tests and the benches
 file(GLOB STRATA_CORE_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/native/src/*.cpp")
@@ -77,7 +79,7 @@ target_compile_options(strata_core PRIVATE ${STRATA_WARNINGS})
 target_compile_definitions(strata_core PUBLIC STRATA_VERSION="${STRATA_VERSION}"
                                               GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
 target_link_libraries(strata_core PUBLIC glm::glm strata_oiio CGAL::CGAL
-                                         PkgConfig::LIB3MF Threads::Threads)
+                                         ZLIB::ZLIB Threads::Threads)
 
 # --- the Python module: CPython limited API 3.11, one abi3 binary for every Blender with Python >= 3.11
 file(GLOB STRATA_BINDING_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/native/python/*.cpp")
@@ -119,7 +121,7 @@ if(STRATA_BUILD_TESTS)
   target_compile_options(strata_tests PRIVATE ${STRATA_WARNINGS})
   target_compile_definitions(strata_tests PRIVATE
                              STRATA_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/tests/data")
-  target_link_libraries(strata_tests PRIVATE strata_core GTest::gtest_main GTest::gmock)
+  target_link_libraries(strata_tests PRIVATE strata_core PkgConfig::LIB3MF GTest::gtest_main GTest::gmock)
   gtest_discover_tests(strata_tests DISCOVERY_TIMEOUT 60)
 endif()
 

@@ -10,7 +10,7 @@ cd "$(dirname "$0")/.."
 APT_PACKAGES=(
   build-essential ninja-build pkg-config python3-dev python3-venv
   libopenimageio-dev openimageio-tools libglm-dev libcgal-dev libgmp-dev libmpfr-dev
-  lib3mf-dev libzip-dev libgtest-dev libgmock-dev libbenchmark-dev libembree-dev
+  lib3mf-dev libzip-dev zlib1g-dev libgtest-dev libgmock-dev libbenchmark-dev libembree-dev
   blender xvfb xauth libgl1-mesa-dri
   admesh cura-engine cura  # print export tests: STL checks, CuraEngine slicing with cura's fdmprinter definition
   xdotool  # make figures: clicks the Strata tab of the sidebar (Blender 3.4 has no API for it)

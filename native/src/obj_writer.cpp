@@ -2,7 +2,6 @@
 // written with the shortest text that reads back to the same float (std::to_chars), so a
 // reader welds shared vertices exactly as the STL has them.
 #include <algorithm>
-#include <charconv>
 #include <cstring>
 #include <vector>
 
@@ -12,17 +11,8 @@
 namespace strata {
 namespace {
 
-void append_float(std::string& out, float v) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  out.append(buf, r.ptr);
-}
-
-void append_int(std::string& out, std::size_t v) {
-  char buf[24];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  out.append(buf, r.ptr);
-}
+using detail::append_float;
+using detail::append_uint;
 
 // OBJ and MTL names are single tokens
 std::string token(const std::string& s) {
@@ -32,6 +22,34 @@ std::string token(const std::string& s) {
 }
 
 }  // namespace
+
+namespace detail {
+
+void index_corner_uvs(const PrintMesh& mesh, std::vector<float>& uvs, std::vector<uint32_t>& corner_uv) {
+  const std::size_t nv = mesh.vertex_count(), corners = mesh.tri_vertices.size();
+  // per vertex a chain of its coordinates (head -> next): almost always one, two or three long
+  std::vector<uint32_t> head(nv, UINT32_MAX), next;
+  uvs.clear();
+  uvs.reserve(nv * 2 + nv / 4);
+  next.reserve(nv + nv / 8);
+  corner_uv.resize(corners);
+  for (std::size_t c = 0; c < corners; ++c) {
+    const std::size_t v = std::size_t(mesh.tri_vertices[c]);
+    const float u = mesh.corner_uvs[c * 2], w = mesh.corner_uvs[c * 2 + 1];
+    uint32_t id = head[v];
+    while (id != UINT32_MAX && !(uvs[id * 2] == u && uvs[id * 2 + 1] == w)) id = next[id];
+    if (id == UINT32_MAX) {
+      id = uint32_t(next.size());
+      next.push_back(head[v]);
+      head[v] = id;
+      uvs.push_back(u);
+      uvs.push_back(w);
+    }
+    corner_uv[c] = id;
+  }
+}
+
+}  // namespace detail
 
 Status write_obj(const std::string& obj_path, const std::string& mtl_path, const std::string& mtl_name,
                  const std::vector<const PrintMesh*>& meshes, const std::vector<std::string>& png_names) {
@@ -56,25 +74,10 @@ Status write_obj(const std::string& obj_path, const std::string& mtl_path, const
       append_float(obj, m.positions_mm[v * 3 + 2]);
       obj += '\n';
     }
-    // one vt per vertex where all its corners agree, extra ones at seams and cuts
-    std::vector<uint32_t> first_uv(nv, UINT32_MAX);
+    // one vt per distinct (vertex, uv): extra ones only at seams and cuts
     std::vector<float> uvs;
-    uvs.reserve(nv * 2);
-    std::vector<uint32_t> corner_uv(nt * 3);
-    for (std::size_t c = 0; c < nt * 3; ++c) {
-      const std::size_t v = std::size_t(m.tri_vertices[c]);
-      const float u = m.corner_uvs[c * 2], w = m.corner_uvs[c * 2 + 1];
-      uint32_t& f = first_uv[v];
-      if (f != UINT32_MAX && uvs[f * 2] == u && uvs[f * 2 + 1] == w) {
-        corner_uv[c] = f;
-        continue;
-      }
-      const uint32_t id = uint32_t(uvs.size() / 2);
-      uvs.push_back(u);
-      uvs.push_back(w);
-      if (f == UINT32_MAX) f = id;
-      corner_uv[c] = id;
-    }
+    std::vector<uint32_t> corner_uv;
+    detail::index_corner_uvs(m, uvs, corner_uv);
     for (std::size_t i = 0; i < uvs.size() / 2; ++i) {
       obj += "vt ";
       append_float(obj, uvs[i * 2]);
@@ -98,9 +101,9 @@ Status write_obj(const std::string& obj_path, const std::string& mtl_path, const
         obj += 'f';
         for (int k = 0; k < 3; ++k) {
           obj += ' ';
-          append_int(obj, vertex_base + std::size_t(m.tri_vertices[t * 3 + k]));
+          append_uint(obj, vertex_base + std::size_t(m.tri_vertices[t * 3 + k]));
           obj += '/';
-          append_int(obj, uv_base + corner_uv[t * 3 + k]);
+          append_uint(obj, uv_base + corner_uv[t * 3 + k]);
         }
         obj += '\n';
       }

@@ -433,7 +433,7 @@ Status export_print(const std::vector<PrintLayerInput>& layers, const float* win
           }
           return png_failed ? Status::io("a PNG texture could not be written") : Status{};
         };
-        STRATA_TRY(write_3mf(threemf_temp, meshes, png_temp, png_names, wait));
+        STRATA_TRY(write_3mf(threemf_temp, meshes, png_temp, png_names, wait, threads));
         return step();
       }});
     for (std::size_t i = 0; i < png_count; ++i)

@@ -1,13 +1,19 @@
-// Internal: writing whole files with every error checked (a full disk shows up in fwrite or
-// fclose, not in fopen), shared by the print writers.
+// Internal, shared by the print writers: writing whole files with every error checked (a full
+// disk shows up in fwrite or fclose, not in fopen), numbers as text, texture coordinates indexed.
 #pragma once
 
 #include <cerrno>
+#include <charconv>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 #include <string>
+#include <vector>
 
+#include "strata/print_export.hpp"
 #include "strata/status.hpp"
+#include "zip_writer.hpp"
 
 namespace strata::detail {
 
@@ -18,15 +24,51 @@ inline Status write_error(const std::string& path, int error) {
   return Status::io("cannot write '" + path + "': " + why);
 }
 
-inline Status write_whole_file(const std::string& path, const void* data, std::size_t size) {
+// the pieces one after the other into one file
+inline Status write_whole_file(const std::string& path, const std::vector<ByteSpan>& pieces) {
   std::FILE* f = std::fopen(path.c_str(), "wb");
   if (!f) return write_error(path, errno);
-  const std::size_t written = size ? std::fwrite(data, 1, size, f) : 0;
-  int error = written == size ? 0 : errno;
+  int error = 0;
+  for (const ByteSpan& p : pieces) {
+    if (!p.size) continue;
+    if (std::fwrite(p.data, 1, p.size, f) != p.size) {
+      error = errno ? errno : EIO;
+      break;
+    }
+  }
   if (std::fflush(f) != 0 && !error) error = errno;
   if (std::fclose(f) != 0 && !error) error = errno;
-  if (written != size && !error) error = EIO;
   return error ? write_error(path, error) : Status{};
 }
 
+inline Status write_whole_file(const std::string& path, const void* data, std::size_t size) {
+  return write_whole_file(path, std::vector<ByteSpan>{{data, size}});
+}
+
+// the shortest text that reads back to the same float (locale-independent)
+inline char* put_float(char* out, float v) { return std::to_chars(out, out + 32, v).ptr; }
+inline char* put_uint(char* out, uint64_t v) { return std::to_chars(out, out + 24, v).ptr; }
+constexpr std::size_t max_float_chars = 16, max_uint_chars = 20;  // "-1.1754944e-38", 2^64 - 1
+
+inline void append_float(std::string& out, float v) {
+  char buf[32];
+  out.append(buf, put_float(buf, v));
+}
+
+inline void append_uint(std::string& out, uint64_t v) {
+  char buf[24];
+  out.append(buf, put_uint(buf, v));
+}
+
+// one texture coordinate per distinct (vertex, uv) pair: `uvs` gets 2 floats per coordinate,
+// `corner_uv` the coordinate of each triangle corner (obj_writer.cpp)
+void index_corner_uvs(const PrintMesh& mesh, std::vector<float>& uvs, std::vector<uint32_t>& corner_uv);
+
 }  // namespace strata::detail
+
+namespace strata {
+// write_3mf (print_export.hpp) on up to `threads` threads (0: hardware concurrency)
+Status write_3mf(const std::string& path, const std::vector<const PrintMesh*>& meshes,
+                 const std::vector<std::string>& png_paths, const std::vector<std::string>& png_names,
+                 const std::function<Status()>& wait_for_pngs, int threads);
+}  // namespace strata

@@ -1,151 +1,324 @@
-// 3MF with textures through lib3mf 1.8 (its C interface): one mesh object per layer, its PNG
-// embedded as a texture2d resource and per-triangle texture coordinates. 3MF texture space has
-// v = 0 at the bottom of the image, as Blender's UVs do, so UVs are written unchanged.
-#include <Model/COM/NMR_DLLInterfaces.h>
-#include <Model/Classes/NMR_ModelConstants.h>
-
+// 3MF (core + materials extension) written by our own package writer: lib3mf 1.8's writer
+// formats with printf, keeps texture coordinates in a std::map and re-deflates the PNGs, 5-6 s
+// on one thread for the three-plates benchmark, 4x the whole export's budget. lib3mf stays the
+// independent reader that checks these files in the tests.
+//
+// One <object type="model"> per layer with its <m:texture2d> (the PNG, stored uncompressed in
+// the package: it is compressed already) and an <m:texture2dgroup> of one tex2coord per
+// distinct (vertex, uv) pair. 3MF texture space has v = 0 at the bottom of the image, as
+// Blender's UVs do, so UVs are written unchanged. The model XML is formatted and deflated in
+// independent chunks on every thread (zip_writer.hpp), the package built in memory and
+// written in one go under the caller's (temporary) name.
 #include <algorithm>
+#include <atomic>
+#include <cstring>
+#include <exception>
+#include <fstream>
 #include <functional>
-#include <memory>
-#include <vector>
+#include <mutex>
+#include <new>
+#include <system_error>
+#include <thread>
 
 #include "print_files.hpp"
 #include "strata/print_export.hpp"
+#include "zip_writer.hpp"
 
 namespace strata {
 namespace {
 
-// owns one lib3mf instance; releases it on every path
-struct Lib3mfRef {
-  NMR::PLib3MFBase* p = nullptr;
-  Lib3mfRef() = default;
-  Lib3mfRef(const Lib3mfRef&) = delete;
-  Lib3mfRef& operator=(const Lib3mfRef&) = delete;
-  ~Lib3mfRef() {
-    if (p) NMR::lib3mf_release(p);
-  }
-};
+// zlib level 1: level 6 makes the 3MF 9% smaller at 2.6x the CPU (three-plates benchmark)
+constexpr int xml_level = 1;
+constexpr std::size_t elements_per_chunk = 1 << 15;  // ~1-3 MB of XML each
 
-Status lib3mf_error(NMR::PLib3MFBase* instance, const std::string& what, const std::string& path) {
-  std::string why;
-  if (instance) {
-    DWORD code = 0;
-    LPCSTR message = nullptr;
-    if (NMR::lib3mf_getlasterror(instance, &code, &message) == LIB3MF_OK && message) why = message;
+const char* const texture_relationship = "http://schemas.microsoft.com/3dmanufacturing/2013/01/3dtexture";
+
+std::string xml_attribute(const std::string& s) {
+  std::string out;
+  for (unsigned char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&apos;"; break;
+      default: out += c < 0x20 ? ' ' : char(c);  // XML 1.0 has no control characters
+    }
   }
-  if (why.empty()) why = "lib3mf failed";
-  return Status::io("cannot write 3MF '" + path + "': " + what + ": " + why);
+  return out;
 }
 
-// the package is built in memory and written by us: lib3mf 1.8 lets a failed file write
-// (a full disk) escape as an exception from a destructor, which would end Blender
-struct MemoryStream {
-  std::vector<unsigned char> data;
-  std::size_t position = 0;
+struct LayerXml {
+  const PrintMesh* mesh = nullptr;
+  bool textured = false;
+  std::size_t texture_id = 0, group_id = 0, object_id = 0;
+  std::vector<float> uvs;          // 2 per tex2coord
+  std::vector<uint32_t> corner_uv; // tex2coord of each corner
 };
 
-uint32_t write_callback(unsigned char* bytes, uint32_t count, void* user) {
-  auto* s = static_cast<MemoryStream*>(user);
+enum class Kind { text, tex2coords, vertices, triangles };
+
+// a run of XML: literal text, then elements [begin, end) of one kind of one layer
+struct Piece {
+  std::string before;
+  Kind kind = Kind::text;
+  std::size_t layer = 0, begin = 0, end = 0;
+};
+
+constexpr std::size_t max_chars(Kind k) {
+  switch (k) {
+    case Kind::tex2coords: return 32 + 2 * detail::max_float_chars;
+    case Kind::vertices: return 32 + 3 * detail::max_float_chars;
+    case Kind::triangles: return 64 + 7 * detail::max_uint_chars;
+    default: return 0;
+  }
+}
+
+template <std::size_t N>
+char* put(char* p, const char (&text)[N]) {
+  std::memcpy(p, text, N - 1);
+  return p + N - 1;
+}
+
+// the piece's XML into `buffer` (resized to fit), returns its length
+std::size_t format_piece(const Piece& piece, const std::vector<LayerXml>& layers, std::string& buffer) {
+  buffer.resize(piece.before.size() + (piece.end - piece.begin) * max_chars(piece.kind));
+  char* const start = buffer.data();
+  char* p = start;
+  std::memcpy(p, piece.before.data(), piece.before.size());
+  p += piece.before.size();
+  if (piece.kind == Kind::text) return std::size_t(p - start);
+  const LayerXml& l = layers[piece.layer];
+  const PrintMesh& m = *l.mesh;
+  for (std::size_t i = piece.begin; i < piece.end; ++i) {
+    switch (piece.kind) {
+      case Kind::tex2coords:
+        p = put(p, "<m:tex2coord u=\"");
+        p = detail::put_float(p, l.uvs[i * 2]);
+        p = put(p, "\" v=\"");
+        p = detail::put_float(p, l.uvs[i * 2 + 1]);
+        p = put(p, "\"/>\n");
+        break;
+      case Kind::vertices:
+        p = put(p, "<vertex x=\"");
+        p = detail::put_float(p, m.positions_mm[i * 3]);
+        p = put(p, "\" y=\"");
+        p = detail::put_float(p, m.positions_mm[i * 3 + 1]);
+        p = put(p, "\" z=\"");
+        p = detail::put_float(p, m.positions_mm[i * 3 + 2]);
+        p = put(p, "\"/>\n");
+        break;
+      case Kind::triangles:
+        p = put(p, "<triangle v1=\"");
+        p = detail::put_uint(p, uint64_t(m.tri_vertices[i * 3]));
+        p = put(p, "\" v2=\"");
+        p = detail::put_uint(p, uint64_t(m.tri_vertices[i * 3 + 1]));
+        p = put(p, "\" v3=\"");
+        p = detail::put_uint(p, uint64_t(m.tri_vertices[i * 3 + 2]));
+        if (l.textured) {
+          // pid repeated on every triangle: lib3mf 1.8 ignores p1..p3 without it
+          p = put(p, "\" pid=\"");
+          p = detail::put_uint(p, l.group_id);
+          p = put(p, "\" p1=\"");
+          p = detail::put_uint(p, l.corner_uv[i * 3]);
+          p = put(p, "\" p2=\"");
+          p = detail::put_uint(p, l.corner_uv[i * 3 + 1]);
+          p = put(p, "\" p3=\"");
+          p = detail::put_uint(p, l.corner_uv[i * 3 + 2]);
+        }
+        p = put(p, "\"/>\n");
+        break;
+      case Kind::text: break;
+    }
+  }
+  return std::size_t(p - start);
+}
+
+// the model XML cut into pieces, in document order
+std::vector<Piece> model_pieces(const std::vector<LayerXml>& layers, const std::vector<std::string>& png_names) {
+  std::vector<Piece> pieces;
+  std::string pending =
+      "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+      "<model unit=\"millimeter\" xml:lang=\"en-US\" "
+      "xmlns=\"http://schemas.microsoft.com/3dmanufacturing/core/2015/02\" "
+      "xmlns:m=\"http://schemas.microsoft.com/3dmanufacturing/material/2015/02\">\n"
+      "<metadata name=\"Application\">Strata print export</metadata>\n<resources>\n";
+  auto elements = [&](Kind kind, std::size_t layer, std::size_t count) {
+    for (std::size_t b = 0; b < count; b += elements_per_chunk) {
+      Piece piece;
+      piece.before.swap(pending);
+      piece.kind = kind;
+      piece.layer = layer;
+      piece.begin = b;
+      piece.end = std::min(count, b + elements_per_chunk);
+      pieces.push_back(std::move(piece));
+    }
+  };
+  for (std::size_t li = 0; li < layers.size(); ++li) {
+    const LayerXml& l = layers[li];
+    const auto id = [](std::size_t v) { return std::to_string(v); };
+    if (l.textured) {
+      pending += "<m:texture2d id=\"" + id(l.texture_id) + "\" path=\"/3D/Textures/" + xml_attribute(png_names[li]) +
+                 "\" contenttype=\"image/png\" tilestyleu=\"wrap\" tilestylev=\"wrap\"/>\n"
+                 "<m:texture2dgroup id=\"" + id(l.group_id) + "\" texid=\"" + id(l.texture_id) + "\">\n";
+      elements(Kind::tex2coords, li, l.uvs.size() / 2);
+      pending += "</m:texture2dgroup>\n";
+    }
+    pending += "<object id=\"" + id(l.object_id) + "\" type=\"model\" name=\"" + xml_attribute(l.mesh->name) + "\"";
+    if (l.textured) pending += " pid=\"" + id(l.group_id) + "\" pindex=\"0\"";
+    pending += ">\n<mesh>\n<vertices>\n";
+    elements(Kind::vertices, li, l.mesh->vertex_count());
+    pending += "</vertices>\n<triangles>\n";
+    elements(Kind::triangles, li, l.mesh->triangle_count());
+    pending += "</triangles>\n</mesh>\n</object>\n";
+  }
+  pending += "</resources>\n<build>\n";
+  for (const LayerXml& l : layers) pending += "<item objectid=\"" + std::to_string(l.object_id) + "\"/>\n";
+  pending += "</build>\n</model>\n";
+  Piece last;
+  last.before.swap(pending);
+  pieces.push_back(std::move(last));
+  return pieces;
+}
+
+// runs work(i) for i in [0, count) on up to `threads` threads (this one included); the first
+// failure wins. No exception leaves a thread.
+Status parallel_for(std::size_t count, int threads, const std::function<Status(std::size_t)>& work) {
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> failed{false};
+  std::mutex mutex;
+  Status first_error;
+  auto worker = [&] {
+    for (;;) {
+      const std::size_t i = next.fetch_add(1);
+      if (i >= count || failed.load()) return;
+      Status s;
+      try {
+        s = work(i);
+      } catch (const std::bad_alloc&) {
+        s = Status::memory("out of memory writing the 3MF");
+      } catch (const std::exception& e) {
+        s = Status::io(std::string("internal error writing the 3MF: ") + e.what());
+      }
+      if (!s.ok()) {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (!failed.exchange(true)) first_error = s;
+      }
+    }
+  };
+  const int n = int(std::min<std::size_t>(std::size_t(std::max(1, threads)), std::max<std::size_t>(1, count)));
+  std::vector<std::thread> pool;
   try {
-    if (s->data.size() < s->position + count) s->data.resize(s->position + count);
-  } catch (...) {
-    return 1;
+    for (int t = 1; t < n; ++t) pool.emplace_back(worker);
+  } catch (const std::system_error&) {
+    // no more threads: the ones started and this one do the work
   }
-  std::copy(bytes, bytes + count, s->data.begin() + long(s->position));
-  s->position += count;
-  return 0;
+  worker();
+  for (auto& t : pool) t.join();
+  return first_error;
 }
 
-uint32_t seek_callback(uint64_t position, void* user) {
-  auto* s = static_cast<MemoryStream*>(user);
-  s->position = std::size_t(position);
-  return 0;
+Status read_file(const std::string& path, std::string& out) {
+  std::ifstream f(path, std::ios::binary | std::ios::ate);
+  if (!f) return Status::io("cannot read '" + path + "'");
+  const std::streamoff size = f.tellg();
+  if (size < 0 || uint64_t(size) > detail::ZipWriter::max_size)
+    return Status::io("cannot read '" + path + "': unreadable or larger than 4 GiB");
+  out.resize(std::size_t(size));
+  f.seekg(0);
+  if (size > 0 && !f.read(out.data(), size)) return Status::io("cannot read '" + path + "'");
+  return {};
 }
-
-#define STRATA_3MF(call, instance, what) \
-  do {                                   \
-    if ((call) != LIB3MF_OK) return lib3mf_error((instance), (what), path); \
-  } while (0)
 
 }  // namespace
 
 Status write_3mf(const std::string& path, const std::vector<const PrintMesh*>& meshes,
                  const std::vector<std::string>& png_paths, const std::vector<std::string>& png_names,
-                 const std::function<Status()>& wait_for_pngs) {
-  Lib3mfRef model;
-  if (NMR::lib3mf_createmodel(&model.p) != LIB3MF_OK || !model.p)
-    return Status::io("cannot write 3MF '" + path + "': lib3mf could not create a model");
-  STRATA_3MF(NMR::lib3mf_model_setunit(model.p, NMR::MODELUNIT_MILLIMETER), model.p, "setting the unit");
-  // the attachments are filled at the end: the geometry is built while the PNGs are encoded
-  std::vector<std::unique_ptr<Lib3mfRef>> attachments(meshes.size());
+                 const std::function<Status()>& wait_for_pngs, int threads) {
+  if (threads <= 0) threads = std::max(1, int(std::thread::hardware_concurrency()));
+  const std::string what = "cannot write 3MF '" + path + "': ";
+  std::vector<LayerXml> layers(meshes.size());
   for (std::size_t li = 0; li < meshes.size(); ++li) {
-    const PrintMesh& m = *meshes[li];
-    DWORD texture_id = 0;
-    const bool textured = li < png_paths.size() && !png_paths[li].empty();
-    attachments[li] = std::make_unique<Lib3mfRef>();
-    Lib3mfRef& attachment = *attachments[li];
-    Lib3mfRef texture, mesh, handler, item;
-    if (textured) {
-      std::string uri = "/3D/Textures/" + png_names[li];
-      STRATA_3MF(NMR::lib3mf_model_addattachmentutf8(model.p, uri.data(),
-                                                    const_cast<char*>(PACKAGE_TEXTURE_RELATIONSHIP_TYPE),
-                                                    &attachment.p),
-                 model.p, "adding texture " + png_names[li]);
-      STRATA_3MF(NMR::lib3mf_model_addtexture2dfromattachment(model.p, attachment.p, &texture.p), model.p,
-                 "adding texture resource");
-      STRATA_3MF(NMR::lib3mf_texture2d_setcontenttype(texture.p, NMR::MODELTEXTURETYPE_PNG), texture.p,
-                 "setting the texture type");
-      STRATA_3MF(NMR::lib3mf_texture2d_settilestyleuv(texture.p, NMR::MODELTEXTURETILESTYLE_WRAP,
-                                                      NMR::MODELTEXTURETILESTYLE_WRAP),
-                 texture.p, "setting the texture tiling");
-      STRATA_3MF(NMR::lib3mf_resource_getresourceid(texture.p, &texture_id), texture.p, "texture id");
-    }
-    STRATA_3MF(NMR::lib3mf_model_addmeshobject(model.p, &mesh.p), model.p, "adding layer '" + m.name + "'");
-    STRATA_3MF(NMR::lib3mf_object_setnameutf8(mesh.p, m.name.c_str()), mesh.p, "naming layer");
-    std::vector<NMR::MODELMESHVERTEX> vertices(m.vertex_count());
-    for (std::size_t v = 0; v < vertices.size(); ++v)
-      for (int i = 0; i < 3; ++i) vertices[v].m_fPosition[i] = m.positions_mm[v * 3 + i];
-    std::vector<NMR::MODELMESHTRIANGLE> triangles(m.triangle_count());
-    for (std::size_t t = 0; t < triangles.size(); ++t)
-      for (int k = 0; k < 3; ++k) triangles[t].m_nIndices[k] = DWORD(m.tri_vertices[t * 3 + k]);
-    STRATA_3MF(NMR::lib3mf_meshobject_setgeometry(mesh.p, vertices.data(), DWORD(vertices.size()),
-                                                  triangles.data(), DWORD(triangles.size())),
-               mesh.p, "setting the geometry of layer '" + m.name + "'");
-    if (textured) {
-      std::vector<NMR::MODELMESHTEXTURE2D> tex(triangles.size());
-      for (std::size_t t = 0; t < tex.size(); ++t) {
-        tex[t].m_nTextureID = texture_id;
-        for (int k = 0; k < 3; ++k) {
-          tex[t].m_fU[k] = m.corner_uvs[t * 6 + k * 2];
-          tex[t].m_fV[k] = m.corner_uvs[t * 6 + k * 2 + 1];
-        }
-      }
-      STRATA_3MF(NMR::lib3mf_meshobject_createpropertyhandler(mesh.p, &handler.p), mesh.p, "property handler");
-      STRATA_3MF(NMR::lib3mf_propertyhandler_settexturearray(handler.p, tex.data()), handler.p,
-                 "texture coordinates of layer '" + m.name + "'");
-      // 3MF wants an object-level default property next to per-triangle ones
-      Lib3mfRef default_handler;
-      STRATA_3MF(NMR::lib3mf_object_createdefaultpropertyhandler(mesh.p, &default_handler.p), mesh.p,
-                 "default property handler");
-      const float u0 = tex.empty() ? 0.5f : tex[0].m_fU[0], v0 = tex.empty() ? 0.5f : tex[0].m_fV[0];
-      STRATA_3MF(NMR::lib3mf_defaultpropertyhandler_settexture(default_handler.p, texture_id, u0, v0),
-                 default_handler.p, "default texture of layer '" + m.name + "'");
-    }
-    STRATA_3MF(NMR::lib3mf_model_addbuilditem(model.p, mesh.p, nullptr, &item.p), model.p, "adding the build item");
+    LayerXml& l = layers[li];
+    l.mesh = meshes[li];
+    const PrintMesh& m = *l.mesh;
+    if (m.tri_vertices.size() % 3 != 0 || m.vertex_count() > 0xFFFFFFFFu)
+      return Status::invalid(what + "layer '" + m.name + "' has a malformed mesh");
+    for (int32_t v : m.tri_vertices)
+      if (v < 0 || std::size_t(v) >= m.vertex_count())
+        return Status::invalid(what + "layer '" + m.name + "' has a triangle with a vertex index out of range");
+    l.textured = li < png_paths.size() && !png_paths[li].empty();
+    if (l.textured && (li >= png_names.size() || png_names[li].empty()))
+      return Status::invalid(what + "layer '" + m.name + "' has a texture file but no name for it");
+    if (l.textured && m.corner_uvs.size() != m.tri_vertices.size() * 2)
+      return Status::invalid(what + "layer '" + m.name + "' has a texture but not one UV per triangle corner");
+    l.texture_id = li * 3 + 1;
+    l.group_id = li * 3 + 2;
+    l.object_id = li * 3 + 3;
   }
+  // 1. texture coordinates per layer, 2. the model XML in chunks, formatted and deflated on
+  // every thread; the PNGs are still being encoded meanwhile
+  STRATA_TRY(parallel_for(layers.size(), threads, [&](std::size_t li) {
+    if (layers[li].textured) detail::index_corner_uvs(*layers[li].mesh, layers[li].uvs, layers[li].corner_uv);
+    if (layers[li].textured && layers[li].uvs.empty()) layers[li].uvs = {0.5f, 0.5f};  // pindex 0 must exist
+    return Status{};
+  }));
+  const std::vector<Piece> pieces = model_pieces(layers, png_names);
+  std::vector<detail::DeflateChunk> chunks(pieces.size());
+  STRATA_TRY(parallel_for(pieces.size(), threads, [&](std::size_t i) {
+    thread_local std::string buffer;
+    const std::size_t n = format_piece(pieces[i], layers, buffer);
+    const Status s = detail::deflate_chunk(buffer.data(), n, i + 1 == pieces.size(), xml_level, chunks[i]);
+    if (buffer.capacity() > (std::size_t(16) << 20)) std::string().swap(buffer);  // no big buffer left behind
+    return s;
+  }));
+
+  std::string content_types =
+      "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+      "<Types xmlns=\"http://schemas.openxmlformats.org/package/2006/content-types\">\n"
+      "<Default Extension=\"rels\" ContentType=\"application/vnd.openxmlformats-package.relationships+xml\"/>\n"
+      "<Default Extension=\"model\" ContentType=\"application/vnd.ms-package.3dmanufacturing-3dmodel+xml\"/>\n"
+      "<Default Extension=\"png\" ContentType=\"image/png\"/>\n"
+      "</Types>\n";
+  const std::string root_rels =
+      "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+      "<Relationships xmlns=\"http://schemas.openxmlformats.org/package/2006/relationships\">\n"
+      "<Relationship Id=\"rel0\" Target=\"/3D/3dmodel.model\" "
+      "Type=\"http://schemas.microsoft.com/3dmanufacturing/2013/01/3dmodel\"/>\n"
+      "</Relationships>\n";
+  std::string model_rels =
+      "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+      "<Relationships xmlns=\"http://schemas.openxmlformats.org/package/2006/relationships\">\n";
+  for (std::size_t li = 0; li < layers.size(); ++li)
+    if (layers[li].textured)
+      model_rels += "<Relationship Id=\"tex" + std::to_string(li) + "\" Target=\"/3D/Textures/" +
+                    xml_attribute(png_names[li]) + "\" Type=\"" + texture_relationship + "\"/>\n";
+  model_rels += "</Relationships>\n";
+
   if (wait_for_pngs) STRATA_TRY(wait_for_pngs());
-  for (std::size_t li = 0; li < meshes.size(); ++li)
-    if (attachments[li]->p)
-      STRATA_3MF(NMR::lib3mf_attachment_readfromfileutf8(attachments[li]->p, png_paths[li].c_str()),
-                 attachments[li]->p, "reading texture " + png_names[li]);
-  Lib3mfRef writer;
-  STRATA_3MF(NMR::lib3mf_model_querywriter(model.p, "3mf", &writer.p), model.p, "creating the writer");
-  MemoryStream stream;
-  stream.data.reserve(1 << 20);
-  STRATA_3MF(NMR::lib3mf_writer_writetocallback(writer.p, reinterpret_cast<void*>(&write_callback),
-                                                reinterpret_cast<void*>(&seek_callback), &stream),
-             writer.p, "building the package");
-  return detail::write_whole_file(path, stream.data.data(), stream.data.size());
+  std::vector<std::string> pngs(layers.size());
+  STRATA_TRY(parallel_for(layers.size(), threads, [&](std::size_t li) {
+    return layers[li].textured ? read_file(png_paths[li], pngs[li]) : Status{};
+  }));
+  detail::ZipWriter zip;
+  // the zip writer only refuses sizes
+  const auto named = [&](const Status& s) { return s.ok() ? s : Status::invalid(what + s.message()); };
+  STRATA_TRY(named(zip.add_stored("[Content_Types].xml", content_types.data(), content_types.size())));
+  STRATA_TRY(named(zip.add_stored("_rels/.rels", root_rels.data(), root_rels.size())));
+  STRATA_TRY(named(zip.add_deflated("3D/3dmodel.model", std::move(chunks))));
+  STRATA_TRY(named(zip.add_stored("3D/_rels/3dmodel.model.rels", model_rels.data(), model_rels.size())));
+  for (std::size_t li = 0; li < layers.size(); ++li)
+    if (layers[li].textured)
+      STRATA_TRY(named(zip.add_stored("3D/Textures/" + png_names[li], pngs[li].data(), pngs[li].size())));
+  std::vector<detail::ByteSpan> package;
+  STRATA_TRY(named(zip.finish(package)));
+  return detail::write_whole_file(path, package);
+}
+
+Status write_3mf(const std::string& path, const std::vector<const PrintMesh*>& meshes,
+                 const std::vector<std::string>& png_paths, const std::vector<std::string>& png_names,
+                 const std::function<Status()>& wait_for_pngs) {
+  return write_3mf(path, meshes, png_paths, png_names, wait_for_pngs, 0);
 }
 
 }  // namespace strata

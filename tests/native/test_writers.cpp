@@ -5,13 +5,20 @@
 #include <sanitizer/lsan_interface.h>
 #endif
 
+#include <zlib.h>
+
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <fstream>
+#include <map>
 #include <sstream>
 
 #include "strata/clip.hpp"
 #include "strata/image_io.hpp"
 #include "strata/print_export.hpp"
+#include "print_files.hpp"
+#include "zip_writer.hpp"
 #include "test_clip_fixtures.hpp"
 #include "test_print_export_util.hpp"
 
@@ -132,78 +139,276 @@ TEST(Writers, OBJHasOneObjectPerLayerWithValidIndicesAndTheMaterialLibrary) {
   export_test::remove_tree(dir);
 }
 
-// lib3mf, reading what lib3mf wrote: counts, manifoldness, textures
-TEST(Writers, Lib3mfReadsTheTexturedThreeMFBackManifoldAndOriented) {
-  const auto dir = export_test::make_temp_dir("3mf");
-  const auto a = clipped_sphere_mesh("Outer"), b = clipped_sphere_mesh("Core", 0.03f);
-  strata::ImageRGBA8 img;
-  img.width = 8;
-  img.height = 4;
-  img.pixels.assign(img.pixel_count_bytes(), 200);
-  img.texel(1, 1)[3] = 0;
-  ASSERT_TRUE(strata::write_png_rgba8(dir + "/t0.png", img, 1).ok());
-  ASSERT_TRUE(strata::write_png_rgba8(dir + "/t1.png", img, 1).ok());
-  const strata::Status s =
-      strata::write_3mf(dir + "/a.3mf", {&a, &b}, {dir + "/t0.png", dir + "/t1.png"}, {"t0.png", "t1.png"});
-  ASSERT_TRUE(s.ok()) << s.message();
+// two small textured layers written to a 3MF, and their PNGs
+struct ThreeMFCase {
+  std::string dir = export_test::make_temp_dir("3mf");
+  strata::PrintMesh a = clipped_sphere_mesh("Outer & \"Paint\""), b = clipped_sphere_mesh("Core", 0.03f);
+  std::vector<std::string> png_paths{dir + "/t0.png", dir + "/t1.png"}, png_names{"t0.png", "t1.png"};
+  std::string path = dir + "/a.3mf";
 
+  ThreeMFCase() {
+    for (int i = 0; i < 2; ++i) {
+      strata::ImageRGBA8 img;
+      img.width = 8 + 4 * i;
+      img.height = 4;
+      img.pixels.assign(img.pixel_count_bytes(), uint8_t(150 + 50 * i));
+      img.texel(1, 1)[3] = 0;
+      EXPECT_TRUE(strata::write_png_rgba8(png_paths[std::size_t(i)], img, 1).ok());
+    }
+  }
+  ~ThreeMFCase() { export_test::remove_tree(dir); }
+  strata::Status write(int threads = 0) const {
+    return strata::write_3mf(path, {&a, &b}, png_paths, png_names, {}, threads);
+  }
+};
+
+// what lib3mf 1.8 (a reader no one here wrote) finds in a 3MF
+struct Lib3mfMesh {
+  std::string name;
+  std::vector<float> positions;
+  std::vector<int32_t> tris;
+  std::vector<float> corner_uvs;  // 6 per triangle
+  std::vector<DWORD> texture_ids; // per triangle
+  bool manifold = false;
+};
+struct Lib3mfRead {
+  bool ok = false;
+  std::vector<Lib3mfMesh> meshes;
+  std::map<DWORD, std::string> textures;  // id -> the embedded file's bytes
+  int wrapped_textures = 0, png_textures = 0;
+};
+
+Lib3mfRead read_with_lib3mf(const std::string& path) {
 #if defined(__SANITIZE_ADDRESS__)
   // lib3mf 1.8's reader leaves 960 bytes of libzip state behind (its bug, not the writer's)
   __lsan::ScopedDisabler lib3mf_reader_leaks;
 #endif
+  Lib3mfRead r;
   NMR::PLib3MFModel* model = nullptr;
-  ASSERT_EQ(NMR::lib3mf_createmodel(&model), LIB3MF_OK);
+  if (NMR::lib3mf_createmodel(&model) != LIB3MF_OK) return r;
   NMR::PLib3MFModelReader* reader = nullptr;
-  ASSERT_EQ(NMR::lib3mf_model_queryreader(model, "3mf", &reader), LIB3MF_OK);
-  ASSERT_EQ(NMR::lib3mf_reader_readfromfileutf8(reader, (dir + "/a.3mf").c_str()), LIB3MF_OK);
-  NMR::PLib3MFModelResourceIterator* it = nullptr;
-  ASSERT_EQ(NMR::lib3mf_model_getmeshobjects(model, &it), LIB3MF_OK);
-  std::vector<std::size_t> counts;
   BOOL has_next = false;
-  while (NMR::lib3mf_resourceiterator_movenext(it, &has_next) == LIB3MF_OK && has_next) {
-    NMR::PLib3MFModelResource* res = nullptr;
-    ASSERT_EQ(NMR::lib3mf_resourceiterator_getcurrent(it, &res), LIB3MF_OK);
-    DWORD tris = 0;
-    NMR::lib3mf_meshobject_gettrianglecount(res, &tris);
-    counts.push_back(tris);
-    BOOL manifold = false;
-    ASSERT_EQ(NMR::lib3mf_meshobject_ismanifoldandoriented(res, &manifold), LIB3MF_OK);
-    EXPECT_TRUE(manifold) << "mesh " << counts.size();
-    {  // and our own edge check on what lib3mf read
-      DWORD nv = 0;
+  if (NMR::lib3mf_model_queryreader(model, "3mf", &reader) == LIB3MF_OK &&
+      NMR::lib3mf_reader_readfromfileutf8(reader, path.c_str()) == LIB3MF_OK) {
+    r.ok = true;
+    NMR::PLib3MFModelResourceIterator* it = nullptr;
+    NMR::lib3mf_model_getmeshobjects(model, &it);
+    while (it && NMR::lib3mf_resourceiterator_movenext(it, &has_next) == LIB3MF_OK && has_next) {
+      NMR::PLib3MFModelResource* res = nullptr;
+      NMR::lib3mf_resourceiterator_getcurrent(it, &res);
+      Lib3mfMesh m;
+      char name[256] = {};
+      ULONG needed = 0;
+      NMR::lib3mf_object_getnameutf8(res, name, sizeof name, &needed);
+      m.name = name;
+      DWORD nv = 0, nt = 0;
       NMR::lib3mf_meshobject_getvertexcount(res, &nv);
+      NMR::lib3mf_meshobject_gettrianglecount(res, &nt);
       std::vector<NMR::MODELMESHVERTEX> vs(nv);
-      std::vector<NMR::MODELMESHTRIANGLE> ts(tris);
+      std::vector<NMR::MODELMESHTRIANGLE> ts(nt);
       NMR::lib3mf_meshobject_getvertices(res, vs.data(), nv, nullptr);
-      NMR::lib3mf_meshobject_gettriangleindices(res, ts.data(), tris, nullptr);
-      std::vector<float> P;
-      std::vector<int32_t> T;
-      for (auto& v : vs) P.insert(P.end(), v.m_fPosition, v.m_fPosition + 3);
+      NMR::lib3mf_meshobject_gettriangleindices(res, ts.data(), nt, nullptr);
+      for (auto& v : vs) m.positions.insert(m.positions.end(), v.m_fPosition, v.m_fPosition + 3);
       for (auto& t : ts)
-        for (int k = 0; k < 3; ++k) T.push_back(int32_t(t.m_nIndices[k]));
-      const auto e = strata::check_edges(P.data(), nv, T.data(), tris);
-      EXPECT_TRUE(e.watertight());
-      EXPECT_EQ(e.misoriented_edges, 0u);
+        for (int k = 0; k < 3; ++k) m.tris.push_back(int32_t(t.m_nIndices[k]));
+      BOOL manifold = false;
+      NMR::lib3mf_meshobject_ismanifoldandoriented(res, &manifold);
+      m.manifold = manifold;
+      NMR::PLib3MFPropertyHandler* handler = nullptr;
+      NMR::lib3mf_meshobject_createpropertyhandler(res, &handler);
+      for (DWORD t = 0; handler && t < nt; ++t) {
+        NMR::MODELMESHTEXTURE2D tex{};
+        NMR::lib3mf_propertyhandler_gettexture(handler, t, &tex);
+        m.texture_ids.push_back(tex.m_nTextureID);
+        for (int k = 0; k < 3; ++k) {
+          m.corner_uvs.push_back(tex.m_fU[k]);
+          m.corner_uvs.push_back(tex.m_fV[k]);
+        }
+      }
+      if (handler) NMR::lib3mf_release(handler);
+      NMR::lib3mf_release(res);
+      r.meshes.push_back(std::move(m));
     }
-    NMR::PLib3MFPropertyHandler* handler = nullptr;
-    ASSERT_EQ(NMR::lib3mf_meshobject_createpropertyhandler(res, &handler), LIB3MF_OK);
-    NMR::MODELMESHTEXTURE2D tex{};
-    ASSERT_EQ(NMR::lib3mf_propertyhandler_gettexture(handler, 0, &tex), LIB3MF_OK);
-    EXPECT_NE(tex.m_nTextureID, 0u);
-    NMR::lib3mf_release(handler);
-    NMR::lib3mf_release(res);
+    if (it) NMR::lib3mf_release(it);
+    NMR::PLib3MFModelResourceIterator* textures = nullptr;
+    NMR::lib3mf_model_get2dtextures(model, &textures);
+    while (textures && NMR::lib3mf_resourceiterator_movenext(textures, &has_next) == LIB3MF_OK && has_next) {
+      NMR::PLib3MFModelResource* res = nullptr;
+      NMR::lib3mf_resourceiterator_getcurrent(textures, &res);
+      DWORD id = 0;
+      NMR::lib3mf_resource_getresourceid(res, &id);
+      NMR::eModelTexture2DType type{};
+      NMR::lib3mf_texture2d_getcontenttype(res, &type);
+      r.png_textures += type == NMR::MODELTEXTURETYPE_PNG;
+      NMR::eModelTextureTileStyle u{}, v{};
+      NMR::lib3mf_texture2d_gettilestyleuv(res, &u, &v);
+      r.wrapped_textures += u == NMR::MODELTEXTURETILESTYLE_WRAP && v == NMR::MODELTEXTURETILESTYLE_WRAP;
+      NMR::PLib3MFModelAttachment* attachment = nullptr;
+      if (NMR::lib3mf_texture2d_getattachment(res, &attachment) == LIB3MF_OK && attachment) {
+        ULONG64 size = 0;
+        NMR::lib3mf_attachment_getstreamsize(attachment, &size);
+        std::string bytes(size, '\0');
+        NMR::lib3mf_attachment_writetobuffer(attachment, reinterpret_cast<BYTE*>(bytes.data()), size);
+        r.textures[id] = bytes;
+        NMR::lib3mf_release(attachment);
+      }
+      NMR::lib3mf_release(res);
+    }
+    if (textures) NMR::lib3mf_release(textures);
   }
-  NMR::lib3mf_release(it);
-  EXPECT_EQ(counts, (std::vector<std::size_t>{a.triangle_count(), b.triangle_count()}));
-  NMR::PLib3MFModelResourceIterator* textures = nullptr;
-  ASSERT_EQ(NMR::lib3mf_model_get2dtextures(model, &textures), LIB3MF_OK);
-  int texture_count = 0;
-  while (NMR::lib3mf_resourceiterator_movenext(textures, &has_next) == LIB3MF_OK && has_next) ++texture_count;
-  EXPECT_EQ(texture_count, 2);
-  NMR::lib3mf_release(textures);
-  NMR::lib3mf_release(reader);
+  if (reader) NMR::lib3mf_release(reader);
   NMR::lib3mf_release(model);
-  export_test::remove_tree(dir);
+  return r;
+}
+
+void expect_lib3mf_reads_back(const Lib3mfRead& r, const std::vector<const strata::PrintMesh*>& meshes,
+                              const std::vector<std::string>& png_paths) {
+  ASSERT_TRUE(r.ok);
+  ASSERT_EQ(r.meshes.size(), meshes.size());
+  std::vector<DWORD> layer_texture;
+  for (std::size_t i = 0; i < meshes.size(); ++i) {
+    const Lib3mfMesh& got = r.meshes[i];
+    const strata::PrintMesh& want = *meshes[i];
+    EXPECT_EQ(got.name, want.name);
+    EXPECT_EQ(got.positions, want.positions_mm);  // shortest round-trip text: the same floats
+    EXPECT_EQ(got.tris, want.tri_vertices);
+    EXPECT_TRUE(got.manifold) << "mesh " << i;
+    const auto e = strata::check_edges(got.positions.data(), got.positions.size() / 3, got.tris.data(),
+                                       got.tris.size() / 3);
+    EXPECT_TRUE(e.watertight());
+    EXPECT_EQ(e.misoriented_edges, 0u);
+    ASSERT_EQ(got.corner_uvs.size(), want.corner_uvs.size());
+    std::size_t different = 0;
+    for (std::size_t c = 0; c < got.corner_uvs.size(); ++c) different += got.corner_uvs[c] != want.corner_uvs[c];
+    EXPECT_EQ(different, 0u) << "mesh " << i;
+    ASSERT_FALSE(got.texture_ids.empty());
+    EXPECT_EQ(std::count(got.texture_ids.begin(), got.texture_ids.end(), got.texture_ids[0]),
+              long(got.texture_ids.size()));
+    layer_texture.push_back(got.texture_ids[0]);
+  }
+  EXPECT_EQ(r.textures.size(), png_paths.size());
+  EXPECT_EQ(r.png_textures, int(png_paths.size()));
+  EXPECT_EQ(r.wrapped_textures, int(png_paths.size()));
+  for (std::size_t i = 0; i < png_paths.size() && i < layer_texture.size(); ++i) {
+    const auto it = r.textures.find(layer_texture[i]);
+    ASSERT_NE(it, r.textures.end());
+    EXPECT_TRUE(it->second == export_test::read_text(png_paths[i])) << "texture of mesh " << i;
+  }
+}
+
+TEST(Writers, Lib3mfReadsOurThreeMFBackWithEqualGeometryUVsAndTextureBytes) {
+  ThreeMFCase c;
+  const strata::Status s = c.write();
+  ASSERT_TRUE(s.ok()) << s.message();
+  expect_lib3mf_reads_back(read_with_lib3mf(c.path), {&c.a, &c.b}, c.png_paths);
+}
+
+TEST(Writers, ThreeMFOnOneThreadIsByteForByteTheSame) {
+  ThreeMFCase c;
+  ASSERT_TRUE(c.write(1).ok());
+  const std::string one = export_test::read_text(c.path);
+  ASSERT_TRUE(c.write(3).ok());
+  EXPECT_TRUE(one == export_test::read_text(c.path));
+}
+
+// more than one deflate chunk per element kind: the chunks must join into one valid stream
+TEST(Writers, ALargeLayerSpanningManyDeflateChunksReadsBackExactly) {
+  const auto sphere = fixtures::uv_sphere(300, 150, 0.05f);
+  strata::PrintMesh big;
+  big.name = "Big";
+  for (std::size_t i = 0; i < sphere.positions.size(); ++i) big.positions_mm.push_back(sphere.positions[i] * 1000.0f);
+  big.tri_vertices = sphere.tris;
+  for (std::size_t t = 0; t < big.triangle_count(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      const float* p = &big.positions_mm[std::size_t(big.tri_vertices[t * 3 + k]) * 3];
+      big.corner_uvs.push_back(p[0] / 100.0f + 0.5f);
+      big.corner_uvs.push_back(p[1] / 100.0f + 0.5f);
+    }
+  big.tri_materials.assign(big.triangle_count(), 0);
+  ASSERT_GT(big.triangle_count(), 80000u);
+  ThreeMFCase c;
+  ASSERT_TRUE(strata::write_3mf(c.path, {&big}, {c.png_paths[0]}, {"big.png"}).ok());
+  expect_lib3mf_reads_back(read_with_lib3mf(c.path), {&big}, {c.png_paths[0]});
+  if (export_test::have_program("unzip")) {
+    const std::string out = export_test::run("unzip -t '" + c.path + "'");
+    EXPECT_NE(out.find("No errors detected"), std::string::npos) << out;
+  }
+}
+
+// Python's zipfile checks every entry's CRC; Savitar is Cura's 3MF reader (Debian python3-savitar)
+TEST(Writers, PythonZipfileAndCurasSavitarReadOurThreeMF) {
+  if (!export_test::have_program("/usr/bin/python3")) GTEST_SKIP() << "no /usr/bin/python3";
+  ThreeMFCase c;
+  ASSERT_TRUE(c.write().ok());
+  const std::string script =
+      "import sys, zipfile\n"
+      "z = zipfile.ZipFile(sys.argv[1])\n"
+      "print('testzip', z.testzip())\n"
+      "print('names', ' '.join(sorted(z.namelist())))\n"
+      "print('png stored', all(i.compress_type == zipfile.ZIP_STORED for i in z.infolist() if i.filename.endswith('.png')))\n"
+      "try:\n"
+      "    import Savitar\n"
+      "except ImportError:\n"
+      "    print('savitar missing'); sys.exit(0)\n"
+      "scene = Savitar.ThreeMFParser().parse(z.read('3D/3dmodel.model'))\n"
+      "print('unit', scene.getUnit())\n"
+      "for n in scene.getSceneNodes():\n"
+      "    m = n.getMeshData()\n"
+      "    print('node', len(m.getFacesAsBytes()) // 12, len(m.getVerticesAsBytes()) // 12)\n";
+  const std::string script_path = c.dir + "/check.py";
+  {
+    std::ofstream f(script_path);
+    f << script;
+  }
+  const std::string out = export_test::run("/usr/bin/python3 '" + script_path + "' '" + c.path + "'");
+  EXPECT_NE(out.find("testzip None"), std::string::npos) << out;
+  EXPECT_NE(out.find("names 3D/3dmodel.model 3D/Textures/t0.png 3D/Textures/t1.png 3D/_rels/3dmodel.model.rels "
+                     "[Content_Types].xml _rels/.rels"),
+            std::string::npos)
+      << out;
+  EXPECT_NE(out.find("png stored True"), std::string::npos) << out;
+  if (out.find("savitar missing") != std::string::npos) GTEST_SKIP() << "python3-savitar is not installed";
+  EXPECT_NE(out.find("unit millimeter"), std::string::npos) << out;
+  std::ostringstream nodes;
+  for (const strata::PrintMesh* m : {&c.a, &c.b})
+    nodes << "node " << m->triangle_count() << " " << m->vertex_count() << "\n";
+  EXPECT_NE(out.find(nodes.str()), std::string::npos) << out;
+}
+
+TEST(Writers, AZipPassingFourGiBIsRefusedWithAClearMessage) {
+  strata::detail::ZipWriter zip;
+  std::vector<strata::detail::DeflateChunk> chunks(2);
+  for (auto& ch : chunks) ch.raw_size = 3ull << 30;  // 6 GiB of text, as if deflated
+  const strata::Status s = zip.add_deflated("3D/3dmodel.model", std::move(chunks));
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("4 GiB"), std::string::npos) << s.message();
+}
+
+TEST(Writers, DeflateChunksEndedBySyncFlushJoinIntoOneStream) {
+  std::string text;
+  for (int i = 0; i < 200000; ++i) text += "<vertex x=\"" + std::to_string(i * 0.37) + "\"/>\n";
+  const std::size_t cut[3] = {0, text.size() / 3, text.size() * 2 / 3};
+  std::string joined;
+  uint32_t crc = uint32_t(crc32(0L, nullptr, 0));
+  for (int k = 0; k < 3; ++k) {
+    const std::size_t end = k == 2 ? text.size() : cut[k + 1];
+    strata::detail::DeflateChunk ch;
+    ASSERT_TRUE(strata::detail::deflate_chunk(text.data() + cut[k], end - cut[k], k == 2, 1, ch).ok());
+    joined.append(reinterpret_cast<const char*>(ch.bytes.data()), ch.bytes.size());
+    crc = uint32_t(crc32_combine(crc, ch.crc, z_off_t(ch.raw_size)));
+  }
+  EXPECT_EQ(crc, uint32_t(crc32(0L, reinterpret_cast<const Bytef*>(text.data()), uInt(text.size()))));
+  z_stream z{};
+  ASSERT_EQ(inflateInit2(&z, -15), Z_OK);
+  std::string back(text.size() + 16, '\0');
+  z.next_in = reinterpret_cast<Bytef*>(joined.data());
+  z.avail_in = uInt(joined.size());
+  z.next_out = reinterpret_cast<Bytef*>(back.data());
+  z.avail_out = uInt(back.size());
+  EXPECT_EQ(inflate(&z, Z_FINISH), Z_STREAM_END);  // one stream, final block last
+  back.resize(back.size() - z.avail_out);
+  inflateEnd(&z);
+  EXPECT_TRUE(back == text);
 }
 
 TEST(Writers, PNGKeepsStraightAlphaAtEightBitsPerChannel) {
