@@ -75,7 +75,16 @@ file(GLOB STRATA_CORE_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/nat
 add_library(strata_core STATIC ${STRATA_CORE_SOURCES})
 target_include_directories(strata_core PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/native/include"
                                        PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/native/src")
-target_compile_options(strata_core PRIVATE ${STRATA_WARNINGS})
+# The renderer's lighting loops are vectorised, which needs two promises that hold for the whole
+# core: it never reads errno after maths (-fno-math-errno: sqrt becomes an instruction) and never
+# enables floating-point traps (-fno-trapping-math: a division may run in a lane whose result
+# is discarded). Neither changes a computed value.
+target_compile_options(strata_core PRIVATE ${STRATA_WARNINGS} -fno-math-errno -fno-trapping-math)
+# CGAL's target adds -frounding-math to everything that links it, which stops vectorisation;
+# only the CGAL code needs it (exact predicates), not the renderer's float shading
+set_source_files_properties(native/src/material.cpp native/src/resolve.cpp native/src/raster.cpp
+                            native/src/layer_pass.cpp native/src/abuffer.cpp native/src/alpha_blend.cpp
+                            PROPERTIES COMPILE_OPTIONS -fno-rounding-math)
 target_compile_definitions(strata_core PUBLIC STRATA_VERSION="${STRATA_VERSION}"
                                               GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
 target_link_libraries(strata_core PUBLIC glm::glm strata_oiio CGAL::CGAL

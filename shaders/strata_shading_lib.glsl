@@ -1,5 +1,5 @@
-/* Strata: the layer view's shading model, GLSL twin of native/src/shading.cpp and of
- * shade_fragment in native/src/material.cpp. Keep in sync with native/src/shading.cpp: the
+/* Strata: the layer view's shading model, GLSL twin of native/include/strata/shading.hpp and
+ * of the fragment shading in native/src/material.cpp. Keep in sync with shading.hpp: the
  * viewport and the CPU renderer are compared pixel by pixel (tests/viewport).
  *
  * Metallic-roughness PBR as in glTF 2.0 / Filament:

@@ -80,29 +80,29 @@ Status abuffer_tile(const Scene& scene, int tile, TileScratch& scratch, RenderRe
   const bool diagnostics = scene.settings->diagnostics;
   const std::size_t pixels = std::size_t(scene.width) * scene.height;
   const std::size_t k = scene.layers.size();
-  Hit hits[max_render_layers];
+  scratch.hits.assign(k * n, Hit{});
+  scratch.front.assign(k * n, 0);  // 1 where present
   for (int y = 0; y < r.h; ++y)
     for (int x = 0; x < r.w; ++x) {
       const std::size_t p = std::size_t(y) * r.w + x;
       Fragment* begin = fragments + scratch.offsets[p];
       Fragment* end = fragments + scratch.offsets[p + 1];
       sort_fragments(begin, end);
-      uint64_t seen = 0, present = 0;
+      uint64_t seen = 0;
       int32_t front_layer = -1;
       for (Fragment* f = begin; f < end; ++f) {
         const uint64_t bit = uint64_t(1) << f->layer;
         if (seen & bit) continue;  // a later fragment of a decided layer: ignored (folds)
         seen |= bit;
         if (f->front) {  // the layer's nearest fragment faces us: present
-          present |= bit;
-          hits[f->layer] = Hit{f->tri, f->b1, f->b2};
+          scratch.front[std::size_t(f->layer) * n + p] = 1;
+          scratch.hits[std::size_t(f->layer) * n + p] = Hit{f->tri, f->b1, f->b2};
           if (front_layer < 0) front_layer = f->layer;
         }  // else: we look through a hole at its back face: absent
         if (seen == (k == 64 ? ~uint64_t(0) : (uint64_t(1) << k) - 1)) break;
       }
-      const std::size_t o = std::size_t(r.y0 + y) * scene.width + (r.x0 + x);
-      resolve_pixel(scene, present, hits, out.rgba.data() + o * 4);
       if (diagnostics) {
+        const std::size_t o = std::size_t(r.y0 + y) * scene.width + (r.x0 + x);
         out.fragment_count[o] = static_cast<uint32_t>(end - begin);
         out.front_layer[o] = front_layer;
         for (std::size_t l = 0; l < k; ++l) out.layer_depth[l * pixels + o] = 1.0f;
@@ -115,6 +115,7 @@ Status abuffer_tile(const Scene& scene, int tile, TileScratch& scratch, RenderRe
         }
       }
     }
+  resolve_tile(scene, r, scratch, out);
   return {};
 }
 

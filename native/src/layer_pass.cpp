@@ -68,21 +68,7 @@ Status layer_pass_tile(const Scene& scene, int tile, TileScratch& scratch, Rende
   const TileTarget r = tile_rect(scene, tile);
   const bool diagnostics = scene.settings->diagnostics;
   nearest_fragments(scene, tile, r, diagnostics, scratch);
-  const std::size_t n = std::size_t(r.w) * r.h;
-  const std::size_t k = scene.layers.size();
-  Hit hits[max_render_layers];
-  for (int y = 0; y < r.h; ++y)
-    for (int x = 0; x < r.w; ++x) {
-      const std::size_t p = std::size_t(y) * r.w + x;
-      uint64_t present = 0;
-      for (std::size_t l = 0; l < k; ++l)
-        if (scratch.front[l * n + p]) {  // nearest fragment front facing: present
-          present |= uint64_t(1) << l;
-          hits[l] = scratch.hits[l * n + p];
-        }
-      const std::size_t o = std::size_t(r.y0 + y) * scene.width + (r.x0 + x);
-      resolve_pixel(scene, present, hits, out.rgba.data() + o * 4);
-    }
+  resolve_tile(scene, r, scratch, out);  // present = the nearest fragment faces us (scratch.front)
   if (diagnostics) write_nearest_diagnostics(scene, r, scratch, out);
   return {};
 }

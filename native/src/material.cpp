@@ -121,25 +121,46 @@ void prepare_material(const MaterialView& view, const std::vector<DecodedImage>&
   out.metallic_factor = view.metallic_factor;
 }
 
-Vec3 shade_fragment(const Scene& scene, std::size_t layer_index, const Hit& hit, bool front) {
-  const PreparedLayer& layer = scene.layers[layer_index];
+namespace {
+
+// fragments per batch: the attributes of a batch stay in L1, and the lighting loop over it is
+// long enough for the compiler's SIMD code to pay off
+constexpr std::size_t batch_size = 32;
+
+// one batch as a structure of arrays (what the vectorised lighting loop reads)
+struct Batch {
+  float position[3][batch_size];
+  float normal[3][batch_size];   // interpolated, not normalized
+  float tangent[3][batch_size];  // d position / d u (not normalized)
+  float sign[batch_size];        // bitangent sign
+  float facing[batch_size];      // +1 seen from outside, -1 from inside
+  float base[3][batch_size];     // base colour, factor x texture
+  float roughness[batch_size], metallic[batch_size], occlusion[batch_size];
+  float texel[3][batch_size];    // normal-map texel
+  float strength[batch_size];    // normal-map strength
+  float mapped[batch_size];      // 1 where the normal map applies
+};
+
+// the material of triangle t (beyond the slots: the last one, as Blender does)
+const PreparedMaterial& material_of(const PreparedLayer& layer, const MeshView& mesh, std::size_t t) {
+  std::size_t m = mesh.tri_materials ? std::size_t(std::max(0, mesh.tri_materials[t])) : 0;
+  return layer.materials[std::min(m, layer.materials.size() - 1)];
+}
+
+// geometry, material inputs and texels of one fragment into lane i of the batch
+void gather(const PreparedLayer& layer, ShadingMode mode, const ShadeRequest& r, Batch& b, std::size_t i) {
   const MeshView& mesh = layer.view->mesh;
-  const std::size_t t = hit.tri;
-  const float w[3] = {1.0f - hit.b1 - hit.b2, hit.b1, hit.b2};
-  const float* p[3] = {mesh.position(mesh.vertex(t, 0)), mesh.position(mesh.vertex(t, 1)),
-                       mesh.position(mesh.vertex(t, 2))};
+  const std::size_t t = r.tri;
+  const float w[3] = {1.0f - r.b1 - r.b2, r.b1, r.b2};
   const std::size_t loops[3] = {mesh.loop(t, 0), mesh.loop(t, 1), mesh.loop(t, 2)};
-  const Vec3 p0 = load3(p[0]), p1 = load3(p[1]), p2 = load3(p[2]);
+  const Vec3 p0 = load3(mesh.position(mesh.vertex(t, 0))), p1 = load3(mesh.position(mesh.vertex(t, 1))),
+             p2 = load3(mesh.position(mesh.vertex(t, 2)));
   const Vec3 position = p0 * w[0] + p1 * w[1] + p2 * w[2];
   const Vec3 face_cross = shading::cross(p1 - p0, p2 - p0);  // not normalized: only signs need it
-
-  Vec3 normal;
-  if (!mesh.loop_normals) {
-    normal = shading::normalize(face_cross);
-  } else {
-    Vec3 n{};
-    for (int c = 0; c < 3; ++c) n = n + load3(mesh.loop_normals + loops[c] * 3) * w[c];
-    normal = shading::normalize(n);
+  Vec3 normal = face_cross;
+  if (mesh.loop_normals) {
+    normal = Vec3{};
+    for (int c = 0; c < 3; ++c) normal = normal + load3(mesh.loop_normals + loops[c] * 3) * w[c];
   }
   float uv[2] = {0, 0};
   if (mesh.loop_uvs)
@@ -147,54 +168,44 @@ Vec3 shade_fragment(const Scene& scene, std::size_t layer_index, const Hit& hit,
       uv[0] += mesh.loop_uvs[loops[c] * 2] * w[c];
       uv[1] += mesh.loop_uvs[loops[c] * 2 + 1] * w[c];
     }
+  const PreparedMaterial& mat = material_of(layer, mesh, t);
 
-  std::size_t m = mesh.tri_materials ? std::size_t(std::max(0, mesh.tri_materials[t])) : 0;
-  m = std::min(m, layer.materials.size() - 1);  // beyond the slots: the last one, as Blender does
-  const PreparedMaterial& mat = layer.materials[m];
-  const ShadingMode mode = scene.settings->shading;
-  const bool textured = mode == ShadingMode::pbr && mesh.loop_uvs;
-
-  const Vec3 to_viewer =
-      scene.perspective ? shading::normalize(scene.camera_position - position) : scene.camera_back;
-  if (!front) normal = normal * -1.0f;  // seen from inside (alpha blending draws back faces)
-
-  shading::Surface s;
-  s.base_color = mat.base_color_factor;
-  s.roughness = mat.roughness_factor;
-  s.metallic = mat.metallic_factor;
-  if (textured) {
-    float texel[3];
+  Vec3 base = mat.base_color_factor;
+  float roughness = mat.roughness_factor, metallic = mat.metallic_factor, occlusion = 1.0f;
+  if (mode == ShadingMode::pbr && mesh.loop_uvs) {
+    float texel[4];
     if (!mat.base_color.empty()) {
       sample(mat.base_color, uv[0], uv[1], texel, 3);
-      s.base_color = s.base_color * load3(texel);
+      base = base * load3(texel);
     }
     if (mat.orm_shared) {  // one image holds roughness, metallic and occlusion (glTF's ORM)
       Texture all = mat.roughness;
       all.channel = 0;
-      float rgba[4];
-      sample(all, uv[0], uv[1], rgba, 4);
-      s.roughness *= rgba[mat.roughness.channel];
-      s.metallic *= rgba[mat.metallic.channel];
-      s.occlusion = rgba[mat.occlusion.channel];
+      sample(all, uv[0], uv[1], texel, 4);
+      roughness *= texel[mat.roughness.channel];
+      metallic *= texel[mat.metallic.channel];
+      occlusion = texel[mat.occlusion.channel];
     } else {
       if (!mat.roughness.empty()) {
         sample(mat.roughness, uv[0], uv[1], texel, 1);
-        s.roughness *= texel[0];
+        roughness *= texel[0];
       }
       if (!mat.metallic.empty()) {
         sample(mat.metallic, uv[0], uv[1], texel, 1);
-        s.metallic *= texel[0];
+        metallic *= texel[0];
       }
       if (!mat.occlusion.empty()) {
         sample(mat.occlusion, uv[0], uv[1], texel, 1);
-        s.occlusion = texel[0];
+        occlusion = texel[0];
       }
     }
   }
-  if (mode != ShadingMode::geometry && mesh.loop_uvs && !mat.normal.empty()) {
-    Vec3 tangent;
-    float sign = 1.0f;
+  Vec3 tangent{1, 0, 0};
+  float sign = 1.0f, texel[3] = {0.5f, 0.5f, 1.0f};
+  const bool mapped = mode != ShadingMode::geometry && mesh.loop_uvs && !mat.normal.empty();
+  if (mapped) {
     if (mesh.loop_tangents) {
+      tangent = Vec3{};
       for (int c = 0; c < 3; ++c) tangent = tangent + load3(mesh.loop_tangents + loops[c] * 4) * w[c];
       sign = mesh.loop_tangents[loops[0] * 4 + 3];
     } else {
@@ -209,21 +220,94 @@ Vec3 shade_fragment(const Scene& scene, std::size_t layer_index, const Hit& hit,
       const Vec3 bitangent = (e2 * du1 - e1 * du2) * (det < 0 ? -1.0f : 1.0f);
       sign = shading::dot(shading::cross(face_cross, tangent), bitangent) < 0 ? -1.0f : 1.0f;
     }
-    if (!front) tangent = tangent * -1.0f;
-    float texel[3];
     sample(mat.normal, uv[0], uv[1], texel, 3);
-    s.normal = shading::perturb_normal(normal, tangent, sign, texel, mat.normal_strength);
-  } else {
-    s.normal = normal;
   }
 
-  const LayerView& view = *layer.view;
-  Vec3 color = shading::shade(s, to_viewer);
-  if (view.has_tint && view.tint_strength > 0) {
-    const Vec3 tinted = Vec3{view.tint[0], view.tint[1], view.tint[2]} *
-                        shading::diffuse_lighting(s.normal, to_viewer, s.occlusion);
-    color = shading::mix(color, tinted, std::min(view.tint_strength, 1.0f));
+  const float p[3] = {position.x, position.y, position.z}, n[3] = {normal.x, normal.y, normal.z},
+              tg[3] = {tangent.x, tangent.y, tangent.z}, bc[3] = {base.x, base.y, base.z};
+  for (int c = 0; c < 3; ++c) {
+    b.position[c][i] = p[c];
+    b.normal[c][i] = n[c];
+    b.tangent[c][i] = tg[c];
+    b.base[c][i] = bc[c];
+    b.texel[c][i] = texel[c];
   }
+  b.sign[i] = sign;
+  b.facing[i] = r.front ? 1.0f : -1.0f;
+  b.roughness[i] = roughness;
+  b.metallic[i] = metallic;
+  b.occlusion[i] = occlusion;
+  b.strength[i] = mat.normal_strength;
+  b.mapped[i] = mapped ? 1.0f : 0.0f;
+}
+
+// the lighting of lanes [0, count): plain float code without branches or calls, so the loop
+// compiles to SIMD (the per-lane formulas are shading.hpp's, the one shading model)
+template <bool perspective, bool tinted>
+inline __attribute__((always_inline)) void light_lanes(const Scene& scene, const LayerView& view, const Batch& b, std::size_t count, Vec3* colors) {
+  const Vec3 camera = perspective ? scene.camera_position : scene.camera_back;
+  const Vec3 tint{view.tint[0], view.tint[1], view.tint[2]};
+  const float tint_strength = std::min(view.tint_strength, 1.0f);
+  float out[3][batch_size];
+  for (std::size_t i = 0; i < count; ++i) {
+    const Vec3 position{b.position[0][i], b.position[1][i], b.position[2][i]};
+    const Vec3 to_viewer = perspective ? shading::normalize(camera - position) : camera;  // compile-time choice
+    const Vec3 normal = shading::normalize(Vec3{b.normal[0][i], b.normal[1][i], b.normal[2][i]}) * b.facing[i];
+    const Vec3 tangent = Vec3{b.tangent[0][i], b.tangent[1][i], b.tangent[2][i]} * b.facing[i];
+    const float texel[3] = {b.texel[0][i], b.texel[1][i], b.texel[2][i]};
+    const Vec3 perturbed = shading::perturb_normal(normal, tangent, b.sign[i], texel, b.strength[i]);
+    shading::Surface s;
+    s.base_color = Vec3{b.base[0][i], b.base[1][i], b.base[2][i]};
+    s.roughness = b.roughness[i];
+    s.metallic = b.metallic[i];
+    s.occlusion = b.occlusion[i];
+    s.normal = shading::select(b.mapped[i] != 0.0f, perturbed, normal);
+    Vec3 color = shading::shade(s, to_viewer);
+    if (tinted)  // a compile-time choice
+      color = shading::mix(color, tint * shading::diffuse_lighting(s.normal, to_viewer, s.occlusion), tint_strength);
+    out[0][i] = color.x;
+    out[1][i] = color.y;
+    out[2][i] = color.z;
+  }
+  for (std::size_t i = 0; i < count; ++i) colors[i] = Vec3{out[0][i], out[1][i], out[2][i]};
+}
+
+// the lighting of one batch, compiled twice where the compiler can: for AVX2 + FMA (8 lanes) and
+// for the baseline (SSE2, 4 lanes); the loader picks the clone the processor runs
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__)
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+#endif
+void light_batch(const Scene& scene, const LayerView& view, bool tinted, const Batch& b, std::size_t count,
+                 Vec3* colors) {
+  if (scene.perspective) {
+    if (tinted) light_lanes<true, true>(scene, view, b, count, colors);
+    else light_lanes<true, false>(scene, view, b, count, colors);
+  } else {
+    if (tinted) light_lanes<false, true>(scene, view, b, count, colors);
+    else light_lanes<false, false>(scene, view, b, count, colors);
+  }
+}
+
+}  // namespace
+
+void shade_fragments(const Scene& scene, std::size_t layer_index, const ShadeRequest* requests, std::size_t count,
+                     Vec3* colors) {
+  const PreparedLayer& layer = scene.layers[layer_index];
+  const LayerView& view = *layer.view;
+  const ShadingMode mode = scene.settings->shading;
+  const bool tinted = view.has_tint && view.tint_strength > 0;
+  Batch b;
+  for (std::size_t first = 0; first < count; first += batch_size) {
+    const std::size_t n = std::min(batch_size, count - first);
+    for (std::size_t i = 0; i < n; ++i) gather(layer, mode, requests[first + i], b, i);
+    light_batch(scene, view, tinted, b, n, colors + first);
+  }
+}
+
+Vec3 shade_fragment(const Scene& scene, std::size_t layer, const Hit& hit, bool front) {
+  const ShadeRequest request{hit.tri, hit.b1, hit.b2, 0, front};
+  Vec3 color;
+  shade_fragments(scene, layer, &request, 1, &color);
   return color;
 }
 

@@ -162,33 +162,50 @@ inline void source_barycentrics(const Setup& s, float l0, float l1, float l2, fl
   b2 = (q0 * s.b2[0] + q1 * s.b2[1] + q2 * s.b2[2]) * inv;
 }
 
+// a fragment to shade: where in which source triangle, for which pixel of the tile
+struct ShadeRequest {
+  uint32_t tri;
+  float b1, b2;
+  uint32_t pixel;  // the caller's index (a pixel of the tile)
+  bool front;      // seen from outside
+};
+
 // --- material.cpp
 // the distinct sRGB images of the layers' materials, not decoded yet (decode_image does it)
 std::vector<DecodedImage> srgb_images(const std::vector<LayerView>& layers);
 void decode_image(DecodedImage& image);
 // the material's maps, pointing into `decoded` for sRGB images
 void prepare_material(const MaterialView& view, const std::vector<DecodedImage>& decoded, PreparedMaterial& out);
-// the surface of layer `layer` at a fragment (front: seen from outside), in linear rgb
+// the shaded colours (linear rgb) of `count` fragments of layer `layer`: attributes and texels
+// are gathered per fragment, then the lighting runs over batches in SIMD lanes
+void shade_fragments(const Scene& scene, std::size_t layer, const ShadeRequest* requests, std::size_t count,
+                     shading::Vec3* colors);
+// one fragment (front: seen from outside), in linear rgb
 shading::Vec3 shade_fragment(const Scene& scene, std::size_t layer, const Hit& hit, bool front);
 
-// --- resolve.cpp
-// the composite of the present layers (bit i of `present` = layer i, hits[i] its fragment):
-// writes sRGB straight-alpha rgba, (0, 0, 0, 0) when uncovered
-void resolve_pixel(const Scene& scene, uint64_t present, const Hit* hits, float* rgba);
-// encodes a linear colour with coverage alpha into the output pixel
-void write_pixel(shading::Vec3 linear, float alpha, float* rgba);
-
-// --- layer_pass.cpp, abuffer.cpp, alpha_blend.cpp: one tile each, into the result
 // per-thread memory reused from tile to tile
 struct TileScratch {
   std::vector<float> depth;       // layer-major nearest depth (per-layer pass)
   std::vector<Hit> hits;          // layer-major nearest fragment
-  std::vector<uint8_t> front;     // layer-major facing of the nearest fragment
+  std::vector<uint8_t> front;     // layer-major: 1 where the layer is present (its nearest fragment faces us)
   std::vector<uint32_t> counts;   // fragments per pixel
   std::vector<uint32_t> offsets;  // A-buffer prefix sums
   std::vector<Fragment> fragments;
-  std::vector<float> accum;       // alpha blending: premultiplied rgb + alpha
+  std::vector<float> accum;       // resolve: weighted linear rgb; alpha blending: premultiplied rgb + alpha
+  std::vector<float> weight_sum;  // resolve: weights of the present layers
+  std::vector<ShadeRequest> requests;
+  std::vector<shading::Vec3> colors;
 };
+
+// --- resolve.cpp
+// the composite of the present layers of every pixel of the tile (scratch.front and
+// scratch.hits, layer-major): sRGB straight-alpha rgba into the result, (0, 0, 0, 0) where
+// uncovered. Shades layer by layer, so each batch reads one layer's textures.
+void resolve_tile(const Scene& scene, const TileTarget& r, TileScratch& scratch, RenderResult& out);
+// encodes a linear colour with coverage alpha into the output pixel
+void write_pixel(shading::Vec3 linear, float alpha, float* rgba);
+
+// --- layer_pass.cpp, abuffer.cpp, alpha_blend.cpp: one tile each, into the result
 Status layer_pass_tile(const Scene& scene, int tile, TileScratch& scratch, RenderResult& out);
 Status abuffer_tile(const Scene& scene, int tile, TileScratch& scratch, RenderResult& out);
 Status alpha_blend_tile(const Scene& scene, int tile, TileScratch& scratch, RenderResult& out);

@@ -52,22 +52,44 @@ void write_pixel(shading::Vec3 c, float alpha, float* rgba) {
   rgba[3] = alpha;
 }
 
-void resolve_pixel(const Scene& scene, uint64_t present, const Hit* hits, float* rgba) {
-  float weight_sum = 0.0f;
-  for (uint64_t bits = present; bits; bits &= bits - 1)
-    weight_sum += scene.layers[static_cast<std::size_t>(__builtin_ctzll(bits))].weight;
-  if (!(weight_sum > 0.0f)) {  // no layer present, or only layers of weight 0 (v_alpha = 1)
-    rgba[0] = rgba[1] = rgba[2] = rgba[3] = 0.0f;
-    return;
+void resolve_tile(const Scene& scene, const TileTarget& r, TileScratch& scratch, RenderResult& out) {
+  const std::size_t n = std::size_t(r.w) * r.h;
+  scratch.accum.assign(n * 3, 0.0f);
+  scratch.weight_sum.assign(n, 0.0f);
+  scratch.requests.resize(n);
+  scratch.colors.resize(n);
+  float* accum = scratch.accum.data();
+  float* weight_sum = scratch.weight_sum.data();
+  // layer by layer in ascending order, so every pixel sums its layers in the same order
+  for (std::size_t l = 0; l < scene.layers.size(); ++l) {
+    const float w = scene.layers[l].weight;
+    if (w <= 0.0f) continue;  // weight 0 (v_alpha = 1, not highlighted): not shaded at all
+    const uint8_t* present = scratch.front.data() + l * n;
+    const Hit* hits = scratch.hits.data() + l * n;
+    std::size_t count = 0;
+    for (std::size_t p = 0; p < n; ++p)
+      if (present[p]) scratch.requests[count++] = ShadeRequest{hits[p].tri, hits[p].b1, hits[p].b2, uint32_t(p), true};
+    shade_fragments(scene, l, scratch.requests.data(), count, scratch.colors.data());
+    for (std::size_t i = 0; i < count; ++i) {
+      const std::size_t p = scratch.requests[i].pixel;
+      const shading::Vec3 c = scratch.colors[i];
+      accum[p * 3] += c.x * w;
+      accum[p * 3 + 1] += c.y * w;
+      accum[p * 3 + 2] += c.z * w;
+      weight_sum[p] += w;
+    }
   }
-  shading::Vec3 sum;
-  for (uint64_t bits = present; bits; bits &= bits - 1) {
-    const std::size_t layer = static_cast<std::size_t>(__builtin_ctzll(bits));
-    const float w = scene.layers[layer].weight;
-    if (w <= 0.0f) continue;  // weight 0: not shaded at all
-    sum = sum + shade_fragment(scene, layer, hits[layer], true) * w;
-  }
-  write_pixel(sum * (1.0f / weight_sum), 1.0f, rgba);
+  for (int y = 0; y < r.h; ++y)
+    for (int x = 0; x < r.w; ++x) {
+      const std::size_t p = std::size_t(y) * r.w + x;
+      float* rgba = out.rgba.data() + (std::size_t(r.y0 + y) * scene.width + (r.x0 + x)) * 4;
+      if (!(weight_sum[p] > 0.0f)) {  // no layer present, or only layers of weight 0
+        rgba[0] = rgba[1] = rgba[2] = rgba[3] = 0.0f;
+        continue;
+      }
+      const float inv = 1.0f / weight_sum[p];
+      write_pixel(shading::Vec3{accum[p * 3] * inv, accum[p * 3 + 1] * inv, accum[p * 3 + 2] * inv}, 1.0f, rgba);
+    }
 }
 
 }  // namespace render_internal
