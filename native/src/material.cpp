@@ -33,39 +33,11 @@ const SrgbTable& srgb_table() {
   return table;
 }
 
-// floor without a libm call (baseline x86-64 has no rounding instruction); |f| < 2^31
+// floor without a libm call (baseline x86-64 has no rounding instruction), and written so a loop
+// over it vectorises; |f| < 2^31
 inline int floor_int(float f) {
   const int i = static_cast<int>(f);
   return f < float(i) ? i - 1 : i;
-}
-
-// repeat wrap; the division only for coordinates outside the image
-inline int wrap(int i, int n) {
-  if (i >= 0 && i < n) return i;
-  i %= n;
-  return i < 0 ? i + n : i;
-}
-
-// bilinear, repeat wrap, texel centres at (i + 0.5) / size, v = 0 at the bottom row; reads
-// `count` channels from the texture's first channel
-inline void sample(const Texture& t, float u, float v, float* result, int count) {
-  float fx = u * float(t.width) - 0.5f, fy = v * float(t.height) - 0.5f;
-  if (!(std::fabs(fx) < 1e7f)) fx = 0;  // NaN or absurd uv: any texel, never out of bounds
-  if (!(std::fabs(fy) < 1e7f)) fy = 0;
-  const int ix = floor_int(fx), iy = floor_int(fy);
-  const float ax = fx - float(ix), ay = fy - float(iy);
-  const int x0 = wrap(ix, t.width), y0 = wrap(iy, t.height);
-  const int x1 = x0 + 1 == t.width ? 0 : x0 + 1, y1 = y0 + 1 == t.height ? 0 : y0 + 1;
-  const float* base = t.texels + t.channel;
-  const float* p00 = base + (std::size_t(y0) * t.width + x0) * 4;
-  const float* p10 = base + (std::size_t(y0) * t.width + x1) * 4;
-  const float* p01 = base + (std::size_t(y1) * t.width + x0) * 4;
-  const float* p11 = base + (std::size_t(y1) * t.width + x1) * 4;
-  for (int i = 0; i < count; ++i) {
-    const float bottom = p00[i] + ax * (p10[i] - p00[i]);
-    const float top = p01[i] + ax * (p11[i] - p01[i]);
-    result[i] = bottom + ay * (top - bottom);
-  }
 }
 
 Texture texture_of(const ImageView& view, int channel, const std::vector<DecodedImage>& decoded) {
@@ -81,7 +53,6 @@ Texture texture_of(const ImageView& view, int channel, const std::vector<Decoded
   return t;
 }
 
-Vec3 load3(const float* p) { return {p[0], p[1], p[2]}; }
 
 }  // namespace
 
@@ -123,122 +94,165 @@ void prepare_material(const MaterialView& view, const std::vector<DecodedImage>&
 
 namespace {
 
-// fragments per batch: the attributes of a batch stay in L1, and the lighting loop over it is
-// long enough for the compiler's SIMD code to pay off
+// fragments per batch: the attributes of a batch stay in L1, and the loops over it are long
+// enough for the compiler's SIMD code to pay off
 constexpr std::size_t batch_size = 32;
+using Lanes = float[batch_size];
 
-// one batch as a structure of arrays (what the vectorised lighting loop reads)
+// one batch as a structure of arrays (what the vectorised loops read and write)
 struct Batch {
-  float position[3][batch_size];
-  float normal[3][batch_size];   // interpolated, not normalized
-  float tangent[3][batch_size];  // d position / d u (not normalized)
-  float sign[batch_size];        // bitangent sign
-  float facing[batch_size];      // +1 seen from outside, -1 from inside
-  float base[3][batch_size];     // base colour, factor x texture
-  float roughness[batch_size], metallic[batch_size], occlusion[batch_size];
-  float texel[3][batch_size];    // normal-map texel
-  float strength[batch_size];    // normal-map strength
-  float mapped[batch_size];      // 1 where the normal map applies
+  Lanes position[3];
+  Lanes normal[3];   // interpolated, not normalized
+  Lanes tangent[3];  // d position / d u (not normalized)
+  Lanes sign;        // bitangent sign
+  Lanes facing;      // +1 seen from outside, -1 from inside
+  Lanes uv[2];
+  Lanes base[3];     // base colour, factor x texture
+  Lanes roughness, metallic, occlusion;
+  Lanes texel[3];    // normal-map texel
+  Lanes strength;    // normal-map strength
+  Lanes mapped;      // 1 where the normal map applies
 };
 
-// the material of triangle t (beyond the slots: the last one, as Blender does)
-const PreparedMaterial& material_of(const PreparedLayer& layer, const MeshView& mesh, std::size_t t) {
-  std::size_t m = mesh.tri_materials ? std::size_t(std::max(0, mesh.tri_materials[t])) : 0;
-  return layer.materials[std::min(m, layer.materials.size() - 1)];
+// the material index of triangle t (beyond the slots: the last one, as Blender does)
+std::size_t material_index(const PreparedLayer& layer, const MeshView& mesh, std::size_t t) {
+  const std::size_t m = mesh.tri_materials ? std::size_t(std::max(0, mesh.tri_materials[t])) : 0;
+  return std::min(m, layer.materials.size() - 1);
 }
 
-// geometry, material inputs and texels of one fragment into lane i of the batch
-void gather(const PreparedLayer& layer, ShadingMode mode, const ShadeRequest& r, Batch& b, std::size_t i) {
-  const MeshView& mesh = layer.view->mesh;
-  const std::size_t t = r.tri;
-  const float w[3] = {1.0f - r.b1 - r.b2, r.b1, r.b2};
-  const std::size_t loops[3] = {mesh.loop(t, 0), mesh.loop(t, 1), mesh.loop(t, 2)};
-  const Vec3 p0 = load3(mesh.position(mesh.vertex(t, 0))), p1 = load3(mesh.position(mesh.vertex(t, 1))),
-             p2 = load3(mesh.position(mesh.vertex(t, 2)));
-  const Vec3 position = p0 * w[0] + p1 * w[1] + p2 * w[2];
-  const Vec3 face_cross = shading::cross(p1 - p0, p2 - p0);  // not normalized: only signs need it
-  Vec3 normal = face_cross;
-  if (mesh.loop_normals) {
-    normal = Vec3{};
-    for (int c = 0; c < 3; ++c) normal = normal + load3(mesh.loop_normals + loops[c] * 3) * w[c];
+// bilinear, repeat wrap, texel centres at (i + 0.5) / size, v = 0 at the bottom row: all four
+// channels of lanes [0, n) into `out` (channel-major). The addresses of all lanes are one
+// vectorised loop, the blends one 4-channel step per lane.
+inline __attribute__((always_inline)) void sample_lanes(const Texture& t, const Lanes& u, const Lanes& v, std::size_t n, Lanes (&out)[4]) {
+  int32_t corner[4][batch_size];  // texel index of (x0, y0), (x1, y0), (x0, y1), (x1, y1)
+  Lanes ax, ay;
+  const int w = t.width, h = t.height;
+  for (std::size_t i = 0; i < n; ++i) {
+    // repeat: the fractional part first (exact in floats), so every index below is in range;
+    // a NaN or absurd uv reads texel 0, never out of bounds
+    float fu = std::fabs(u[i]) < 1e6f ? u[i] : 0.0f, fv = std::fabs(v[i]) < 1e6f ? v[i] : 0.0f;
+    fu -= float(floor_int(fu));
+    fv -= float(floor_int(fv));
+    const float fx = fu * float(w) - 0.5f, fy = fv * float(h) - 0.5f;  // in [-0.5, size - 0.5]
+    const int ix = floor_int(fx), iy = floor_int(fy);                  // in [-1, size - 1]
+    ax[i] = fx - float(ix);
+    ay[i] = fy - float(iy);
+    const int x0 = ix < 0 ? w - 1 : ix, x1 = ix + 1 >= w ? 0 : ix + 1;
+    const int y0 = iy < 0 ? h - 1 : iy, y1 = iy + 1 >= h ? 0 : iy + 1;
+    corner[0][i] = y0 * w + x0;
+    corner[1][i] = y0 * w + x1;
+    corner[2][i] = y1 * w + x0;
+    corner[3][i] = y1 * w + x1;
   }
-  float uv[2] = {0, 0};
-  if (mesh.loop_uvs)
+  for (std::size_t i = 0; i < n; ++i) {
+    const float* p00 = t.texels + std::size_t(corner[0][i]) * 4;
+    const float* p10 = t.texels + std::size_t(corner[1][i]) * 4;
+    const float* p01 = t.texels + std::size_t(corner[2][i]) * 4;
+    const float* p11 = t.texels + std::size_t(corner[3][i]) * 4;
+    for (int c = 0; c < 4; ++c) {
+      const float bottom = p00[c] + ax[i] * (p10[c] - p00[c]);
+      const float top = p01[c] + ax[i] * (p11[c] - p01[c]);
+      out[c][i] = bottom + ay[i] * (top - bottom);
+    }
+  }
+}
+
+// geometry of lanes [0, n): the corners' data loaded per fragment, then interpolated (position,
+// normal, uv) and the tangent frame derived in loops without branches, which vectorise
+inline __attribute__((always_inline)) void gather_geometry(const MeshView& mesh, bool want_tangents, const ShadeRequest* requests, std::size_t n,
+                     Batch& b) {
+  const bool has_uvs = mesh.loop_uvs != nullptr, has_normals = mesh.loop_normals != nullptr;
+  const bool loop_tangents = want_tangents && mesh.loop_tangents != nullptr;
+  const bool derived_tangents = want_tangents && !loop_tangents;
+  Lanes position[3][3], uv[3][2], normal[3][3], tangent[3][3], b1, b2;  // [corner][component]
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t t = requests[i].tri;
+    b1[i] = requests[i].b1;
+    b2[i] = requests[i].b2;
+    b.facing[i] = requests[i].front ? 1.0f : -1.0f;
+    b.sign[i] = loop_tangents ? mesh.loop_tangents[mesh.loop(t, 0) * 4 + 3] : 1.0f;
     for (int c = 0; c < 3; ++c) {
-      uv[0] += mesh.loop_uvs[loops[c] * 2] * w[c];
-      uv[1] += mesh.loop_uvs[loops[c] * 2 + 1] * w[c];
+      const float* p = mesh.position(mesh.vertex(t, c));
+      const std::size_t loop = mesh.loop(t, c);
+      for (int k = 0; k < 3; ++k) position[c][k][i] = p[k];
+      for (int k = 0; k < 2; ++k) uv[c][k][i] = has_uvs ? mesh.loop_uvs[loop * 2 + k] : 0.0f;
+      if (has_normals)
+        for (int k = 0; k < 3; ++k) normal[c][k][i] = mesh.loop_normals[loop * 3 + k];
+      if (loop_tangents)
+        for (int k = 0; k < 3; ++k) tangent[c][k][i] = mesh.loop_tangents[loop * 4 + k];
     }
-  const PreparedMaterial& mat = material_of(layer, mesh, t);
+  }
+  auto at = [](const Lanes (&v)[3], std::size_t i) { return Vec3{v[0][i], v[1][i], v[2][i]}; };
+  auto store = [](Lanes (&v)[3], std::size_t i, Vec3 x) {
+    v[0][i] = x.x;
+    v[1][i] = x.y;
+    v[2][i] = x.z;
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    const float w0 = 1.0f - b1[i] - b2[i];
+    const Vec3 p0 = at(position[0], i), p1 = at(position[1], i), p2 = at(position[2], i);
+    store(b.position, i, p0 * w0 + p1 * b1[i] + p2 * b2[i]);
+    store(b.normal, i, shading::cross(p1 - p0, p2 - p0));  // the face's; not normalized: only signs need it
+    for (int k = 0; k < 2; ++k) b.uv[k][i] = uv[0][k][i] * w0 + uv[1][k][i] * b1[i] + uv[2][k][i] * b2[i];
+    store(b.tangent, i, Vec3{1, 0, 0});
+  }
+  if (derived_tangents)  // tangent = d position / d u of the triangle; sign from the uv winding
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec3 p0 = at(position[0], i), e1 = at(position[1], i) - p0, e2 = at(position[2], i) - p0;
+      const float du1 = uv[1][0][i] - uv[0][0][i], dv1 = uv[1][1][i] - uv[0][1][i];
+      const float du2 = uv[2][0][i] - uv[0][0][i], dv2 = uv[2][1][i] - uv[0][1][i];
+      const float winding = du1 * dv2 - du2 * dv1 < 0 ? -1.0f : 1.0f;
+      const Vec3 t = (e1 * dv2 - e2 * dv1) * winding;
+      const Vec3 bitangent = (e2 * du1 - e1 * du2) * winding;
+      store(b.tangent, i, t);
+      b.sign[i] = shading::dot(shading::cross(at(b.normal, i), t), bitangent) < 0 ? -1.0f : 1.0f;
+    }
+  if (loop_tangents)
+    for (std::size_t i = 0; i < n; ++i)
+      store(b.tangent, i, at(tangent[0], i) * (1.0f - b1[i] - b2[i]) + at(tangent[1], i) * b1[i] + at(tangent[2], i) * b2[i]);
+  if (has_normals)  // after the tangents: those derived from the face use its normal
+    for (std::size_t i = 0; i < n; ++i)
+      store(b.normal, i, at(normal[0], i) * (1.0f - b1[i] - b2[i]) + at(normal[1], i) * b1[i] + at(normal[2], i) * b2[i]);
+}
 
-  Vec3 base = mat.base_color_factor;
-  float roughness = mat.roughness_factor, metallic = mat.metallic_factor, occlusion = 1.0f;
-  if (mode == ShadingMode::pbr && mesh.loop_uvs) {
-    float texel[4];
-    if (!mat.base_color.empty()) {
-      sample(mat.base_color, uv[0], uv[1], texel, 3);
-      base = base * load3(texel);
-    }
-    if (mat.orm_shared) {  // one image holds roughness, metallic and occlusion (glTF's ORM)
-      Texture all = mat.roughness;
-      all.channel = 0;
-      sample(all, uv[0], uv[1], texel, 4);
-      roughness *= texel[mat.roughness.channel];
-      metallic *= texel[mat.metallic.channel];
-      occlusion = texel[mat.occlusion.channel];
-    } else {
-      if (!mat.roughness.empty()) {
-        sample(mat.roughness, uv[0], uv[1], texel, 1);
-        roughness *= texel[0];
-      }
-      if (!mat.metallic.empty()) {
-        sample(mat.metallic, uv[0], uv[1], texel, 1);
-        metallic *= texel[0];
-      }
-      if (!mat.occlusion.empty()) {
-        sample(mat.occlusion, uv[0], uv[1], texel, 1);
-        occlusion = texel[0];
-      }
-    }
+// material inputs and texels of lanes [0, n), all of one material
+inline __attribute__((always_inline)) void gather_material(const PreparedMaterial& mat, bool textured, bool mapped, std::size_t n, Batch& b) {
+  Lanes texel[4];
+  const float factor[3] = {mat.base_color_factor.x, mat.base_color_factor.y, mat.base_color_factor.z};
+  const bool base_map = textured && !mat.base_color.empty();
+  if (base_map) sample_lanes(mat.base_color, b.uv[0], b.uv[1], n, texel);
+  for (int c = 0; c < 3; ++c)
+    for (std::size_t i = 0; i < n; ++i) b.base[c][i] = base_map ? factor[c] * texel[c][i] : factor[c];
+  for (std::size_t i = 0; i < n; ++i) {
+    b.roughness[i] = mat.roughness_factor;
+    b.metallic[i] = mat.metallic_factor;
+    b.occlusion[i] = 1.0f;
   }
-  Vec3 tangent{1, 0, 0};
-  float sign = 1.0f, texel[3] = {0.5f, 0.5f, 1.0f};
-  const bool mapped = mode != ShadingMode::geometry && mesh.loop_uvs && !mat.normal.empty();
-  if (mapped) {
-    if (mesh.loop_tangents) {
-      tangent = Vec3{};
-      for (int c = 0; c < 3; ++c) tangent = tangent + load3(mesh.loop_tangents + loops[c] * 4) * w[c];
-      sign = mesh.loop_tangents[loops[0] * 4 + 3];
-    } else {
-      // tangent = d position / d u of the triangle; sign from the uv winding
-      const float* u0 = mesh.loop_uvs + loops[0] * 2;
-      const float* u1 = mesh.loop_uvs + loops[1] * 2;
-      const float* u2 = mesh.loop_uvs + loops[2] * 2;
-      const float du1 = u1[0] - u0[0], dv1 = u1[1] - u0[1], du2 = u2[0] - u0[0], dv2 = u2[1] - u0[1];
-      const float det = du1 * dv2 - du2 * dv1;
-      const Vec3 e1 = p1 - p0, e2 = p2 - p0;
-      tangent = (e1 * dv2 - e2 * dv1) * (det < 0 ? -1.0f : 1.0f);
-      const Vec3 bitangent = (e2 * du1 - e1 * du2) * (det < 0 ? -1.0f : 1.0f);
-      sign = shading::dot(shading::cross(face_cross, tangent), bitangent) < 0 ? -1.0f : 1.0f;
-    }
-    sample(mat.normal, uv[0], uv[1], texel, 3);
+  if (textured) {
+    // one fetch when one image holds roughness, metallic and occlusion (glTF's ORM)
+    const Texture* fetched = nullptr;
+    auto channel_of = [&](const Texture& map) -> const float* {
+      if (map.empty()) return nullptr;
+      if (fetched == nullptr || fetched->texels != map.texels) {
+        sample_lanes(map, b.uv[0], b.uv[1], n, texel);
+        fetched = &map;
+      }
+      return texel[map.channel];
+    };
+    if (const float* r = channel_of(mat.roughness))
+      for (std::size_t i = 0; i < n; ++i) b.roughness[i] *= r[i];
+    if (const float* m = channel_of(mat.metallic))
+      for (std::size_t i = 0; i < n; ++i) b.metallic[i] *= m[i];
+    if (const float* o = channel_of(mat.occlusion))
+      for (std::size_t i = 0; i < n; ++i) b.occlusion[i] = o[i];
   }
-
-  const float p[3] = {position.x, position.y, position.z}, n[3] = {normal.x, normal.y, normal.z},
-              tg[3] = {tangent.x, tangent.y, tangent.z}, bc[3] = {base.x, base.y, base.z};
-  for (int c = 0; c < 3; ++c) {
-    b.position[c][i] = p[c];
-    b.normal[c][i] = n[c];
-    b.tangent[c][i] = tg[c];
-    b.base[c][i] = bc[c];
-    b.texel[c][i] = texel[c];
+  if (mapped) sample_lanes(mat.normal, b.uv[0], b.uv[1], n, texel);
+  for (int c = 0; c < 3; ++c)
+    for (std::size_t i = 0; i < n; ++i) b.texel[c][i] = mapped ? texel[c][i] : (c == 2 ? 1.0f : 0.5f);
+  for (std::size_t i = 0; i < n; ++i) {
+    b.strength[i] = mat.normal_strength;
+    b.mapped[i] = mapped ? 1.0f : 0.0f;
   }
-  b.sign[i] = sign;
-  b.facing[i] = r.front ? 1.0f : -1.0f;
-  b.roughness[i] = roughness;
-  b.metallic[i] = metallic;
-  b.occlusion[i] = occlusion;
-  b.strength[i] = mat.normal_strength;
-  b.mapped[i] = mapped ? 1.0f : 0.0f;
 }
 
 // the lighting of lanes [0, count): plain float code without branches or calls, so the loop
@@ -272,19 +286,27 @@ inline __attribute__((always_inline)) void light_lanes(const Scene& scene, const
   for (std::size_t i = 0; i < count; ++i) colors[i] = Vec3{out[0][i], out[1][i], out[2][i]};
 }
 
-// the lighting of one batch, compiled twice where the compiler can: for AVX2 + FMA (8 lanes) and
-// for the baseline (SSE2, 4 lanes); the loader picks the clone the processor runs
+// one batch of fragments of one material: gather, then light. Compiled twice where the compiler
+// can: for AVX2 + FMA (8 lanes) and for the baseline (SSE2, 4 lanes); the loader picks the clone
+// the processor runs. The helpers are forced inline so that all of it is in the clone's ISA.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__)
 __attribute__((target_clones("arch=x86-64-v3", "default")))
 #endif
-void light_batch(const Scene& scene, const LayerView& view, bool tinted, const Batch& b, std::size_t count,
-                 Vec3* colors) {
+void shade_batch(const Scene& scene, const LayerView& view, const PreparedMaterial& mat, const ShadeRequest* requests,
+                 std::size_t n, Vec3* colors) {
+  const MeshView& mesh = view.mesh;
+  const ShadingMode mode = scene.settings->shading;
+  const bool mapped = mode != ShadingMode::geometry && mesh.loop_uvs && !mat.normal.empty();
+  Batch b;
+  gather_geometry(mesh, mapped, requests, n, b);
+  gather_material(mat, mode == ShadingMode::pbr && mesh.loop_uvs, mapped, n, b);
+  const bool tinted = view.has_tint && view.tint_strength > 0;
   if (scene.perspective) {
-    if (tinted) light_lanes<true, true>(scene, view, b, count, colors);
-    else light_lanes<true, false>(scene, view, b, count, colors);
+    if (tinted) light_lanes<true, true>(scene, view, b, n, colors);
+    else light_lanes<true, false>(scene, view, b, n, colors);
   } else {
-    if (tinted) light_lanes<false, true>(scene, view, b, count, colors);
-    else light_lanes<false, false>(scene, view, b, count, colors);
+    if (tinted) light_lanes<false, true>(scene, view, b, n, colors);
+    else light_lanes<false, false>(scene, view, b, n, colors);
   }
 }
 
@@ -293,14 +315,14 @@ void light_batch(const Scene& scene, const LayerView& view, bool tinted, const B
 void shade_fragments(const Scene& scene, std::size_t layer_index, const ShadeRequest* requests, std::size_t count,
                      Vec3* colors) {
   const PreparedLayer& layer = scene.layers[layer_index];
-  const LayerView& view = *layer.view;
-  const ShadingMode mode = scene.settings->shading;
-  const bool tinted = view.has_tint && view.tint_strength > 0;
-  Batch b;
-  for (std::size_t first = 0; first < count; first += batch_size) {
-    const std::size_t n = std::min(batch_size, count - first);
-    for (std::size_t i = 0; i < n; ++i) gather(layer, mode, requests[first + i], b, i);
-    light_batch(scene, view, tinted, b, n, colors + first);
+  const MeshView& mesh = layer.view->mesh;
+  // batches of consecutive fragments of one material (most layers have one)
+  for (std::size_t first = 0; first < count;) {
+    const std::size_t m = material_index(layer, mesh, requests[first].tri);
+    std::size_t n = 1;
+    while (n < batch_size && first + n < count && material_index(layer, mesh, requests[first + n].tri) == m) ++n;
+    shade_batch(scene, *layer.view, layer.materials[m], requests + first, n, colors + first);
+    first += n;
   }
 }
 
