@@ -23,6 +23,12 @@ PyDoc_STRVAR(render_doc,
              "  'metallic_factor' (maps are multiplied by their factor); 'roughness_channel',\n"
              "  'metallic_channel', 'occlusion_channel' 0-3 pick one channel of the image. 'name',\n"
              "  'height' and 'height_strength' are accepted and ignored.\n"
+             "A layer's optional 'rti' relights it from an RTI: {'planes': [float32 RGBA pixels, ...] (the\n"
+             "  coefficient maps rti_bake(coefficients=True) returns, in the layer's UV space), 'width',\n"
+             "  'height', 'basis' ('PTM'|'HSH'), 'color' ('RGB'|'LRGB'|'LUM'), 'terms', 'light' (x, y, z in\n"
+             "  the RTI frame), 'mode' ('STANDARD'|'SPECULAR'|'DIFFUSE_GAIN'|'NORMALS'), 'kd', 'ks',\n"
+             "  'exponent', 'gain'}: where the RTI saw the surface its relit colour replaces the PBR one\n"
+             "  (shading 'NORMAL' and 'PBR').\n"
              "view_matrix, projection_matrix: 16 float32 each, row-major as mathutils rows; OpenGL clip\n"
              "  conventions. Camera: calc_matrix_camera(...) and matrix_world.inverted(); 3D View:\n"
              "  region_3d.window_matrix and region_3d.view_matrix.\n"
@@ -197,11 +203,88 @@ bool parse_material(PyObject* module, PyObject* dict, const std::string& what, I
          parse_int(module, dict, "occlusion_channel", what, m.occlusion_channel);
 }
 
+// a string item of `dict` among `names` -> its index in `names`
+bool parse_choice(PyObject* module, PyObject* dict, const char* key, const std::string& what,
+                  std::initializer_list<const char*> names, int& out, bool optional = false) {
+  PyObject* item = item_or_null(dict, key);
+  if (!item) return optional || fail(module, what + " " + key + ": is missing");
+  const char* text = PyUnicode_Check(item) ? PyUnicode_AsUTF8AndSize(item, nullptr) : nullptr;
+  PyErr_Clear();
+  std::string list;
+  int i = 0;
+  for (const char* name : names) {
+    if (text && std::string(text) == name) return out = i, true;
+    list += std::string(list.empty() ? "'" : ", '") + name + "'";
+    ++i;
+  }
+  return fail(module, what + " " + key + ": must be one of " + list);
+}
+
+// the optional 'rti' of a layer: {'planes': [pixels, ...], 'width', 'height', 'basis', 'color',
+// 'terms', 'light', 'mode', 'kd', 'ks', 'exponent', 'gain'} (see render's docstring)
+bool parse_rti_view(PyObject* module, PyObject* dict, const std::string& what, Inputs& inputs, RtiView& rti) {
+  if (!PyDict_Check(dict)) return fail(module, what + ": must be a dict");
+  if (!check_keys(module, dict, what,
+                  {"planes", "width", "height", "basis", "color", "terms", "light", "mode", "kd", "ks", "exponent",
+                   "gain"}))
+    return false;
+  int basis = 0, color = 0, mode = 0, width = 0, height = 0, terms = 0;
+  RelightParams params;
+  if (!parse_choice(module, dict, "basis", what, {"PTM", "HSH"}, basis) ||
+      !parse_choice(module, dict, "color", what, {"RGB", "LRGB", "LUM"}, color) ||
+      !parse_choice(module, dict, "mode", what, {"STANDARD", "SPECULAR", "DIFFUSE_GAIN", "NORMALS"}, mode, true) ||
+      !parse_int(module, dict, "width", what, width) || !parse_int(module, dict, "height", what, height) ||
+      !parse_int(module, dict, "terms", what, terms) || !parse_floats(module, dict, "light", what, params.light.data(), 3, 3) ||
+      !parse_float(module, dict, "kd", what, params.kd) || !parse_float(module, dict, "ks", what, params.ks) ||
+      !parse_float(module, dict, "exponent", what, params.exponent) || !parse_float(module, dict, "gain", what, params.gain))
+    return false;
+  if (width <= 0 || height <= 0 || width > max_image_side || height > max_image_side)
+    return fail(module, what + ": size " + std::to_string(width) + " x " + std::to_string(height) +
+                            " is not a valid image size");
+  static const RelightMode modes[] = {RelightMode::standard, RelightMode::specular_enhancement,
+                                      RelightMode::diffuse_gain, RelightMode::normals};
+  params.mode = modes[mode];
+  const RtiBasis b = basis == 0 ? RtiBasis::ptm : RtiBasis::hsh;
+  const RtiColor c = color == 0 ? RtiColor::rgb : (color == 1 ? RtiColor::lrgb : RtiColor::lum);
+  if (b == RtiBasis::ptm ? terms != 6 : (terms != 4 && terms != 9))
+    return fail(module, what + " terms: " + std::to_string(terms) + " does not fit the basis (PTM: 6, HSH: 4 or 9)");
+  PyObject* planes = item_or_null(dict, "planes");
+  if (!planes || (!PyList_Check(planes) && !PyTuple_Check(planes)))
+    return fail(module, what + " planes: must be a list of float32 RGBA pixel buffers");
+  const Py_ssize_t count = PySequence_Size(planes);
+  const int needed = rti_coefficient_planes(c, terms);
+  if (count != needed)
+    return fail(module, what + " planes: holds " + std::to_string(count) + " planes; this RTI needs " +
+                            std::to_string(needed));
+  for (Py_ssize_t i = 0; i < count; ++i) {
+    PyObject* plane = PySequence_GetItem(planes, i);
+    if (!plane) return false;
+    auto buffer = std::make_unique<Buffer>();
+    const std::string name = what + " planes[" + std::to_string(i) + "]";
+    const bool ok = buffer->acquire(module, plane, name.c_str(), Element::float32, 4);
+    Py_DECREF(plane);
+    if (!ok) return false;
+    const std::size_t expected = std::size_t(width) * std::size_t(height);
+    if (buffer->count() != expected)
+      return fail(module, name + ": holds " + std::to_string(buffer->count()) + " RGBA pixels but " +
+                              std::to_string(width) + " x " + std::to_string(height) + " needs " + std::to_string(expected));
+    rti.planes[i] = buffer->floats();
+    inputs.images.push_back(std::move(buffer));
+  }
+  rti.plane_count = needed;
+  rti.width = width;
+  rti.height = height;
+  rti.setup = rti_relight_setup(b, c, terms, params);
+  return true;
+}
+
 bool parse_layer(PyObject* module, PyObject* dict, std::size_t index, Inputs& inputs, LayerView& layer) {
   const std::string what = "layers[" + std::to_string(index) + "]";
   if (!PyDict_Check(dict)) return fail(module, what + ": must be a dict with at least a 'mesh'");
-  if (!check_keys(module, dict, what, {"mesh", "materials", "highlight", "tint", "tint_strength", "name"}))
+  if (!check_keys(module, dict, what, {"mesh", "materials", "highlight", "tint", "tint_strength", "name", "rti"}))
     return false;
+  if (PyObject* rti = item_or_null(dict, "rti"))
+    if (!parse_rti_view(module, rti, what + " rti", inputs, layer.rti)) return false;
   if (PyObject* name = item_or_null(dict, "name")) {
     const char* text = PyUnicode_Check(name) ? PyUnicode_AsUTF8AndSize(name, nullptr) : nullptr;
     if (!text) {

@@ -301,19 +301,56 @@ PyDoc_STRVAR(rti_bake_doc,
              "space; 'PROJECTION': `view` (the camera's matrix_world inverted) and `projection`\n"
              "(camera.calc_matrix_camera for the RTI's size), 4x4 row by row. Returns {'normal_pixels'\n"
              "(tangent-space normal map, float32 RGBA), 'albedo_pixels' (base colour, alpha = seen),\n"
-             "'width', 'height', 'texels_covered', 'texels_in_uv'}.");
+             "'width', 'height', 'texels_covered', 'texels_in_uv'}; with coefficients=True also\n"
+             "'coefficient_planes': a list of float32 RGBA planes holding, three values per texel and plane\n"
+             "(alpha 1), the RTI's coefficients, its LRGB colour and its normal (RTI frame; 0 = not seen),\n"
+             "for render()'s layer 'rti' and the layer view.");
+
+PyDoc_STRVAR(rti_weights_doc,
+             "rti_weights(basis, terms, light) -> (weights, half)\n--\n\n"
+             "The basis weights (9 floats, unused terms 0) of a light direction (RTI frame) for basis\n"
+             "'PTM' or 'HSH', and the Blinn half vector between the light and the viewer (+z): what\n"
+             "the GPU layer view passes its shader, computed by the same code as the CPU renderer.");
+
+PyObject* rti_weights_entry(PyObject* module, PyObject* args, PyObject* kwargs) {
+  return guarded(module, [&]() -> PyObject* {
+    static const char* keywords[] = {"basis", "terms", "light", nullptr};
+    const char* basis = nullptr;
+    int terms = 0;
+    PyObject* light = nullptr;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "siO:rti_weights", const_cast<char**>(keywords), &basis, &terms, &light))
+      return nullptr;
+    const std::string b = basis;
+    if (b != "PTM" && b != "HSH") return raise_error(module, "basis must be 'PTM' or 'HSH'"), nullptr;
+    if (b == "PTM" ? terms != 6 : (terms != 4 && terms != 9))
+      return raise_error(module, "terms must be 6 for a PTM, 4 or 9 for HSH"), nullptr;
+    RelightParams params;
+    if (!parse_vec3(module, light, "light", params.light)) return nullptr;
+    const RtiRelightSetup setup =
+        rti_relight_setup(b == "PTM" ? RtiBasis::ptm : RtiBasis::hsh, RtiColor::rgb, terms, params);
+    PyObject* weights = float_tuple(setup.weights, 9);
+    PyObject* half = weights ? float_tuple(setup.half, 3) : nullptr;
+    if (!half) {
+      Py_XDECREF(weights);
+      return nullptr;
+    }
+    return Py_BuildValue("(NN)", weights, half);
+  });
+}
 
 PyObject* rti_bake_entry(PyObject* module, PyObject* args, PyObject* kwargs) {
   return guarded(module, [&]() -> PyObject* {
     static const char* keywords[] = {"rti", "mesh", "width", "height", "mapping", "view", "projection", "dilate",
-                                     "progress", nullptr};
+                                     "coefficients", "progress", nullptr};
     PyObject *dict = nullptr, *mesh_object = nullptr, *view = Py_None, *projection = Py_None, *progress_object = Py_None;
     RtiBakeOptions options;
     const char* mapping = "UV";
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OO|$iisOOiO:rti_bake", const_cast<char**>(keywords), &dict,
+    int coefficients = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OO|$iisOOipO:rti_bake", const_cast<char**>(keywords), &dict,
                                      &mesh_object, &options.width, &options.height, &mapping, &view, &projection,
-                                     &options.dilate, &progress_object))
+                                     &options.dilate, &coefficients, &progress_object))
       return nullptr;
+    options.coefficients = coefficients != 0;
     const std::string m = mapping;
     if (m == "UV") {
       options.mapping = RtiMapping::uv;
@@ -347,6 +384,23 @@ PyObject* rti_bake_entry(PyObject* module, PyObject* args, PyObject* kwargs) {
       Py_DECREF(d);
       return nullptr;
     }
+    if (options.coefficients) {
+      PyObject* planes = PyList_New(0);
+      if (!planes || !set_item(d, "coefficient_planes", planes)) {
+        Py_DECREF(d);
+        return nullptr;
+      }
+      const std::size_t plane_floats = std::size_t(result.width) * std::size_t(result.height) * 4;
+      for (int p = 0; p < result.coefficient_planes; ++p) {
+        PyObject* plane = typed_array(result.coefficient_rgba.data() + p * plane_floats, plane_floats * sizeof(float), "f");
+        const int added = plane ? PyList_Append(planes, plane) : -1;
+        Py_XDECREF(plane);
+        if (added < 0) {
+          Py_DECREF(d);
+          return nullptr;
+        }
+      }
+    }
     return d;
   });
 }
@@ -360,6 +414,8 @@ PyMethodDef rti_methods[] = {
      METH_VARARGS | METH_KEYWORDS, rti_relight_doc},
     {"rti_bake", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(rti_bake_entry)), METH_VARARGS | METH_KEYWORDS,
      rti_bake_doc},
+    {"rti_weights", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(rti_weights_entry)),
+     METH_VARARGS | METH_KEYWORDS, rti_weights_doc},
     {nullptr, nullptr, 0, nullptr},
 };
 

@@ -123,17 +123,51 @@ void render_depth(const MeshView& mesh, Camera& cam) {
   }
 }
 
-// bilinear lookup of a 3-channel map at continuous pixel coordinates (centres at +0.5)
-void sample3(const std::vector<float>& map, int w, int h, double s, double t, double out[3]) {
+// bilinear lookup of an n-channel map at continuous pixel coordinates (centres at +0.5)
+void sample_n(const float* map, int n, int w, int h, double s, double t, double* out) {
   const double x = std::min(std::max(s - 0.5, 0.0), double(w - 1)), y = std::min(std::max(t - 0.5, 0.0), double(h - 1));
   const int x0 = int(x), y0 = int(y), x1 = std::min(x0 + 1, w - 1), y1 = std::min(y0 + 1, h - 1);
   const double fx = x - x0, fy = y - y0;
-  auto at = [&](int xx, int yy, int c) { return double(map[(static_cast<std::size_t>(yy) * w + xx) * 3 + c]); };
-  for (int c = 0; c < 3; ++c)
+  auto at = [&](int xx, int yy, int c) { return double(map[(static_cast<std::size_t>(yy) * w + xx) * n + c]); };
+  for (int c = 0; c < n; ++c)
     out[c] = (at(x0, y0, c) * (1 - fx) + at(x1, y0, c) * fx) * (1 - fy) + (at(x0, y1, c) * (1 - fx) + at(x1, y1, c) * fx) * fy;
 }
 
+void sample3(const std::vector<float>& map, int w, int h, double s, double t, double out[3]) {
+  sample_n(map.data(), 3, w, h, s, t, out);
+}
+
+// the coefficient planes of a bake: value k of texel i (layout at rti_texel_floats)
+struct CoefficientMaps {
+  float* rgba = nullptr;
+  std::size_t texels = 0;
+  int floats = 0;  // per texel
+  float& at(std::size_t texel, int k) const { return rgba[(std::size_t(k / 3) * texels + texel) * 4 + k % 3]; }
+};
+
+// the RTI's coefficients, lrgb colour and normal at continuous RTI pixel coordinates (s, t)
+void sample_coefficients(const Rti& rti, const std::vector<float>& normals, double s, double t,
+                         const CoefficientMaps& maps, std::size_t texel) {
+  double values[max_rti_planes * 3];
+  const int stride = rti.stride();
+  sample_n(rti.coefficients.data(), stride, rti.width, rti.height, s, t, values);
+  int k = stride;
+  if (rti.color == RtiColor::lrgb) {
+    sample_n(rti.rgb.data(), 3, rti.width, rti.height, s, t, values + k);
+    k += 3;
+  }
+  double n[3];
+  sample3(normals, rti.width, rti.height, s, t, n);
+  const Vec3 unit = normalized({n[0], n[1], n[2]});
+  values[k] = unit.x, values[k + 1] = unit.y, values[k + 2] = unit.z;
+  for (int i = 0; i < maps.floats; ++i) maps.at(texel, i) = float(values[i]);
+}
+
 }  // namespace
+
+int rti_texel_floats(RtiColor color, int terms) {
+  return (color == RtiColor::rgb ? 3 * terms : terms) + (color == RtiColor::lrgb ? 3 : 0) + 3;
+}
 
 Status rti_bake(const Rti& rti, const MeshView& mesh, const RtiBakeOptions& options, RtiBakeResult& out,
                 Progress* progress) {
@@ -153,12 +187,25 @@ Status rti_bake(const Rti& rti, const MeshView& mesh, const RtiBakeOptions& opti
       return Status::invalid("bake: the camera's view and projection matrices must be finite and invertible");
     render_depth(mesh, cam);
   }
+  const int W = options.width, H = options.height;
+  const std::size_t texels = static_cast<std::size_t>(W) * H;
+  CoefficientMaps maps;
+  if (options.coefficients) {
+    const int planes = rti_coefficient_planes(rti.color, rti.terms);
+    const double gib = double(texels) * planes * 16.0 / double(1u << 30);
+    if (gib > 4.0)
+      return Status::memory("bake: " + std::to_string(W) + " x " + std::to_string(H) + " coefficient maps of " +
+                            std::to_string(planes) + " planes would need " + std::to_string(int(gib)) +
+                            " GiB; the limit is 4 GiB (choose a smaller map size)");
+    out.coefficient_planes = planes;
+    out.coefficient_rgba.assign(texels * planes * 4, 0.0f);
+    for (std::size_t i = 3; i < out.coefficient_rgba.size(); i += 4) out.coefficient_rgba[i] = 1.0f;
+    maps = {out.coefficient_rgba.data(), texels, rti_texel_floats(rti.color, rti.terms)};
+  }
   std::vector<float> normals, albedo;
   STRATA_TRY(rti_normals_albedo(rti, normals, albedo, nullptr));
   if (!Progress::step(progress, 0.3)) return Status::cancelled();
 
-  const int W = options.width, H = options.height;
-  const std::size_t texels = static_cast<std::size_t>(W) * H;
   out.width = W;
   out.height = H;
   out.normal_rgba.assign(texels * 4, 1.0f);
@@ -245,6 +292,7 @@ Status rti_bake(const Rti& rti, const MeshView& mesh, const RtiBakeOptions& opti
           n_world = normalized(cam.axis[0] * rti_n[0] + cam.axis[1] * rti_n[1] + cam.axis[2] * rti_n[2]);
         }
         sample3(albedo, rti.width, rti.height, s, t, rgb);
+        if (maps.rgba) sample_coefficients(rti, normals, s, t, maps, texel);
         const Vec3 ts = normalized({dot(n_world, T), dot(n_world, B), dot(n_world, N)});
         float* dn = out.normal_rgba.data() + texel * 4;
         dn[0] = float(0.5 * ts.x + 0.5);
@@ -267,7 +315,7 @@ Status rti_bake(const Rti& rti, const MeshView& mesh, const RtiBakeOptions& opti
       for (int x = 0; x < W; ++x) {
         const std::size_t texel = static_cast<std::size_t>(y) * W + x;
         if (state[texel] == 2) continue;
-        double sum_n[3] = {0, 0, 0}, sum_a[3] = {0, 0, 0};
+        double sum_n[3] = {0, 0, 0}, sum_a[3] = {0, 0, 0}, sum_k[max_rti_planes * 3] = {};
         int count = 0;
         for (int dy = -1; dy <= 1; ++dy)
           for (int dx = -1; dx <= 1; ++dx) {
@@ -276,9 +324,11 @@ Status rti_bake(const Rti& rti, const MeshView& mesh, const RtiBakeOptions& opti
             const std::size_t nb = static_cast<std::size_t>(yy) * W + xx;
             if (state[nb] != 2) continue;
             for (int c = 0; c < 3; ++c) sum_n[c] += out.normal_rgba[nb * 4 + c], sum_a[c] += out.albedo_rgba[nb * 4 + c];
+            for (int k = 0; k < maps.floats; ++k) sum_k[k] += maps.at(nb, k);
             ++count;
           }
         if (count == 0) continue;
+        for (int k = 0; k < maps.floats; ++k) maps.at(texel, k) = float(sum_k[k] / count);
         for (int c = 0; c < 3; ++c) {
           out.normal_rgba[texel * 4 + c] = float(sum_n[c] / count);
           out.albedo_rgba[texel * 4 + c] = float(sum_a[c] / count);

@@ -53,11 +53,9 @@ void hsh_weights(int terms, double x, double y, double z, float* w) {
   w[8] = float(std::sqrt(30.0 / pi) * (2.0 * sp * cp) * (ct2 - ct));
 }
 
-// colour (3 channels) of pixel `i` for precomputed basis weights
-void evaluate_weights(const Rti& rti, std::size_t i, const float* w, float rgb[3]) {
-  const float* a = rti.pixel(i);
-  const int n = rti.terms;
-  if (rti.color == RtiColor::rgb) {
+// colour (3 channels) of one sample's coefficients `a` (and lrgb colour) for basis weights `w`
+void evaluate_coefficients(RtiColor color, int n, const float* a, const float* lrgb, const float* w, float rgb[3]) {
+  if (color == RtiColor::rgb) {
     for (int c = 0; c < 3; ++c) {
       float sum = 0;
       for (int t = 0; t < n; ++t) sum += a[c * n + t] * w[t];
@@ -67,11 +65,17 @@ void evaluate_weights(const Rti& rti, std::size_t i, const float* w, float rgb[3
   }
   float lum = 0;
   for (int t = 0; t < n; ++t) lum += a[t] * w[t];
-  if (rti.color == RtiColor::lrgb) {
-    for (int c = 0; c < 3; ++c) rgb[c] = lum * rti.rgb[i * 3 + c];
+  if (color == RtiColor::lrgb) {
+    for (int c = 0; c < 3; ++c) rgb[c] = lum * lrgb[c];
   } else {
     rgb[0] = rgb[1] = rgb[2] = lum;
   }
+}
+
+// colour (3 channels) of pixel `i` for precomputed basis weights
+void evaluate_weights(const Rti& rti, std::size_t i, const float* w, float rgb[3]) {
+  evaluate_coefficients(rti.color, rti.terms, rti.pixel(i), rti.color == RtiColor::lrgb ? &rti.rgb[i * 3] : nullptr, w,
+                        rgb);
 }
 
 // the luminance function's coefficients (channel mean for rgb; lrgb's colour is a constant factor)
@@ -238,6 +242,45 @@ void rti_evaluate(const Rti& rti, std::size_t pixel, const float light[3], float
 
 std::array<float, 3> rti_pixel_normal(const Rti& rti, std::size_t pixel) { return pixel_normal(rti, pixel, nullptr); }
 
+RtiRelightSetup rti_relight_setup(RtiBasis basis, RtiColor color, int terms, const RelightParams& params) {
+  RtiRelightSetup setup;
+  setup.basis = basis;
+  setup.color = color;
+  setup.terms = terms;
+  setup.params = params;
+  rti_weights(basis, terms, params.light.data(), setup.weights);
+  double lx, ly, lz;
+  normalise_light(params.light.data(), lx, ly, lz);
+  // specular: Blinn half vector between the light and the viewer (straight above the image)
+  const double hz = lz + 1.0, hl = std::sqrt(lx * lx + ly * ly + hz * hz);
+  setup.half[0] = float(lx / hl);
+  setup.half[1] = float(ly / hl);
+  setup.half[2] = float(hz / hl);
+  return setup;
+}
+
+void rti_shade_sample(const RtiRelightSetup& setup, const float* a, const float* lrgb, const float n[3],
+                      float rgb[3]) {
+  const RelightParams& params = setup.params;
+  if (params.mode == RelightMode::normals) {
+    for (int c = 0; c < 3; ++c) rgb[c] = clamp01(0.5f * n[c] + 0.5f);
+    return;
+  }
+  evaluate_coefficients(setup.color, setup.terms, a, lrgb, setup.weights, rgb);
+  if (params.mode == RelightMode::specular_enhancement) {
+    const double ndoth = std::max(0.0, double(n[0]) * setup.half[0] + double(n[1]) * setup.half[1] +
+                                           double(n[2]) * setup.half[2]);
+    const float spec = params.ks * float(std::pow(ndoth, double(params.exponent)));
+    for (int c = 0; c < 3; ++c) rgb[c] = params.kd * rgb[c] + spec;
+  } else if (params.mode == RelightMode::diffuse_gain) {
+    float wn[9], peak[3];
+    rti_weights(setup.basis, setup.terms, n, wn);
+    evaluate_coefficients(setup.color, setup.terms, a, lrgb, wn, peak);
+    for (int c = 0; c < 3; ++c) rgb[c] = peak[c] + params.gain * (rgb[c] - peak[c]);
+  }
+  for (int c = 0; c < 3; ++c) rgb[c] = clamp01(rgb[c]);
+}
+
 Status rti_relight(const Rti& rti, const RelightParams& params, std::vector<float>& rgba_out, Progress* progress) {
   STRATA_TRY(rti.validate());
   for (float v : params.light)
@@ -247,14 +290,7 @@ Status rti_relight(const Rti& rti, const RelightParams& params, std::vector<floa
     return Status::invalid("relight: kd, ks, exponent and gain must be finite (exponent and gain >= 0)");
   const std::size_t pixels = rti.pixel_count();
   rgba_out.assign(pixels * 4, 1.0f);
-  float w[9];
-  rti_weights(rti.basis, rti.terms, params.light.data(), w);
-  double lx, ly, lz;
-  normalise_light(params.light.data(), lx, ly, lz);
-  // specular: Blinn half vector between the light and the viewer (straight above the image)
-  double hx = lx, hy = ly, hz = lz + 1.0;
-  const double hl = std::sqrt(hx * hx + hy * hy + hz * hz);
-  hx /= hl, hy /= hl, hz /= hl;
+  const RtiRelightSetup setup = rti_relight_setup(rti.basis, rti.color, rti.terms, params);
   const bool needs_normal = params.mode != RelightMode::standard;
   const HshSearch* search = nullptr;
   std::unique_ptr<HshSearch> owned;
@@ -263,28 +299,9 @@ Status rti_relight(const Rti& rti, const RelightParams& params, std::vector<floa
     search = owned.get();
   }
   return for_each_pixel(pixels, progress, [&](std::size_t i) {
-    float* out = rgba_out.data() + i * 4;
-    float rgb[3];
-    if (!needs_normal) {
-      evaluate_weights(rti, i, w, rgb);
-    } else {
-      const std::array<float, 3> n = pixel_normal(rti, i, search);
-      if (params.mode == RelightMode::normals) {
-        for (int c = 0; c < 3; ++c) rgb[c] = 0.5f * n[c] + 0.5f;
-      } else if (params.mode == RelightMode::specular_enhancement) {
-        evaluate_weights(rti, i, w, rgb);
-        const double ndoth = std::max(0.0, n[0] * hx + n[1] * hy + n[2] * hz);
-        const float spec = params.ks * float(std::pow(ndoth, double(params.exponent)));
-        for (int c = 0; c < 3; ++c) rgb[c] = params.kd * rgb[c] + spec;
-      } else {  // diffuse gain
-        float wn[9], peak[3];
-        rti_weights(rti.basis, rti.terms, n.data(), wn);
-        evaluate_weights(rti, i, wn, peak);
-        evaluate_weights(rti, i, w, rgb);
-        for (int c = 0; c < 3; ++c) rgb[c] = peak[c] + params.gain * (rgb[c] - peak[c]);
-      }
-    }
-    for (int c = 0; c < 3; ++c) out[c] = clamp01(rgb[c]);
+    const std::array<float, 3> n = needs_normal ? pixel_normal(rti, i, search) : std::array<float, 3>{0, 0, 1};
+    rti_shade_sample(setup, rti.pixel(i), rti.color == RtiColor::lrgb ? &rti.rgb[i * 3] : nullptr, n.data(),
+                     rgba_out.data() + i * 4);
   });
 }
 

@@ -39,6 +39,7 @@
 #include "strata/image.hpp"
 #include "strata/mesh.hpp"
 #include "strata/progress.hpp"
+#include "strata/rti.hpp"
 #include "strata/status.hpp"
 
 namespace strata {
@@ -61,6 +62,22 @@ struct MaterialView {
   int occlusion_channel = 0;
 };
 
+// an RTI relit on a layer: its coefficient maps in the layer's UV space (rti_bake with
+// coefficients = true; layout at rti_texel_floats in strata/rti.hpp) and the light. Fragments
+// sample them bilinearly at their uv (repeat wrap, like the material maps) and take the relit
+// colour instead of the PBR one (native/src/rti_shade.cpp). The light is in the RTI's frame (UV
+// mapping: the layer object's axes; projection: the RTI camera's), the viewer at +z of it, so a
+// relit layer looks as the RTI viewer shows the RTI, from every view.
+struct RtiView {
+  const float* planes[max_rti_planes] = {};  // plane_count RGBA planes, width * height each, bottom row first
+  int plane_count = 0;                       // 0: no RTI on the layer
+  int width = 0, height = 0;
+  // basis, colour kind, terms, mode parameters and the light (setup.params.light); fill with
+  // rti_relight_setup(basis, color, terms, params) so the weights are computed once per render
+  RtiRelightSetup setup;
+  bool empty() const { return plane_count == 0; }
+};
+
 struct LayerView {
   MeshView mesh;                        // world space; tri_materials index `materials`
   std::vector<MaterialView> materials;  // may be empty: a default grey material
@@ -69,6 +86,7 @@ struct LayerView {
   float tint[3] = {1, 1, 1};  // linear rgb
   float tint_strength = 1.0f;  // 0: shaded colour, 1: tint x lighting
   std::string name;            // for messages
+  RtiView rti;                 // empty unless the layer shows an RTI
 };
 
 enum class ViewMode { layers, alpha_blend };

@@ -100,6 +100,27 @@ struct RelightParams {
   float gain = 4.0f;                              // diffuse gain (>= 0; 1 = unchanged)
 };
 
+// what relighting needs besides the coefficients, computed once per light (rti_relight_setup):
+// the basis weights of the light and the Blinn half vector between it and the viewer, who looks
+// straight down the image's +z axis as in RTI viewers
+struct RtiRelightSetup {
+  RtiBasis basis = RtiBasis::ptm;
+  RtiColor color = RtiColor::lrgb;
+  int terms = 6;
+  RelightParams params;
+  float weights[9] = {};  // rti_weights(basis, terms, params.light)
+  float half[3] = {0.0f, 0.0f, 1.0f};
+};
+RtiRelightSetup rti_relight_setup(RtiBasis basis, RtiColor color, int terms, const RelightParams& params);
+
+// the colour of one RTI sample in the setup's mode, clamped to [0, 1] (the RTI's values as
+// stored, display-referred like the images it was fitted to). `coefficients`: the sample's
+// functions() * terms values (Rti::pixel layout); `rgb`: its lrgb colour (ignored otherwise);
+// `normal`: its unit normal in the image frame (read only by the modes that need one).
+// rti_relight (per RTI pixel) and the renderer (per fragment, native/src/rti_shade.cpp) both use it.
+void rti_shade_sample(const RtiRelightSetup& setup, const float* coefficients, const float* rgb,
+                      const float normal[3], float rgb_out[3]);
+
 // the normal of one pixel: the light direction of maximum luminance. PTM: the maximum of the
 // biquadratic (closed form); where that is no maximum or lies outside the unit disc, the
 // maximum on the unit circle (a grazing normal, z = 0). HSH: a search over the hemisphere.
@@ -120,6 +141,18 @@ enum class RtiMapping {
   projection,  // the RTI camera: world point -> projection * view -> RTI pixel
 };
 
+// A layer's per-texel coefficient maps (rti_bake with coefficients = true), so the renderers
+// relight by sampling textures at the fragment's uv. Each texel holds rti_texel_floats values:
+//   [0, stride)            the RTI's coefficients (Rti::pixel layout), bilinear from the RTI
+//   lrgb: 3 more           the colour the luminance multiplies
+//   3 more                 the unit RTI normal in the RTI frame; (0, 0, 0) where the RTI does not
+//                          see the texel (empty: the renderers shade it normally)
+// stored three values per RGBA plane (alpha 1, so nothing premultiplies them), value k of a
+// texel in plane k / 3, channel k % 3.
+int rti_texel_floats(RtiColor color, int terms);
+inline int rti_coefficient_planes(RtiColor color, int terms) { return (rti_texel_floats(color, terms) + 2) / 3; }
+constexpr int max_rti_planes = 10;  // rgb HSH 3rd order: 27 + 3
+
 struct RtiBakeOptions {
   RtiMapping mapping = RtiMapping::uv;
   int width = 1024, height = 1024;  // the baked maps' size
@@ -127,6 +160,7 @@ struct RtiBakeOptions {
   // matrix_world inverted, projection = camera.calc_matrix_camera(...) for the RTI's aspect
   std::array<float, 16> view{}, projection{};
   int dilate = 2;  // texels grown past each island's border (against seams when mipmapping)
+  bool coefficients = false;  // also resample the coefficients into UV space (RtiBakeResult::coefficient_rgba)
 };
 
 struct RtiBakeResult {
@@ -135,6 +169,10 @@ struct RtiBakeResult {
   std::vector<float> albedo_rgba;  // base colour (the RTI's linear values as stored), alpha = coverage
   std::size_t texels_covered = 0;  // texels that got an RTI sample (before dilation)
   std::size_t texels_in_uv = 0;    // texels inside the layer's UV triangles
+  // with RtiBakeOptions::coefficients: coefficient_planes RGBA planes of width * height texels,
+  // plane after plane (layout at rti_texel_floats)
+  int coefficient_planes = 0;
+  std::vector<float> coefficient_rgba;
 };
 
 // Bakes the RTI's normals and albedo into the layer's UV space. `mesh` needs UVs; normals and
