@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "render_internal.hpp"
+#include "rti_shade.hpp"
 
 namespace strata::render_internal {
 namespace {
@@ -112,6 +113,8 @@ struct Batch {
   Lanes texel[3];    // normal-map texel
   Lanes strength;    // normal-map strength
   Lanes mapped;      // 1 where the normal map applies
+  Lanes relit[3];    // the RTI's colour, where the layer has one (rti_shade.cpp)
+  Lanes has_relit;   // 1 where `relit` replaces the PBR result
 };
 
 // the material index of triangle t (beyond the slots: the last one, as Blender does)
@@ -276,7 +279,8 @@ inline __attribute__((always_inline)) void light_lanes(const Scene& scene, const
     s.metallic = b.metallic[i];
     s.occlusion = b.occlusion[i];
     s.normal = shading::select(b.mapped[i] != 0.0f, perturbed, normal);
-    Vec3 color = shading::shade(s, to_viewer);
+    const Vec3 relit{b.relit[0][i], b.relit[1][i], b.relit[2][i]};
+    Vec3 color = shading::select(b.has_relit[i] != 0.0f, relit, shading::shade(s, to_viewer));
     if (tinted)  // a compile-time choice
       color = shading::mix(color, tint * shading::diffuse_lighting(s.normal, to_viewer, s.occlusion), tint_strength);
     out[0][i] = color.x;
@@ -284,6 +288,26 @@ inline __attribute__((always_inline)) void light_lanes(const Scene& scene, const
     out[2][i] = color.z;
   }
   for (std::size_t i = 0; i < count; ++i) colors[i] = Vec3{out[0][i], out[1][i], out[2][i]};
+}
+
+// the RTI's relit colour of lanes [0, n) where the layer shows an RTI (a scalar call per lane: only
+// RTI layers pay for it)
+void gather_rti(const Scene& scene, const LayerView& view, ShadingMode mode, std::size_t n, Batch& b) {
+  const bool rti = !view.rti.empty() && view.mesh.loop_uvs;
+  for (std::size_t i = 0; i < n; ++i) b.has_relit[i] = 0.0f;
+  if (!rti) return;
+  for (std::size_t i = 0; i < n; ++i) {
+    const float uv[2] = {b.uv[0][i], b.uv[1][i]};
+    const Vec3 position{b.position[0][i], b.position[1][i], b.position[2][i]};
+    const Vec3 normal = shading::normalize(Vec3{b.normal[0][i], b.normal[1][i], b.normal[2][i]}) * b.facing[i];
+    const Vec3 to_viewer = scene.perspective ? shading::normalize(scene.camera_position - position) : scene.camera_back;
+    Vec3 color;
+    if (!rti_shade_fragment(view.rti, mode, uv, normal, to_viewer, color)) continue;
+    b.relit[0][i] = color.x;
+    b.relit[1][i] = color.y;
+    b.relit[2][i] = color.z;
+    b.has_relit[i] = 1.0f;
+  }
 }
 
 // one batch of fragments of one material: gather, then light. Compiled twice where the compiler
@@ -300,6 +324,7 @@ void shade_batch(const Scene& scene, const LayerView& view, const PreparedMateri
   Batch b;
   gather_geometry(mesh, mapped, requests, n, b);
   gather_material(mat, mode == ShadingMode::pbr && mesh.loop_uvs, mapped, n, b);
+  gather_rti(scene, view, mode, n, b);
   const bool tinted = view.has_tint && view.tint_strength > 0;
   if (scene.perspective) {
     if (tinted) light_lanes<true, true>(scene, view, b, n, colors);

@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "render_internal.hpp"
+#include "rti_shade.hpp"
 #include "strata/image_io.hpp"
 
 namespace strata {
@@ -71,6 +72,7 @@ Status check_layer(const LayerView& layer, std::size_t index) {
     STRATA_TRY(check_material(layer.materials[m], what + " materials[" + std::to_string(m) + "]"));
   if (layer.has_tint && (!all_finite(layer.tint, 3) || !std::isfinite(layer.tint_strength)))
     return Status::invalid(what + ": tint and tint_strength must be finite numbers");
+  STRATA_TRY(check_rti_view(layer.rti, what));
   return {};
 }
 
