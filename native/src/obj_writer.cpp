@@ -27,11 +27,10 @@ namespace detail {
 
 void index_corner_uvs(const PrintMesh& mesh, std::vector<float>& uvs, std::vector<uint32_t>& corner_uv) {
   const std::size_t nv = mesh.vertex_count(), corners = mesh.tri_vertices.size();
-  // per vertex a chain of its coordinates (head -> next): almost always one, two or three long
-  std::vector<uint32_t> head(nv, UINT32_MAX), next;
-  uvs.clear();
-  uvs.reserve(nv * 2 + nv / 4);
-  next.reserve(nv + nv / 8);
+  // coordinate v is vertex v's first uv (so most corners have p == v, which deflates well);
+  // a vertex's other uvs (seams, cuts) follow from nv on, chained per vertex (head -> next)
+  std::vector<uint32_t> head(nv, UINT32_MAX), next(nv, UINT32_MAX);
+  uvs.assign(nv * 2, 0.0f);
   corner_uv.resize(corners);
   for (std::size_t c = 0; c < corners; ++c) {
     const std::size_t v = std::size_t(mesh.tri_vertices[c]);
@@ -39,11 +38,16 @@ void index_corner_uvs(const PrintMesh& mesh, std::vector<float>& uvs, std::vecto
     uint32_t id = head[v];
     while (id != UINT32_MAX && !(uvs[id * 2] == u && uvs[id * 2 + 1] == w)) id = next[id];
     if (id == UINT32_MAX) {
-      id = uint32_t(next.size());
-      next.push_back(head[v]);
+      id = head[v] == UINT32_MAX ? uint32_t(v) : uint32_t(next.size());
+      if (id != v) {
+        next.push_back(head[v]);
+        uvs.push_back(u);
+        uvs.push_back(w);
+      } else {
+        uvs[v * 2] = u;
+        uvs[v * 2 + 1] = w;
+      }
       head[v] = id;
-      uvs.push_back(u);
-      uvs.push_back(w);
     }
     corner_uv[c] = id;
   }

@@ -26,45 +26,66 @@ namespace {
 struct Task {
   std::string name;
   std::function<Status()> run;
+  std::vector<std::size_t> after;  // tasks that must have finished before this one starts
 };
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// runs tasks on up to `threads` threads; the first failure wins and stops the others early.
-// Each task's wall time is appended to `timings`.
+// runs tasks on up to `threads` threads, each as soon as the tasks it comes after have finished
+// (the first such in list order: list a task after the ones it needs); the first failure wins
+// and stops the others early. Each task's wall time is appended to `timings`.
 Status run_tasks(const std::vector<Task>& tasks, int threads, Progress* progress,
-                 std::vector<std::pair<std::string, double>>& timings, std::atomic<bool>* failed_flag = nullptr) {
+                 std::vector<std::pair<std::string, double>>& timings) {
   if (tasks.empty()) return {};
   std::vector<double> seconds(tasks.size(), 0.0);
-  std::atomic<std::size_t> next{0};
+  enum State : char { waiting, running, done };
+  std::vector<State> state(tasks.size(), waiting);
   std::mutex mutex;
+  std::condition_variable changed;
+  bool failed = false;
   Status first_error;
-  std::atomic<bool> own_flag{false};
-  std::atomic<bool>& failed = failed_flag ? *failed_flag : own_flag;
   auto worker = [&] {
+    std::unique_lock<std::mutex> lock(mutex);
     for (;;) {
-      const std::size_t i = next.fetch_add(1);
-      if (i >= tasks.size() || failed.load()) return;
+      if (failed) return;
+      std::size_t pick = tasks.size();
+      bool left = false;
+      for (std::size_t i = 0; i < tasks.size() && pick == tasks.size(); ++i) {
+        if (state[i] != waiting) continue;
+        left = true;
+        if (std::all_of(tasks[i].after.begin(), tasks[i].after.end(), [&](std::size_t a) { return state[a] == done; }))
+          pick = i;
+      }
+      if (!left) return;
+      if (pick == tasks.size()) {  // everything left waits for a running task
+        changed.wait_for(lock, std::chrono::milliseconds(20));
+        continue;
+      }
+      state[pick] = running;
+      lock.unlock();
       Status s;
       if (Progress::cancelled(progress)) {
         s = Status::cancelled();
       } else {
         try {
           const auto t0 = std::chrono::steady_clock::now();
-          s = tasks[i].run();
-          seconds[i] = seconds_since(t0);
+          s = tasks[pick].run();
+          seconds[pick] = seconds_since(t0);
         } catch (const std::bad_alloc&) {
           s = Status::memory("out of memory during the print export");
         } catch (const std::exception& e) {
           s = Status::io(std::string("internal error during the print export: ") + e.what());
         }
       }
-      if (!s.ok()) {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (!failed.exchange(true)) first_error = s;
+      lock.lock();
+      state[pick] = done;
+      if (!s.ok() && !failed) {
+        failed = true;
+        first_error = s;
       }
+      changed.notify_all();
     }
   };
   const int n = std::max(1, std::min<int>(threads, int(tasks.size())));
@@ -337,24 +358,7 @@ Status export_print(const std::vector<PrintLayerInput>& layers, const float* win
   if (windows.empty()) report.notes.push_back("no window: the layers are exported without a transparent opening");
   const int threads = options.threads > 0 ? options.threads : std::max(1, int(std::thread::hardware_concurrency()));
 
-  // 1. clip and rewrite every layer (in parallel, nothing written yet)
-  std::vector<LayerWork> work(layers.size());
-  report.layers.resize(layers.size());
-  {
-    std::vector<Task> tasks;
-    std::atomic<std::size_t> done{0};
-    for (std::size_t i = 0; i < layers.size(); ++i)
-      tasks.push_back({"clip + texture, layer " + std::to_string(i), [&, i] {
-        const std::size_t depth = layers[i].layer_index >= 0 ? std::size_t(layers[i].layer_index) : i;
-        STRATA_TRY(prepare_layer(layers[i], depth, windows, options, work[i], report.layers[i], progress));
-        Progress::step(progress, 0.4 * double(++done) / double(layers.size()));
-        return Status{};
-      }});
-    STRATA_TRY(run_tasks(tasks, threads, progress, report.timings));
-  }
-  if (!Progress::step(progress, 0.4)) return Status::cancelled();
-
-  // 2. every file under a temporary name
+  // every file under a temporary name in the (checked) folder; nothing is renamed before the end
   bool created = false;
   STRATA_TRY(prepare_directory(options.directory, created));
   struct RemoveCreated {  // a folder we made for a failed export goes again (only if empty)
@@ -371,23 +375,23 @@ Status export_print(const std::vector<PrintLayerInput>& layers, const float* win
     report.notes.push_back("PNG textures are written too: the OBJ/3MF refer to them");
   const bool keep_png = options.write_png || options.write_obj;
 
-  std::vector<std::string> png_temp(layers.size()), png_names(layers.size()), stl_temp(layers.size());
+  std::vector<std::string> png_temp(layers.size()), png_names(layers.size()), stl_temp(layers.size()),
+      stl_names(layers.size());
   for (std::size_t i = 0; i < layers.size(); ++i) {
     const std::string base = "layer" + std::to_string(i) + "_" + file_token(layers[i].name);
     if (need_png) {
       png_names[i] = base + ".png";
       png_temp[i] = outputs.add(png_names[i], keep_png);
-      if (keep_png) {
-        report.layers[i].png_file = png_names[i];
-        report.files.push_back(png_names[i]);
-      }
+      if (keep_png) report.files.push_back(png_names[i]);
     }
     if (options.write_stl) {
-      report.layers[i].stl_file = base + ".stl";
-      stl_temp[i] = outputs.add(report.layers[i].stl_file, true);
-      report.files.push_back(report.layers[i].stl_file);
+      stl_names[i] = base + ".stl";
+      stl_temp[i] = outputs.add(stl_names[i], true);
+      report.files.push_back(stl_names[i]);
     }
   }
+  std::vector<LayerWork> work(layers.size());
+  report.layers.resize(layers.size());
   std::vector<const PrintMesh*> meshes;
   for (const LayerWork& w : work) meshes.push_back(&w.mesh);
   std::string obj_temp, mtl_temp, threemf_temp;
@@ -406,63 +410,60 @@ Status export_print(const std::vector<PrintLayerInput>& layers, const float* win
   const std::string report_temp = outputs.add("report.json", true);
   report.files.push_back("report.json");
 
-  std::atomic<std::size_t> written{0};
-  std::size_t file_tasks = 0;
+  // one pool: each layer is clipped and rewritten, then its PNG and STL are written while the
+  // other layers are still being clipped; the 3MF's model XML (itself on every thread) and the
+  // OBJ need every layer, the 3MF package also every PNG
+  std::vector<Task> tasks;
+  std::atomic<std::size_t> finished{0};
   auto step = [&] {
-    const double f = 0.4 + 0.58 * double(++written) / double(std::max<std::size_t>(1, file_tasks));
+    const double f = 0.98 * double(++finished) / double(std::max<std::size_t>(1, tasks.size()));
     return Progress::step(progress, f) ? Status{} : Status::cancelled();
   };
-  {
-    // one pool: the 3MF (the longest task) starts first and builds its geometry while the PNGs
-    // it embeds are encoded, then waits for them; the other threads do PNG, OBJ, STL
-    std::vector<Task> tasks;
-    std::mutex png_mutex;
-    std::condition_variable png_ready;
-    std::size_t pngs_done = 0;
-    bool png_failed = false;
-    std::atomic<bool> pool_failed{false};
-    const std::size_t png_count = need_png ? layers.size() : 0;
-    if (options.write_3mf)
-      tasks.push_back({"3MF", [&] {
-        auto wait = [&]() -> Status {
-          // another task's failure or Esc stops the pool before every PNG ran: never wait forever
-          std::unique_lock<std::mutex> lock(png_mutex);
-          while (pngs_done < png_count && !png_failed) {
-            if (pool_failed.load() || Progress::cancelled(progress)) return Status::cancelled();
-            png_ready.wait_for(lock, std::chrono::milliseconds(20));
-          }
-          return png_failed ? Status::io("a PNG texture could not be written") : Status{};
-        };
-        STRATA_TRY(write_3mf(threemf_temp, meshes, png_temp, png_names, wait, threads));
-        return step();
-      }});
-    for (std::size_t i = 0; i < png_count; ++i)
+  std::vector<std::size_t> prepared, pngs;
+  for (std::size_t i = 0; i < layers.size(); ++i) {
+    prepared.push_back(tasks.size());
+    tasks.push_back({"clip + texture, layer " + std::to_string(i), [&, i] {
+      const std::size_t depth = layers[i].layer_index >= 0 ? std::size_t(layers[i].layer_index) : i;
+      STRATA_TRY(prepare_layer(layers[i], depth, windows, options, work[i], report.layers[i], progress));
+      return step();
+    }, {}});
+  }
+  for (std::size_t i = 0; i < layers.size(); ++i) {
+    if (need_png) {
+      pngs.push_back(tasks.size());
       tasks.push_back({"PNG, layer " + std::to_string(i), [&, i] {
-        const Status s = write_png_rgba8(png_temp[i], work[i].texture, options.png_compression);
-        {
-          std::lock_guard<std::mutex> lock(png_mutex);
-          if (s.ok()) ++pngs_done;
-          else png_failed = true;
-        }
-        png_ready.notify_all();
-        STRATA_TRY(s);
+        STRATA_TRY(write_png_rgba8(png_temp[i], work[i].texture, options.png_compression));
         return step();
-      }});
-    if (options.write_obj)
-      tasks.push_back({"OBJ + MTL", [&] {
-        STRATA_TRY(write_obj(obj_temp, mtl_temp, mtl_name, meshes, png_names));
+      }, {prepared[i]}});
+    }
+    if (options.write_stl)
+      tasks.push_back({"STL, layer " + std::to_string(i), [&, i] {
+        STRATA_TRY(write_stl(stl_temp[i], work[i].mesh));
         return step();
-      }});
-    for (std::size_t i = 0; i < layers.size(); ++i)
-      if (options.write_stl)
-        tasks.push_back({"STL, layer " + std::to_string(i), [&, i] {
-          STRATA_TRY(write_stl(stl_temp[i], work[i].mesh));
-          return step();
-        }});
-    file_tasks = tasks.size();
-    // a single thread must not start the 3MF before the PNGs it waits for
-    if (threads < 2 && options.write_3mf) std::rotate(tasks.begin(), tasks.begin() + 1, tasks.end());
-    STRATA_TRY(run_tasks(tasks, threads, progress, report.timings, &pool_failed));
+      }, {prepared[i]}});
+  }
+  ThreeMFPackage threemf;
+  if (options.write_3mf) {
+    tasks.push_back({"3MF model", [&] {
+      STRATA_TRY(threemf.build_model(threemf_temp, meshes, png_temp, png_names, threads));
+      return step();
+    }, prepared});
+    std::vector<std::size_t> after = pngs;
+    after.push_back(tasks.size() - 1);
+    tasks.push_back({"3MF package", [&] {
+      STRATA_TRY(threemf.write(threads));
+      return step();
+    }, after});
+  }
+  if (options.write_obj)
+    tasks.push_back({"OBJ + MTL", [&] {
+      STRATA_TRY(write_obj(obj_temp, mtl_temp, mtl_name, meshes, png_names));
+      return step();
+    }, prepared});
+  STRATA_TRY(run_tasks(tasks, threads, progress, report.timings));
+  for (std::size_t i = 0; i < layers.size(); ++i) {  // prepare_layer started each report afresh
+    if (keep_png) report.layers[i].png_file = png_names[i];
+    report.layers[i].stl_file = stl_names[i];
   }
   if (Progress::cancelled(progress)) return Status::cancelled();
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();

@@ -60,15 +60,36 @@ inline void append_uint(std::string& out, uint64_t v) {
   out.append(buf, put_uint(buf, v));
 }
 
-// one texture coordinate per distinct (vertex, uv) pair: `uvs` gets 2 floats per coordinate,
+// one texture coordinate per distinct (vertex, uv) pair, coordinate v being vertex v's first uv
+// (unused vertices get (0, 0)): `uvs` gets 2 floats per coordinate,
 // `corner_uv` the coordinate of each triangle corner (obj_writer.cpp)
 void index_corner_uvs(const PrintMesh& mesh, std::vector<float>& uvs, std::vector<uint32_t>& corner_uv);
 
 }  // namespace strata::detail
 
 namespace strata {
-// write_3mf (print_export.hpp) on up to `threads` threads (0: hardware concurrency)
-Status write_3mf(const std::string& path, const std::vector<const PrintMesh*>& meshes,
-                 const std::vector<std::string>& png_paths, const std::vector<std::string>& png_names,
-                 const std::function<Status()>& wait_for_pngs, int threads);
+
+struct ThreeMFLayer;
+
+// the 3MF in two steps, so that the model XML is built while the PNGs are still being encoded:
+// build_model() formats and deflates the model (on up to `threads` threads, 0: all), write()
+// then embeds the PNG files and writes the package to `path` in one go (write_3mf, print_export.hpp,
+// is the two in a row)
+class ThreeMFPackage {
+public:
+  ThreeMFPackage();
+  ~ThreeMFPackage();
+  Status build_model(const std::string& path, const std::vector<const PrintMesh*>& meshes,
+                     const std::vector<std::string>& png_paths, const std::vector<std::string>& png_names,
+                     int threads);
+  Status write(int threads);
+
+private:
+  std::string path_;
+  std::vector<std::string> png_paths_, png_names_;
+  std::vector<ThreeMFLayer> layers_;
+  std::vector<detail::DeflateChunk> model_;
+  std::string model_rels_;
+};
+
 }  // namespace strata

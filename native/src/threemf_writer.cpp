@@ -25,7 +25,17 @@
 #include "zip_writer.hpp"
 
 namespace strata {
+
+struct ThreeMFLayer {
+  const PrintMesh* mesh = nullptr;
+  bool textured = false;
+  std::size_t texture_id = 0, group_id = 0, object_id = 0;
+  std::vector<float> uvs;          // 2 per tex2coord
+  std::vector<uint32_t> corner_uv; // tex2coord of each corner
+};
+
 namespace {
+
 
 // zlib level 1: level 6 makes the 3MF 9% smaller at 2.6x the CPU (three-plates benchmark)
 constexpr int xml_level = 1;
@@ -47,14 +57,6 @@ std::string xml_attribute(const std::string& s) {
   }
   return out;
 }
-
-struct LayerXml {
-  const PrintMesh* mesh = nullptr;
-  bool textured = false;
-  std::size_t texture_id = 0, group_id = 0, object_id = 0;
-  std::vector<float> uvs;          // 2 per tex2coord
-  std::vector<uint32_t> corner_uv; // tex2coord of each corner
-};
 
 enum class Kind { text, tex2coords, vertices, triangles };
 
@@ -81,14 +83,14 @@ char* put(char* p, const char (&text)[N]) {
 }
 
 // the piece's XML into `buffer` (resized to fit), returns its length
-std::size_t format_piece(const Piece& piece, const std::vector<LayerXml>& layers, std::string& buffer) {
+std::size_t format_piece(const Piece& piece, const std::vector<ThreeMFLayer>& layers, std::string& buffer) {
   buffer.resize(piece.before.size() + (piece.end - piece.begin) * max_chars(piece.kind));
   char* const start = buffer.data();
   char* p = start;
   std::memcpy(p, piece.before.data(), piece.before.size());
   p += piece.before.size();
   if (piece.kind == Kind::text) return std::size_t(p - start);
-  const LayerXml& l = layers[piece.layer];
+  const ThreeMFLayer& l = layers[piece.layer];
   const PrintMesh& m = *l.mesh;
   for (std::size_t i = piece.begin; i < piece.end; ++i) {
     switch (piece.kind) {
@@ -135,7 +137,7 @@ std::size_t format_piece(const Piece& piece, const std::vector<LayerXml>& layers
 }
 
 // the model XML cut into pieces, in document order
-std::vector<Piece> model_pieces(const std::vector<LayerXml>& layers, const std::vector<std::string>& png_names) {
+std::vector<Piece> model_pieces(const std::vector<ThreeMFLayer>& layers, const std::vector<std::string>& png_names) {
   std::vector<Piece> pieces;
   std::string pending =
       "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
@@ -155,7 +157,7 @@ std::vector<Piece> model_pieces(const std::vector<LayerXml>& layers, const std::
     }
   };
   for (std::size_t li = 0; li < layers.size(); ++li) {
-    const LayerXml& l = layers[li];
+    const ThreeMFLayer& l = layers[li];
     const auto id = [](std::size_t v) { return std::to_string(v); };
     if (l.textured) {
       pending += "<m:texture2d id=\"" + id(l.texture_id) + "\" path=\"/3D/Textures/" + xml_attribute(png_names[li]) +
@@ -173,7 +175,7 @@ std::vector<Piece> model_pieces(const std::vector<LayerXml>& layers, const std::
     pending += "</triangles>\n</mesh>\n</object>\n";
   }
   pending += "</resources>\n<build>\n";
-  for (const LayerXml& l : layers) pending += "<item objectid=\"" + std::to_string(l.object_id) + "\"/>\n";
+  for (const ThreeMFLayer& l : layers) pending += "<item objectid=\"" + std::to_string(l.object_id) + "\"/>\n";
   pending += "</build>\n</model>\n";
   Piece last;
   last.before.swap(pending);
@@ -232,14 +234,21 @@ Status read_file(const std::string& path, std::string& out) {
 
 }  // namespace
 
-Status write_3mf(const std::string& path, const std::vector<const PrintMesh*>& meshes,
-                 const std::vector<std::string>& png_paths, const std::vector<std::string>& png_names,
-                 const std::function<Status()>& wait_for_pngs, int threads) {
+ThreeMFPackage::ThreeMFPackage() = default;
+ThreeMFPackage::~ThreeMFPackage() = default;
+
+Status ThreeMFPackage::build_model(const std::string& path, const std::vector<const PrintMesh*>& meshes,
+                                   const std::vector<std::string>& png_paths, const std::vector<std::string>& png_names,
+                                   int threads) {
   if (threads <= 0) threads = std::max(1, int(std::thread::hardware_concurrency()));
+  path_ = path;
+  png_paths_ = png_paths;
+  png_names_ = png_names;
   const std::string what = "cannot write 3MF '" + path + "': ";
-  std::vector<LayerXml> layers(meshes.size());
+  std::vector<ThreeMFLayer>& layers = layers_;
+  layers.assign(meshes.size(), ThreeMFLayer{});
   for (std::size_t li = 0; li < meshes.size(); ++li) {
-    LayerXml& l = layers[li];
+    ThreeMFLayer& l = layers[li];
     l.mesh = meshes[li];
     const PrintMesh& m = *l.mesh;
     if (m.tri_vertices.size() % 3 != 0 || m.vertex_count() > 0xFFFFFFFFu)
@@ -256,24 +265,36 @@ Status write_3mf(const std::string& path, const std::vector<const PrintMesh*>& m
     l.group_id = li * 3 + 2;
     l.object_id = li * 3 + 3;
   }
-  // 1. texture coordinates per layer, 2. the model XML in chunks, formatted and deflated on
-  // every thread; the PNGs are still being encoded meanwhile
+  // texture coordinates per layer, then the model XML in chunks, each formatted and deflated
   STRATA_TRY(parallel_for(layers.size(), threads, [&](std::size_t li) {
     if (layers[li].textured) detail::index_corner_uvs(*layers[li].mesh, layers[li].uvs, layers[li].corner_uv);
     if (layers[li].textured && layers[li].uvs.empty()) layers[li].uvs = {0.5f, 0.5f};  // pindex 0 must exist
     return Status{};
   }));
   const std::vector<Piece> pieces = model_pieces(layers, png_names);
-  std::vector<detail::DeflateChunk> chunks(pieces.size());
+  model_.assign(pieces.size(), detail::DeflateChunk{});
   STRATA_TRY(parallel_for(pieces.size(), threads, [&](std::size_t i) {
     thread_local std::string buffer;
     const std::size_t n = format_piece(pieces[i], layers, buffer);
-    const Status s = detail::deflate_chunk(buffer.data(), n, i + 1 == pieces.size(), xml_level, chunks[i]);
+    const Status s = detail::deflate_chunk(buffer.data(), n, i + 1 == pieces.size(), xml_level, model_[i]);
     if (buffer.capacity() > (std::size_t(16) << 20)) std::string().swap(buffer);  // no big buffer left behind
     return s;
   }));
+  model_rels_ =
+      "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+      "<Relationships xmlns=\"http://schemas.openxmlformats.org/package/2006/relationships\">\n";
+  for (std::size_t li = 0; li < layers.size(); ++li)
+    if (layers[li].textured)
+      model_rels_ += "<Relationship Id=\"tex" + std::to_string(li) + "\" Target=\"/3D/Textures/" +
+                     xml_attribute(png_names[li]) + "\" Type=\"" + texture_relationship + "\"/>\n";
+  model_rels_ += "</Relationships>\n";
+  return {};
+}
 
-  std::string content_types =
+Status ThreeMFPackage::write(int threads) {
+  if (threads <= 0) threads = std::max(1, int(std::thread::hardware_concurrency()));
+  const std::string what = "cannot write 3MF '" + path_ + "': ";
+  const std::string content_types =
       "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
       "<Types xmlns=\"http://schemas.openxmlformats.org/package/2006/content-types\">\n"
       "<Default Extension=\"rels\" ContentType=\"application/vnd.openxmlformats-package.relationships+xml\"/>\n"
@@ -286,39 +307,32 @@ Status write_3mf(const std::string& path, const std::vector<const PrintMesh*>& m
       "<Relationship Id=\"rel0\" Target=\"/3D/3dmodel.model\" "
       "Type=\"http://schemas.microsoft.com/3dmanufacturing/2013/01/3dmodel\"/>\n"
       "</Relationships>\n";
-  std::string model_rels =
-      "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-      "<Relationships xmlns=\"http://schemas.openxmlformats.org/package/2006/relationships\">\n";
-  for (std::size_t li = 0; li < layers.size(); ++li)
-    if (layers[li].textured)
-      model_rels += "<Relationship Id=\"tex" + std::to_string(li) + "\" Target=\"/3D/Textures/" +
-                    xml_attribute(png_names[li]) + "\" Type=\"" + texture_relationship + "\"/>\n";
-  model_rels += "</Relationships>\n";
-
-  if (wait_for_pngs) STRATA_TRY(wait_for_pngs());
-  std::vector<std::string> pngs(layers.size());
-  STRATA_TRY(parallel_for(layers.size(), threads, [&](std::size_t li) {
-    return layers[li].textured ? read_file(png_paths[li], pngs[li]) : Status{};
+  std::vector<std::string> pngs(layers_.size());
+  STRATA_TRY(parallel_for(layers_.size(), threads, [&](std::size_t li) {
+    return layers_[li].textured ? read_file(png_paths_[li], pngs[li]) : Status{};
   }));
   detail::ZipWriter zip;
   // the zip writer only refuses sizes
   const auto named = [&](const Status& s) { return s.ok() ? s : Status::invalid(what + s.message()); };
   STRATA_TRY(named(zip.add_stored("[Content_Types].xml", content_types.data(), content_types.size())));
   STRATA_TRY(named(zip.add_stored("_rels/.rels", root_rels.data(), root_rels.size())));
-  STRATA_TRY(named(zip.add_deflated("3D/3dmodel.model", std::move(chunks))));
-  STRATA_TRY(named(zip.add_stored("3D/_rels/3dmodel.model.rels", model_rels.data(), model_rels.size())));
-  for (std::size_t li = 0; li < layers.size(); ++li)
-    if (layers[li].textured)
-      STRATA_TRY(named(zip.add_stored("3D/Textures/" + png_names[li], pngs[li].data(), pngs[li].size())));
+  STRATA_TRY(named(zip.add_deflated("3D/3dmodel.model", std::move(model_))));
+  STRATA_TRY(named(zip.add_stored("3D/_rels/3dmodel.model.rels", model_rels_.data(), model_rels_.size())));
+  for (std::size_t li = 0; li < layers_.size(); ++li)
+    if (layers_[li].textured)
+      STRATA_TRY(named(zip.add_stored("3D/Textures/" + png_names_[li], pngs[li].data(), pngs[li].size())));
   std::vector<detail::ByteSpan> package;
   STRATA_TRY(named(zip.finish(package)));
-  return detail::write_whole_file(path, package);
+  return detail::write_whole_file(path_, package);
 }
 
 Status write_3mf(const std::string& path, const std::vector<const PrintMesh*>& meshes,
                  const std::vector<std::string>& png_paths, const std::vector<std::string>& png_names,
                  const std::function<Status()>& wait_for_pngs) {
-  return write_3mf(path, meshes, png_paths, png_names, wait_for_pngs, 0);
+  ThreeMFPackage package;
+  STRATA_TRY(package.build_model(path, meshes, png_paths, png_names, 0));
+  if (wait_for_pngs) STRATA_TRY(wait_for_pngs());
+  return package.write(0);
 }
 
 }  // namespace strata

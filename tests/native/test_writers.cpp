@@ -158,7 +158,9 @@ struct ThreeMFCase {
   }
   ~ThreeMFCase() { export_test::remove_tree(dir); }
   strata::Status write(int threads = 0) const {
-    return strata::write_3mf(path, {&a, &b}, png_paths, png_names, {}, threads);
+    strata::ThreeMFPackage package;
+    STRATA_TRY(package.build_model(path, {&a, &b}, png_paths, png_names, threads));
+    return package.write(threads);
   }
 };
 
