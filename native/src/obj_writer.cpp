@@ -3,6 +3,7 @@
 // reader welds shared vertices exactly as the STL has them.
 #include <algorithm>
 #include <cstring>
+#include <memory>
 #include <vector>
 
 #include "print_files.hpp"
@@ -10,9 +11,6 @@
 
 namespace strata {
 namespace {
-
-using detail::append_float;
-using detail::append_uint;
 
 // OBJ and MTL names are single tokens
 std::string token(const std::string& s) {
@@ -57,68 +55,85 @@ void index_corner_uvs(const PrintMesh& mesh, std::vector<float>& uvs, std::vecto
 
 Status write_obj(const std::string& obj_path, const std::string& mtl_path, const std::string& mtl_name,
                  const std::vector<const PrintMesh*>& meshes, const std::vector<std::string>& png_names) {
-  std::string obj, mtl;
-  std::size_t reserve = 256;
-  for (const PrintMesh* m : meshes) reserve += m->vertex_count() * 40 + m->triangle_count() * 60;
-  obj.reserve(reserve);
-  obj += "# Strata print export: lengths in millimetres, textures in the MTL (map_Kd, RGBA PNG)\n";
-  obj += "mtllib " + mtl_name + "\n";
-  mtl += "# Strata print export: one material per layer material; transparent texels are (255,255,255,0)\n";
+  using detail::put_float;
+  using detail::put_uint;
+  const std::string header = "# Strata print export: lengths in millimetres, textures in the MTL (map_Kd, RGBA PNG)\n"
+                             "mtllib " + mtl_name + "\n";
+  std::string mtl = "# Strata print export: one material per layer material; transparent texels are (255,255,255,0)\n";
+  // each layer's text goes into one block sized for the longest numbers (written straight
+  // through a pointer: appending to a string piece by piece costs twice the time)
+  std::vector<std::unique_ptr<char[]>> blocks;
+  std::vector<detail::ByteSpan> pieces{{header.data(), header.size()}};
   std::size_t vertex_base = 1, uv_base = 1;
   for (std::size_t li = 0; li < meshes.size(); ++li) {
     const PrintMesh& m = *meshes[li];
     const std::size_t nv = m.vertex_count(), nt = m.triangle_count();
-    obj += "o " + token(m.name) + "\n";
-    for (std::size_t v = 0; v < nv; ++v) {
-      obj += "v ";
-      append_float(obj, m.positions_mm[v * 3]);
-      obj += ' ';
-      append_float(obj, m.positions_mm[v * 3 + 1]);
-      obj += ' ';
-      append_float(obj, m.positions_mm[v * 3 + 2]);
-      obj += '\n';
-    }
     // one vt per distinct (vertex, uv): extra ones only at seams and cuts
     std::vector<float> uvs;
     std::vector<uint32_t> corner_uv;
     detail::index_corner_uvs(m, uvs, corner_uv);
-    for (std::size_t i = 0; i < uvs.size() / 2; ++i) {
-      obj += "vt ";
-      append_float(obj, uvs[i * 2]);
-      obj += ' ';
-      append_float(obj, uvs[i * 2 + 1]);
-      obj += '\n';
-    }
     int32_t max_material = 0;
     for (int32_t mat : m.tri_materials) max_material = std::max(max_material, mat);
+    std::vector<std::string> names;
+    std::size_t names_size = 0;
     for (int32_t mat = 0; mat <= max_material; ++mat) {
-      const std::string name = token(m.name) + "." +
-                               token(std::size_t(mat) < m.material_names.size() ? m.material_names[std::size_t(mat)]
-                                                                                : "material" + std::to_string(mat));
+      names.push_back(token(m.name) + "." +
+                      token(std::size_t(mat) < m.material_names.size() ? m.material_names[std::size_t(mat)]
+                                                                       : "material" + std::to_string(mat)));
+      names_size += names.back().size() + 8;
+    }
+    const std::size_t bound = m.name.size() + 4 + nv * (4 + 3 * detail::max_float_chars) +
+                              uvs.size() / 2 * (4 + 2 * detail::max_float_chars) +
+                              nt * (3 + 3 * (3 + 2 * detail::max_uint_chars)) + names_size;
+    blocks.emplace_back(new char[bound]);
+    char* const start = blocks.back().get();
+    char* p = start;
+    const std::string object = "o " + token(m.name) + "\n";
+    p = std::copy(object.begin(), object.end(), p);
+    for (std::size_t v = 0; v < nv; ++v) {
+      *p++ = 'v';
+      for (int a = 0; a < 3; ++a) {
+        *p++ = ' ';
+        p = put_float(p, m.positions_mm[v * 3 + std::size_t(a)]);
+      }
+      *p++ = '\n';
+    }
+    for (std::size_t i = 0; i < uvs.size() / 2; ++i) {
+      *p++ = 'v';
+      *p++ = 't';
+      for (int a = 0; a < 2; ++a) {
+        *p++ = ' ';
+        p = put_float(p, uvs[i * 2 + std::size_t(a)]);
+      }
+      *p++ = '\n';
+    }
+    for (int32_t mat = 0; mat <= max_material; ++mat) {
       bool used = false;
       for (std::size_t t = 0; t < nt; ++t) {
         if (m.tri_materials[t] != mat) continue;
         if (!used) {
-          obj += "usemtl " + name + "\n";
+          const std::string use = "usemtl " + names[std::size_t(mat)] + "\n";
+          p = std::copy(use.begin(), use.end(), p);
           used = true;
         }
-        obj += 'f';
+        *p++ = 'f';
         for (int k = 0; k < 3; ++k) {
-          obj += ' ';
-          append_uint(obj, vertex_base + std::size_t(m.tri_vertices[t * 3 + k]));
-          obj += '/';
-          append_uint(obj, uv_base + corner_uv[t * 3 + k]);
+          *p++ = ' ';
+          p = put_uint(p, vertex_base + std::size_t(m.tri_vertices[t * 3 + std::size_t(k)]));
+          *p++ = '/';
+          p = put_uint(p, uv_base + corner_uv[t * 3 + std::size_t(k)]);
         }
-        obj += '\n';
+        *p++ = '\n';
       }
       if (!used) continue;
-      mtl += "\nnewmtl " + name + "\nKa 0 0 0\nKd 1 1 1\nKs 0 0 0\nd 1\nillum 1\nmap_Kd " +
+      mtl += "\nnewmtl " + names[std::size_t(mat)] + "\nKa 0 0 0\nKd 1 1 1\nKs 0 0 0\nd 1\nillum 1\nmap_Kd " +
              (li < png_names.size() ? png_names[li] : std::string()) + "\n";
     }
+    pieces.push_back({start, std::size_t(p - start)});
     vertex_base += nv;
     uv_base += uvs.size() / 2;
   }
-  STRATA_TRY(detail::write_whole_file(obj_path, obj.data(), obj.size()));
+  STRATA_TRY(detail::write_whole_file(obj_path, pieces));
   return detail::write_whole_file(mtl_path, mtl.data(), mtl.size());
 }
 

@@ -50,16 +50,6 @@ inline char* put_float(char* out, float v) { return std::to_chars(out, out + 32,
 inline char* put_uint(char* out, uint64_t v) { return std::to_chars(out, out + 24, v).ptr; }
 constexpr std::size_t max_float_chars = 16, max_uint_chars = 20;  // "-1.1754944e-38", 2^64 - 1
 
-inline void append_float(std::string& out, float v) {
-  char buf[32];
-  out.append(buf, put_float(buf, v));
-}
-
-inline void append_uint(std::string& out, uint64_t v) {
-  char buf[24];
-  out.append(buf, put_uint(buf, v));
-}
-
 // one texture coordinate per distinct (vertex, uv) pair, coordinate v being vertex v's first uv
 // (unused vertices get (0, 0)): `uvs` gets 2 floats per coordinate,
 // `corner_uv` the coordinate of each triangle corner (obj_writer.cpp)
