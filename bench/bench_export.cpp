@@ -9,6 +9,7 @@
 #include <benchmark/benchmark.h>
 
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -106,6 +107,7 @@ Scene& scene() {
 
 std::map<std::string, double> best_seconds;
 std::vector<std::pair<std::string, double>> last_timings;  // stages of the last whole export
+std::vector<std::pair<std::string, double>> file_sizes;    // bytes of each file of the whole export
 
 // user + system CPU seconds of the whole process (all threads): what the work costs, whatever
 // else the machine is running
@@ -121,30 +123,39 @@ void record(const std::string& name, double seconds) {
   if (it == best_seconds.end() || seconds < it->second) best_seconds[name] = seconds;
 }
 
-void BM_WholeExport(benchmark::State& state) {
+// every iteration of an export with `o` (and `window_count` of the scene's windows): best wall
+// and CPU seconds under `name`; false when the export failed
+bool time_exports(benchmark::State& state, const strata::PrintExportOptions& o, std::size_t window_count,
+                  const std::string& name, strata::PrintReport& report) {
   Scene& s = scene();
   const auto inputs = s.inputs();
+  const std::vector<std::string> names = {"A", "B"};
+  for (auto _ : state) {
+    const double cpu0 = cpu_seconds();
+    const auto t0 = std::chrono::steady_clock::now();
+    const strata::Status st = strata::export_print(inputs, window_count ? s.windows.data() : nullptr, window_count,
+                                                   window_count ? names : std::vector<std::string>{}, o, report);
+    const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!st.ok()) {
+      state.SkipWithError(st.message().c_str());
+      return false;
+    }
+    state.SetIterationTime(dt);
+    record(name, dt);
+    const double cpu = cpu_seconds() - cpu0;
+    auto it = best_cpu.find(name);
+    if (it == best_cpu.end() || cpu < it->second) best_cpu[name] = cpu;
+  }
+  return true;
+}
+
+void BM_WholeExport(benchmark::State& state) {
+  Scene& s = scene();
   strata::PrintExportOptions o;
   o.directory = s.dir + "/whole";
   o.inset = 0.004;
   strata::PrintReport report;
-  for (auto _ : state) {
-    const double cpu0 = cpu_seconds();
-    const auto t0 = std::chrono::steady_clock::now();
-    const strata::Status st = strata::export_print(inputs, s.windows.data(), 2, {"A", "B"}, o, report);
-    const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (!st.ok()) {
-      state.SkipWithError(st.message().c_str());
-      return;
-    }
-    state.SetIterationTime(dt);
-    record("whole export", dt);
-    {
-      const double cpu = cpu_seconds() - cpu0;
-      auto it = best_cpu.find("whole export");
-      if (it == best_cpu.end() || cpu < it->second) best_cpu["whole export"] = cpu;
-    }
-  }
+  if (!time_exports(state, o, 2, "whole export", report)) return;
   std::size_t out = 0, texels = 0;
   bool closed = true;
   for (const auto& l : report.layers) {
@@ -157,34 +168,20 @@ void BM_WholeExport(benchmark::State& state) {
   state.counters["texels_rewritten"] = double(texels);
   state.counters["watertight"] = closed ? 1 : 0;
   last_timings = report.timings;
+  for (const std::string& f : report.files) {
+    struct stat st {};
+    if (::stat((o.directory + "/" + f).c_str(), &st) == 0) file_sizes.emplace_back(f, double(st.st_size));
+  }
 }
 
-// the same export without the 3MF (lib3mf's writer is the slowest stage by far)
+// the same export without the 3MF (what the 3MF adds)
 void BM_WholeExportWithout3MF(benchmark::State& state) {
-  Scene& s = scene();
-  const auto inputs = s.inputs();
   strata::PrintExportOptions o;
-  o.directory = s.dir + "/no3mf";
+  o.directory = scene().dir + "/no3mf";
   o.inset = 0.004;
   o.write_3mf = false;
   strata::PrintReport report;
-  for (auto _ : state) {
-    const double cpu0 = cpu_seconds();
-    const auto t0 = std::chrono::steady_clock::now();
-    const strata::Status st = strata::export_print(inputs, s.windows.data(), 2, {"A", "B"}, o, report);
-    const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (!st.ok()) {
-      state.SkipWithError(st.message().c_str());
-      return;
-    }
-    state.SetIterationTime(dt);
-    record("whole export without 3MF (STL, PNG, OBJ+MTL, report)", dt);
-    {
-      const double cpu = cpu_seconds() - cpu0;
-      auto it = best_cpu.find("whole export without 3MF (STL, PNG, OBJ+MTL, report)");
-      if (it == best_cpu.end() || cpu < it->second) best_cpu["whole export without 3MF (STL, PNG, OBJ+MTL, report)"] = cpu;
-    }
-  }
+  time_exports(state, o, 2, "whole export without 3MF (STL, PNG, OBJ+MTL, report)", report);
 }
 
 void BM_ClipThreeLayers(benchmark::State& state) {
@@ -241,30 +238,12 @@ void BM_TextureRewriteThreeLayers(benchmark::State& state) {
 // the baseline: what writing the unclipped artifact costs (STL per layer + PNG per layer), on
 // the same threads as the export
 void BM_BaselineWriteUnclippedStlAndPng(benchmark::State& state) {
-  Scene& s = scene();
-  const auto inputs = s.inputs();
   strata::PrintExportOptions o;
-  o.directory = s.dir + "/baseline";
+  o.directory = scene().dir + "/baseline";
   o.write_obj = o.write_3mf = false;
   strata::PrintReport report;
-  for (auto _ : state) {
-    const double cpu0 = cpu_seconds();
-    const auto t0 = std::chrono::steady_clock::now();
-    // no window: no clip, no rewrite; the writers and the edge checks still run
-    const strata::Status st = strata::export_print(inputs, nullptr, 0, {}, o, report);
-    const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (!st.ok()) {
-      state.SkipWithError(st.message().c_str());
-      return;
-    }
-    state.SetIterationTime(dt);
-    record("baseline: unclipped STL + PNG", dt);
-    {
-      const double cpu = cpu_seconds() - cpu0;
-      auto it = best_cpu.find("baseline: unclipped STL + PNG");
-      if (it == best_cpu.end() || cpu < it->second) best_cpu["baseline: unclipped STL + PNG"] = cpu;
-    }
-  }
+  // no window: no clip, no rewrite; the writers and the edge checks still run
+  time_exports(state, o, 0, "baseline: unclipped STL + PNG", report);
 }
 
 BENCHMARK(BM_WholeExport)->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(3);
@@ -290,6 +269,8 @@ int main(int argc, char** argv) {
   if (best_seconds.count("whole export") && best_seconds.count("baseline: unclipped STL + PNG"))
     std::printf("  whole export / baseline: %.2fx (target: whole export <= 1.5 s)\n",
                 best_seconds["whole export"] / best_seconds["baseline: unclipped STL + PNG"]);
+  std::printf("\nfiles of the whole export (MB):\n");
+  for (const auto& [name, bytes] : file_sizes) std::printf("  %-48s %.1f\n", name.c_str(), bytes / 1e6);
   std::system(("rm -rf '" + scene().dir + "'").c_str());
   return 0;
 }

@@ -74,7 +74,7 @@ PyObject* build_flags() {
   PyObject* flags = PyDict_New();
   if (!flags) return nullptr;
   const bool ok = set_item(flags, "openimageio", PyBool_FromLong(1)) && set_item(flags, "cgal", PyBool_FromLong(1)) &&
-                  set_item(flags, "lib3mf", PyBool_FromLong(1)) &&
+                  set_item(flags, "zlib", PyBool_FromLong(1)) &&
 #ifdef NDEBUG
                   set_item(flags, "debug", PyBool_FromLong(0)) &&
 #else
