@@ -8,7 +8,8 @@ they go straight into the layer view and the print export:
 - a folder of TIFF slices, a multi-page .tif, MetaImage .mhd/.mha, or a headerless .raw with its
   dimensions: the native reader and mesher (marching tetrahedra: closed, manifold, outward),
   with optional Taubin smoothing and decimation to a triangle budget;
-- OpenVDB .vdb: Blender's own volume import and its Volume to Mesh modifier (applied).
+- OpenVDB .vdb: Blender's own volume import and its Volume to Mesh modifier (applied), after a
+  check of the file's structure (vdb_file) that Blender's reader needs.
 
 Voxel size and unit are honoured: the file's spacing (or the operator's) in the chosen unit is
 converted to scene units (Blender's unit scale).
@@ -16,13 +17,15 @@ converted to scene units (Blender's unit scale).
 
 import os
 from array import array
+from contextlib import contextmanager
 
 import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatVectorProperty, IntProperty, IntVectorProperty, StringProperty
 from bpy.types import Operator, Panel
 from bpy_extras.io_utils import ImportHelper
+from mathutils import Matrix, Vector
 
-from . import _strata
+from . import _strata, vdb_file
 
 UNITS = (
     ("UM", "Micrometres", "Voxel sizes in micrometres", 1e-6),
@@ -134,51 +137,90 @@ def import_native(context, path, thresholds, *, unit, spacing, smooth, max_trian
     return objects, result
 
 
-def import_vdb(context, path, thresholds):
-    """OpenVDB through Blender: its volume import, then one applied Volume to Mesh per threshold."""
-    before = set(bpy.data.objects)
+def import_vdb(context, path, thresholds, *, grid_name="density", unit="MM", spacing=None):
+    """OpenVDB through Blender: its volume import, then one applied Volume to Mesh per threshold.
+
+    The file's structure is checked first (vdb_file): Blender aborts or hangs on some damaged
+    files. The grid's transform is read in ``unit`` (``spacing`` overrides its voxel size) and
+    placed as OpenVDB places voxels (a voxel's centre at its index times the voxel size; Blender's
+    Volume to Mesh puts it half a voxel further). On any failure the scene is left as it was."""
     try:
-        bpy.ops.object.volume_import(filepath=path, align="WORLD", location=(0.0, 0.0, 0.0))
-    except RuntimeError as error:
-        raise VolumeError(f"Blender could not import the OpenVDB file ({error})") from None
-    created = [o for o in bpy.data.objects if o not in before and o.type == "VOLUME"]
-    if not created:
-        raise VolumeError("Blender's volume import made no volume object")
-    volume = created[0]
-    grids = volume.data.grids
-    if not grids.load() or len(grids) == 0:
-        raise VolumeError(f"the OpenVDB file has no readable grid ({grids.error_message or 'empty'})")
-    grid = grids.active or grids[0]
-    name = os.path.splitext(os.path.basename(path))[0]
-    return layers_from_volume_object(context, volume, grid.name, thresholds, name)
+        grids = vdb_file.read_grids(path)
+    except vdb_file.VdbFileError as error:
+        raise VolumeError(f"the file {error}") from None
+    found = next((g for g in grids if g.name == grid_name), None)
+    if found is None:
+        names = ", ".join(f"'{g.name}' ({g.value_type})" for g in grids)
+        raise VolumeError(f"the OpenVDB file has no '{grid_name}' grid (it has {names}); set Grid to the "
+                          "grid of densities")
+    if not found.is_scalar:
+        raise VolumeError(f"grid '{grid_name}' holds {found.value_type} values, not one density per voxel")
+    with _undo_on_error():
+        before = set(bpy.data.objects)
+        try:
+            bpy.ops.object.volume_import(filepath=path, align="WORLD", location=(0.0, 0.0, 0.0))
+        except RuntimeError as error:
+            raise VolumeError(f"Blender could not import the OpenVDB file ({error})") from None
+        created = [o for o in bpy.data.objects if o not in before and o.type == "VOLUME"]
+        if not created:
+            raise VolumeError("Blender's volume import could not read the OpenVDB file")
+        volume = created[0]
+        grid = volume.data.grids.get(grid_name) if volume.data.grids.load() else None
+        if grid is None or not grid.load():
+            raise VolumeError(f"Blender could not load grid '{grid_name}' "
+                              f"({volume.data.grids.error_message or 'damaged data'})")
+        index_to_object = Matrix(grid.matrix_object)
+        factor = scene_units_per(unit, context.scene)
+        voxel = [index_to_object.col[i].to_3d().length for i in range(3)]
+        scale = [factor * (spacing[i] / voxel[i] if spacing else 1.0) for i in range(3)]
+        half_voxel = index_to_object.to_3x3() @ Vector((-0.5, -0.5, -0.5))
+        volume.matrix_world = Matrix.Diagonal((*scale, 1.0)) @ Matrix.Translation(half_voxel)
+        name = os.path.splitext(os.path.basename(path))[0]
+        return layers_from_volume_object(context, volume, grid_name, thresholds, name)
+
+
+@contextmanager
+def _undo_on_error():
+    """Removes every object, mesh, volume, material and collection made inside, if it raises."""
+    kinds = (bpy.data.objects, bpy.data.meshes, bpy.data.volumes, bpy.data.materials, bpy.data.collections)
+    before = [set(kind) for kind in kinds]
+    try:
+        yield
+    except BaseException:
+        for kind, old in zip(kinds, before):
+            for item in [i for i in kind if i not in old]:
+                kind.remove(item)
+        raise
 
 
 def layers_from_volume_object(context, volume, grid_name, thresholds, name):
     """One layer mesh per threshold (ascending: outermost first) from a Blender volume object, by
     Volume to Mesh modifiers (voxel size and transform are the volume's own), applied."""
-    collection = _collection(context, name)
-    objects = []
-    for index, threshold in enumerate(sorted(thresholds)):
-        obj = bpy.data.objects.new(f"{name} {threshold:g}", bpy.data.meshes.new(f"{name} {threshold:g}"))
-        collection.objects.link(obj)
-        modifier = obj.modifiers.new("Volume to Mesh", "VOLUME_TO_MESH")
-        modifier.object = volume
-        modifier.grid_name = grid_name
-        modifier.threshold = threshold
-        modifier.resolution_mode = "GRID"
-        depsgraph = context.evaluated_depsgraph_get()
-        depsgraph.update()
-        mesh = bpy.data.meshes.new_from_object(obj.evaluated_get(depsgraph))
-        obj.modifiers.clear()
-        old, obj.data = obj.data, mesh
-        bpy.data.meshes.remove(old)
-        if len(mesh.polygons) == 0:
-            raise VolumeError(f"threshold {threshold:g}: no voxel of grid '{grid_name}' reaches it")
-        _mark_layer(obj, index)
-        objects.append(obj)
-    volume.hide_set(True)
-    volume.hide_render = True
-    return objects
+    with _undo_on_error():
+        collection = _collection(context, name)
+        objects = []
+        for index, threshold in enumerate(sorted(thresholds)):
+            obj = bpy.data.objects.new(f"{name} {threshold:g}", bpy.data.meshes.new(f"{name} {threshold:g}"))
+            collection.objects.link(obj)
+            modifier = obj.modifiers.new("Volume to Mesh", "VOLUME_TO_MESH")
+            modifier.object = volume
+            modifier.grid_name = grid_name
+            modifier.threshold = threshold
+            modifier.resolution_mode = "GRID"
+            depsgraph = context.evaluated_depsgraph_get()
+            depsgraph.update()
+            mesh = bpy.data.meshes.new_from_object(obj.evaluated_get(depsgraph))
+            obj.modifiers.clear()
+            old, obj.data = obj.data, mesh
+            bpy.data.meshes.remove(old)
+            if len(mesh.polygons) == 0:
+                raise VolumeError(f"threshold {threshold:g}: no voxel of grid '{grid_name}' reaches it")
+            _mark_layer(obj, index)
+            obj["strata_threshold"] = threshold
+            objects.append(obj)
+        volume.hide_set(True)
+        volume.hide_render = True
+        return objects
 
 
 class STRATA_OT_import_volume(Operator, ImportHelper):
@@ -211,22 +253,25 @@ class STRATA_OT_import_volume(Operator, ImportHelper):
                            items=[(t, t.title(), f"{t} voxels") for t in RAW_TYPES], default="UINT16")
     raw_big_endian: BoolProperty(name="Big Endian", description="The .raw file's bytes are big-endian",
                                  default=False)
+    grid: StringProperty(name="Grid", description="The grid of densities in an OpenVDB .vdb file",
+                         default="density")
 
     def execute(self, context):
         path = bpy.path.abspath(self.filepath)
         try:
             thresholds = parse_thresholds(self.thresholds)
             extension = os.path.splitext(path)[1].lower()
+            spacing = tuple(self.voxel_size) if all(v > 0 for v in self.voxel_size) else None
             if extension == ".vdb":
-                objects = import_vdb(context, path, thresholds)
-                detail = ""
+                objects = import_vdb(context, path, thresholds, grid_name=self.grid, unit=self.unit,
+                                     spacing=spacing)
+                detail = f" from grid '{self.grid}'"
             else:
                 if extension in (".tif", ".tiff") and self.whole_folder and os.path.isfile(path):
                     folder = os.path.dirname(path)
                     slices = [f for f in os.listdir(folder) if f.lower().endswith((".tif", ".tiff"))]
                     if len(slices) > 1:
                         path = folder
-                spacing = tuple(self.voxel_size) if all(v > 0 for v in self.voxel_size) else None
                 raw = None
                 if extension == ".raw":
                     if not all(v > 0 for v in self.raw_dimensions):

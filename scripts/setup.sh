@@ -15,6 +15,7 @@ APT_PACKAGES=(
   admesh cura-engine cura  # print export tests: STL checks, CuraEngine slicing with cura's fdmprinter definition
   xdotool  # make figures: clicks the Strata tab of the sidebar (Blender 3.4 has no API for it)
   python3-numpy  # tests only (the add-on never imports it): million-pixel image comparisons in Blender 3.4
+  python3-openvdb  # tests only: OpenVDB's own writer makes the real .vdb phantoms for Blender 3.4 (bpy 4.5 bundles one)
 )
 # PyPI packages for the project venv (.venv): Blender 4.5 LTS as a module for the second test
 # run, matplotlib for the benchmark plots of docs/figures/
