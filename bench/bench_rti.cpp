@@ -2,12 +2,15 @@
 // HSH (3rd order) .rti and a relight folder (JPEG planes), relighting for one light, normals +
 // albedo (closed form for PTM, hemisphere search for HSH), and baking both maps into a 2048^2 UV
 // layout. Baseline, measured in the same run: one pass summing every coefficient (what any use
-// of the RTI must at least read). Median milliseconds; a Markdown table as in BENCHMARKS.md.
+// of the RTI must at least read). Median milliseconds; a Markdown table as in BENCHMARKS.md. The
+// normals are also given as CPU time of all threads together (std::clock), which a machine
+// shared with other work inflates less than wall time.
 //
 //   bench_rti [--quick]      --quick: 512 x 512, one repetition
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -85,8 +88,9 @@ int main(int argc, char** argv) {
   quad.loop_count = 6;
 
   std::printf("%d x %d pixels (%.1f M)\n\n", n, n, n * double(n) / 1e6);
-  std::printf("| RTI | read (ms) | baseline pass (ms) | relight (ms) | vs pass | normals + albedo (ms) | bake %d^2 (ms) |\n", n);
-  std::printf("|---|---|---|---|---|---|---|\n");
+  std::printf("| RTI | read (ms) | baseline pass (ms) | relight (ms) | vs pass | normals + albedo (ms) | CPU (ms) | "
+              "bake %d^2 (ms) |\n", n);
+  std::printf("|---|---|---|---|---|---|---|---|\n");
   for (int k = 0; k < 3; ++k) {
     const strata::RtiBasis basis = k == 1 ? strata::RtiBasis::hsh : strata::RtiBasis::ptm;
     const strata::Rti source = synthetic(n, basis);
@@ -107,13 +111,15 @@ int main(int argc, char** argv) {
     params.light = {0.4f, 0.3f, 0.87f};
     const double relight = median_ms(reps, [&] { check(strata::rti_relight(rti, params, rgba)); });
     std::vector<float> normals, albedo;
+    const std::clock_t cpu_start = std::clock();
     const double maps = median_ms(1, [&] { check(strata::rti_normals_albedo(rti, normals, albedo)); });
+    const double maps_cpu = 1000.0 * double(std::clock() - cpu_start) / CLOCKS_PER_SEC;
     strata::RtiBakeOptions options;
     options.width = options.height = n;
     strata::RtiBakeResult baked;
     const double bake = median_ms(1, [&] { check(strata::rti_bake(rti, quad, options, baked)); });
-    std::printf("| %s | %.0f | %.1f | %.0f | %.1fx | %.0f | %.0f |\n", name.c_str(), read, pass, relight, relight / pass,
-                maps, bake);
+    std::printf("| %s | %.0f | %.1f | %.0f | %.1fx | %.0f | %.0f | %.0f |\n", name.c_str(), read, pass, relight,
+                relight / pass, maps, maps_cpu, bake);
     if (sink == 42.0) std::printf(" ");
   }
   return 0;

@@ -119,73 +119,170 @@ std::array<float, 3> ptm_normal(const float* a) {
   return {float(std::cos(phi)), float(std::sin(phi)), 0.0f};
 }
 
-// HSH has no closed-form maximum: a grid over the disc of (lx, ly), then pattern-search refinement
+// HSH has no closed-form maximum. The search: the luminance on a coarse grid of directions (the
+// basis weights are computed once per grid direction, so the grid costs one small matrix-vector
+// product per pixel), then Newton steps from the best grid direction with the exact gradient and
+// Hessian, in a trust region, along the rim where the maximum lies there.
+//
+// The Newton steps see the basis in the disc coordinates (x, y) of the light, where it is smooth
+// everywhere above the rim, the pole included (where the azimuth is undefined). With
+// z = cos(theta) = sqrt(1 - x^2 - y^2), s = sqrt(z - z^2) (hsh_weights' s) and h = z / (1 + z):
+// cos(phi) s = x sqrt(h), sin(phi) s = y sqrt(h), (cos^2 - sin^2)(phi) (z^2 - z) = -(x^2 - y^2) h
+// and 2 sin(phi) cos(phi) (z^2 - z) = -2 x y h, so hsh_weights' terms become the expressions in
+// hsh_luminance below (the tests check the normal is the maximum of rti_evaluate's luminance).
+
+// a value with its gradient and Hessian in (x, y) (second-order forward differentiation)
+struct Jet {
+  double v = 0, x = 0, y = 0, xx = 0, xy = 0, yy = 0;
+};
+
+Jet operator+(Jet a, const Jet& b) {
+  a.v += b.v, a.x += b.x, a.y += b.y, a.xx += b.xx, a.xy += b.xy, a.yy += b.yy;
+  return a;
+}
+
+Jet operator*(double s, Jet a) {
+  a.v *= s, a.x *= s, a.y *= s, a.xx *= s, a.xy *= s, a.yy *= s;
+  return a;
+}
+
+Jet operator+(double s, Jet a) {
+  a.v += s;
+  return a;
+}
+
+Jet operator*(const Jet& a, const Jet& b) {
+  return {a.v * b.v,
+          a.x * b.v + a.v * b.x,
+          a.y * b.v + a.v * b.y,
+          a.xx * b.v + 2.0 * a.x * b.x + a.v * b.xx,
+          a.xy * b.v + a.x * b.y + a.y * b.x + a.v * b.xy,
+          a.yy * b.v + 2.0 * a.y * b.y + a.v * b.yy};
+}
+
+// f(a) for a function with value f and derivatives d1, d2 at a.v
+Jet chain(const Jet& a, double f, double d1, double d2) {
+  return {f,
+          d1 * a.x,
+          d1 * a.y,
+          d2 * a.x * a.x + d1 * a.xx,
+          d2 * a.x * a.y + d1 * a.xy,
+          d2 * a.y * a.y + d1 * a.yy};
+}
+
+// the luminance sum_t lum[t] w_t(x, y) of an HSH with its gradient and Hessian; x^2 + y^2 < 1
+Jet hsh_luminance(const float* lum, int terms, double x, double y) {
+  const double c0 = 1.0 / std::sqrt(2.0 * pi), c1 = std::sqrt(6.0 / pi), c2 = std::sqrt(3.0 / (2.0 * pi));
+  const double c4 = std::sqrt(30.0 / pi), c6 = std::sqrt(5.0 / (2.0 * pi));
+  const Jet X{x, 1, 0, 0, 0, 0}, Y{y, 0, 1, 0, 0, 0};
+  const double u = 1.0 - x * x - y * y, z = std::sqrt(u), q = 1.0 + z, h = z / q, g = std::sqrt(h);
+  const Jet Z = chain(Jet{u, -2.0 * x, -2.0 * y, -2.0, 0.0, -2.0}, z, 0.5 / z, -0.25 / (u * z));
+  const Jet H = chain(Z, h, 1.0 / (q * q), -2.0 / (q * q * q));
+  const Jet G = chain(H, g, 0.5 / g, -0.25 / (h * g));
+  const Jet Z2 = -1.0 + 2.0 * Z;  // 2 cos(theta) - 1
+  Jet f = c0 * lum[0] + (c1 * G) * (double(lum[1]) * X + double(lum[3]) * Y) + (c2 * lum[2]) * Z2;
+  if (terms <= 4) return f;
+  f = f + (-c4 * H) * (double(lum[4]) * (X * X + -1.0 * (Y * Y)) + (2.0 * lum[8]) * (X * Y));
+  f = f + (c4 * Z2 * G) * (double(lum[5]) * X + double(lum[7]) * Y);
+  f = f + (c6 * lum[6]) * (1.0 + -6.0 * Z + 6.0 * (Z * Z));
+  return f;
+}
+
 struct HshSearch {
-  static constexpr int grid = 15;
-  std::vector<std::array<float, 2>> points;
-  std::vector<float> weights;  // points.size() * terms
-  int terms = 0;
+  // rings of directions every 12 degrees of theta (and one on the rim), about 12 degrees apart
+  static constexpr double spacing = 12.0 * pi / 180.0;
+  static constexpr int most = 192;  // 177 used
+  int terms = 0, count = 0;
+  double rim = 0;  // hsh_weights keeps theta below 90 - 0.57 degrees: the disc's usable radius
+  std::array<float, most> px{}, py{};
+  std::vector<float> weights;  // term-major: weights[t * count + k] for direction k
 
-  explicit HshSearch(int n) : terms(n) {
-    for (int j = 0; j < grid; ++j)
-      for (int i = 0; i < grid; ++i) {
-        const float x = -1.0f + 2.0f * (i + 0.5f) / grid, y = -1.0f + 2.0f * (j + 0.5f) / grid;
-        if (x * x + y * y > 0.995f) continue;
-        points.push_back({x, y});
-        float w[9];
-        hsh_weights(n, x, y, std::sqrt(std::max(0.0f, 1.0f - x * x - y * y)), w);
-        weights.insert(weights.end(), w, w + n);
+  explicit HshSearch(int n) : terms(n), rim(std::cos(0.01)) {
+    std::vector<float> w(std::size_t(most) * 9);
+    for (int ring = 0; ring <= 8; ++ring) {
+      const double theta = ring < 8 ? ring * spacing : 0.5 * pi - 0.01;
+      const int around = std::max(1, int(std::ceil(2.0 * pi * std::sin(theta) / spacing)));
+      for (int k = 0; k < around && count < most; ++k) {
+        const double phi = 2.0 * pi * (k + 0.5 * (ring % 2)) / around;
+        const double x = std::sin(theta) * std::cos(phi), y = std::sin(theta) * std::sin(phi);
+        px[count] = float(x), py[count] = float(y);
+        hsh_weights(n, x, y, std::cos(theta), &w[std::size_t(count) * 9]);
+        ++count;
       }
-  }
-
-  static double value(const float* lum, int n, double x, double y) {
-    const double r2 = x * x + y * y;
-    if (r2 > 1.0) return -1e300;
-    float w[9];
-    hsh_weights(n, x, y, std::sqrt(1.0 - r2), w);
-    double s = 0;
-    for (int t = 0; t < n; ++t) s += lum[t] * w[t];
-    return s;
+    }
+    weights.resize(std::size_t(terms) * count);
+    for (int k = 0; k < count; ++k)
+      for (int t = 0; t < terms; ++t) weights[std::size_t(t) * count + k] = w[std::size_t(k) * 9 + t];
   }
 
   std::array<float, 3> normal(const float* lum) const {
-    std::size_t best = 0;
-    double best_value = -1e300;
-    for (std::size_t k = 0; k < points.size(); ++k) {
-      double s = 0;
-      for (int t = 0; t < terms; ++t) s += lum[t] * weights[k * terms + t];
-      if (s > best_value) best_value = s, best = k;
+    std::array<float, most> score{};
+    for (int t = 0; t < terms; ++t) {
+      const float* w = &weights[std::size_t(t) * count];
+      for (int k = 0; k < count; ++k) score[k] += lum[t] * w[k];
     }
-    double x = points[best][0], y = points[best][1];
-    double step = 1.0 / grid;
-    for (int it = 0; it < 12; ++it) {
-      bool moved = false;
-      for (int d = 0; d < 8; ++d) {
-        static const int dx[8] = {1, -1, 0, 0, 1, 1, -1, -1}, dy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
-        double nx = x + dx[d] * step, ny = y + dy[d] * step;
-        const double r2 = nx * nx + ny * ny;
-        if (r2 > 1.0) {  // keep the rim reachable: project back onto the circle
-          const double r = std::sqrt(r2);
-          nx /= r;
-          ny /= r;
+    int best = 0;
+    for (int k = 1; k < count; ++k)  // a branch (rarely taken), not max_element's chain of cmovs
+      if (score[k] > score[best]) best = k;
+    double x = px[best], y = py[best], trust = spacing;
+    Jet f = hsh_luminance(lum, terms, x, y);
+    // on the rim with the luminance still rising outwards
+    auto on_rim = [&] { return x * x + y * y >= rim * rim * (1.0 - 1e-12) && x * f.x + y * f.y > 0.0; };
+    for (int it = 0; it < 40 && trust > 1e-7; ++it) {
+      double nx, ny, step;
+      if (on_rim()) {  // the maximum is beyond the rim: Newton along it, in the azimuth
+        const double d1 = -y * f.x + x * f.y;
+        const double d2 = y * y * f.xx - 2.0 * x * y * f.xy + x * x * f.yy - (x * f.x + y * f.y);
+        double dphi = d2 < 0.0 ? -d1 / d2 : (d1 > 0.0 ? trust : -trust) / rim;
+        dphi = std::max(-trust / rim, std::min(trust / rim, dphi));
+        const double c = std::cos(dphi), s = std::sin(dphi);
+        nx = x * c - y * s, ny = x * s + y * c, step = std::fabs(dphi) * rim;
+      } else {
+        const double det = f.xx * f.yy - f.xy * f.xy;
+        double dx, dy;
+        if (f.xx < 0.0 && det > 0.0) {  // concave here: the Newton step
+          dx = (f.xy * f.y - f.yy * f.x) / det;
+          dy = (f.xy * f.x - f.xx * f.y) / det;
+        } else {  // not concave: uphill by the trust radius
+          const double gn = std::sqrt(f.x * f.x + f.y * f.y);
+          if (!(gn > 0.0)) break;
+          dx = f.x / gn * trust, dy = f.y / gn * trust;
         }
-        const double v = value(lum, terms, nx, ny);
-        if (v > best_value) best_value = v, x = nx, y = ny, moved = true;
+        step = std::sqrt(dx * dx + dy * dy);
+        if (!std::isfinite(step)) break;
+        if (step > trust) dx *= trust / step, dy *= trust / step, step = trust;
+        nx = x + dx, ny = y + dy;
+        const double r = std::sqrt(nx * nx + ny * ny);
+        if (r > rim) nx *= rim / r, ny *= rim / r;
       }
-      if (!moved) step *= 0.5;
+      const Jet g = hsh_luminance(lum, terms, nx, ny);
+      if (g.v >= f.v) {
+        x = nx, y = ny, f = g;
+        if (step < 1e-7) break;
+        if (step >= trust) trust = std::min(2.0 * trust, 2.0 * spacing);  // a full step: widen
+      } else {
+        trust = 0.25 * step;
+      }
     }
-    const double z = std::sqrt(std::max(0.0, 1.0 - x * x - y * y));
-    return {float(x), float(y), float(z)};
+    if (on_rim()) {  // a grazing normal, as the PTM's on-circle fallback
+      const double r = std::sqrt(x * x + y * y);
+      return {float(x / r), float(y / r), 0.0f};
+    }
+    return {float(x), float(y), float(std::sqrt(std::max(0.0, 1.0 - x * x - y * y)))};
   }
 };
+
+// one search per HSH order, made once
+const HshSearch& hsh_search(int terms) {
+  static const HshSearch second(4), third(9);
+  return terms <= 4 ? second : third;
+}
 
 std::array<float, 3> pixel_normal(const Rti& rti, std::size_t i, const HshSearch* search) {
   float lum[9];
   luminance_terms(rti, i, lum);
   if (rti.basis == RtiBasis::ptm) return ptm_normal(lum);
-  if (search) return search->normal(lum);
-  HshSearch local(rti.terms);
-  return local.normal(lum);
+  return (search ? *search : hsh_search(rti.terms)).normal(lum);
 }
 
 float clamp01(float v) { return std::isfinite(v) ? std::min(1.0f, std::max(0.0f, v)) : 0.0f; }

@@ -154,6 +154,47 @@ TEST(RtiNormals, BiquadraticWithoutInteriorMaximumFallsBackToTheCircle) {
   EXPECT_NEAR(n2[2], std::sqrt(1 - 0.25f), 1e-5);
 }
 
+// the HSH normal is the light direction of largest luminance: no direction of a dense grid over
+// the whole disc (rim included) is brighter, for lobes, tilted lobes, saddles and rim maxima
+TEST(RtiNormals, HshNormalIsTheBrightestDirection) {
+  for (int terms : {4, 9}) {
+    Rti rti;
+    rti.width = 40;
+    rti.height = 1;
+    rti.basis = RtiBasis::hsh;
+    rti.color = RtiColor::lum;
+    rti.terms = terms;
+    std::uint32_t seed = 12345;
+    auto uniform = [&seed] {  // deterministic, in [-1, 1)
+      seed = seed * 1664525u + 1013904223u;
+      return float(seed >> 8) / float(1 << 23) - 1.0f;
+    };
+    for (int p = 0; p < rti.width; ++p)
+      for (int t = 0; t < terms; ++t) rti.coefficients.push_back(t == 0 ? 1.0f : (p < 20 ? 0.2f : 0.6f) * uniform());
+    for (int p = 0; p < rti.width; ++p) {
+      const auto n = strata::rti_pixel_normal(rti, std::size_t(p));
+      EXPECT_NEAR(n[0] * n[0] + n[1] * n[1] + n[2] * n[2], 1.0f, 1e-5f);
+      float found[3];
+      strata::rti_evaluate(rti, std::size_t(p), n.data(), found);
+      float brightest = -1e30f, bx = 0, by = 0;
+      constexpr int steps = 300;
+      for (int j = 0; j <= steps; ++j)
+        for (int i = 0; i <= steps; ++i) {
+          const float x = -1.0f + 2.0f * i / steps, y = -1.0f + 2.0f * j / steps;
+          if (x * x + y * y > 1.0f) continue;
+          const float light[3] = {x, y, std::sqrt(std::max(0.0f, 1.0f - x * x - y * y))};
+          float rgb[3];
+          strata::rti_evaluate(rti, std::size_t(p), light, rgb);
+          if (rgb[0] > brightest) bx = x, by = y;
+          brightest = std::max(brightest, rgb[0]);
+        }
+      EXPECT_GE(found[0], brightest - 1e-5f)
+          << "terms " << terms << ", pixel " << p << ": found (" << n[0] << ", " << n[1] << "), brighter at (" << bx
+          << ", " << by << ")";
+    }
+  }
+}
+
 TEST(RtiModes, SpecularDiffuseGainAndFalseColourNormals) {
   const Surface s = make_surface(12, 10);
   const Rti rti = exact_ptm(s, RtiColor::rgb);
