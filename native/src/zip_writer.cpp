@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <memory>
 #include <new>
 
 namespace strata::detail {
@@ -37,19 +38,20 @@ Status deflate_chunk(const void* data, std::size_t size, bool last, int level, D
   // raw deflate (negative window bits): zip entries carry no zlib header
   if (deflateInit2(&z, level, Z_DEFLATED, -15, 8, Z_DEFAULT_STRATEGY) != Z_OK)
     return Status::memory("cannot start zlib's deflate");
-  try {
-    out.bytes.resize(deflateBound(&z, uLong(size)) + 16);  // + the sync flush's empty block
-  } catch (const std::bad_alloc&) {
+  // compressed into an uninitialised buffer of the worst-case size, then kept at its real size
+  const std::size_t bound = deflateBound(&z, uLong(size)) + 16;  // + the sync flush's empty block
+  std::unique_ptr<Bytef[]> buffer(new (std::nothrow) Bytef[bound]);
+  if (!buffer) {
     deflateEnd(&z);
     return Status::memory("out of memory compressing the 3MF");
   }
   z.next_in = static_cast<Bytef*>(const_cast<void*>(data));
   z.avail_in = uInt(size);
-  z.next_out = out.bytes.data();
-  z.avail_out = uInt(out.bytes.size());
+  z.next_out = buffer.get();
+  z.avail_out = uInt(bound);
   const int r = deflate(&z, last ? Z_FINISH : Z_SYNC_FLUSH);
   const bool ok = last ? r == Z_STREAM_END : (r == Z_OK && z.avail_in == 0);
-  out.bytes.resize(out.bytes.size() - z.avail_out);
+  out.bytes.assign(buffer.get(), buffer.get() + (bound - z.avail_out));
   deflateEnd(&z);
   if (!ok) return Status::io("zlib's deflate failed (" + std::to_string(r) + ")");
   out.crc = uint32_t(crc32(0L, static_cast<const Bytef*>(data), uInt(size)));
