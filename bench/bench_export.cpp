@@ -246,6 +246,19 @@ void BM_BaselineWriteUnclippedStlAndPng(benchmark::State& state) {
   time_exports(state, o, 0, "baseline: unclipped STL + PNG", report);
 }
 
+// the 3MF's own cost: an export writing the PNGs and the 3MF, against one writing the PNGs only
+void BM_PngAnd3MF(benchmark::State& state) {
+  strata::PrintExportOptions o;
+  o.directory = scene().dir + "/png3mf";
+  o.inset = 0.004;
+  o.write_stl = o.write_obj = false;
+  o.write_png = state.range(0) == 0;
+  o.write_3mf = state.range(0) == 1;
+  strata::PrintReport report;
+  time_exports(state, o, 2, o.write_3mf ? "export: PNG + 3MF" : "export: PNG only", report);
+}
+
+BENCHMARK(BM_PngAnd3MF)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(3);
 BENCHMARK(BM_WholeExport)->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(3);
 BENCHMARK(BM_WholeExportWithout3MF)->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(3);
 BENCHMARK(BM_ClipThreeLayers)->Unit(benchmark::kMillisecond)->UseManualTime()->Iterations(3);
