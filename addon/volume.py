@@ -96,6 +96,13 @@ def _mesh_from_arrays(name, positions, triangles):
     return mesh
 
 
+def _triangle_count(mesh):
+    """Triangles of a mesh of any polygons (Volume to Mesh makes quads)."""
+    sizes = array("i", [0]) * len(mesh.polygons)
+    mesh.polygons.foreach_get("loop_total", sizes)
+    return sum(sizes) - 2 * len(sizes)
+
+
 def _mark_layer(obj, index):
     obj.strata.is_layer = True
     obj.strata.layer_index = index
@@ -137,7 +144,8 @@ def import_native(context, path, thresholds, *, unit, spacing, smooth, max_trian
     return objects, result
 
 
-def import_vdb(context, path, thresholds, *, grid_name="density", unit="MM", spacing=None):
+def import_vdb(context, path, thresholds, *, grid_name="density", unit="MM", spacing=None, smooth=0,
+               max_triangles=0):
     """OpenVDB through Blender: its volume import, then one applied Volume to Mesh per threshold.
 
     The file's structure is checked first (vdb_file): Blender aborts or hangs on some damaged
@@ -176,7 +184,8 @@ def import_vdb(context, path, thresholds, *, grid_name="density", unit="MM", spa
         half_voxel = index_to_object.to_3x3() @ Vector((-0.5, -0.5, -0.5))
         volume.matrix_world = Matrix.Diagonal((*scale, 1.0)) @ Matrix.Translation(half_voxel)
         name = os.path.splitext(os.path.basename(path))[0]
-        return layers_from_volume_object(context, volume, grid_name, thresholds, name)
+        return layers_from_volume_object(context, volume, grid_name, thresholds, name, smooth=smooth,
+                                         max_triangles=max_triangles)
 
 
 @contextmanager
@@ -193,9 +202,28 @@ def _undo_on_error():
         raise
 
 
-def layers_from_volume_object(context, volume, grid_name, thresholds, name):
+def _refined(mesh, smooth, max_triangles):
+    """A new mesh: ``mesh`` triangulated, smoothed and decimated by the native code (as native
+    layers are); ``mesh`` itself where neither is asked for."""
+    mesh.calc_loop_triangles()
+    if smooth == 0 and not 0 < max_triangles < len(mesh.loop_triangles):
+        return mesh
+    positions = array("f", [0.0]) * (3 * len(mesh.vertices))
+    mesh.vertices.foreach_get("co", positions)
+    triangles = array("i", [0]) * (3 * len(mesh.loop_triangles))
+    mesh.loop_triangles.foreach_get("vertices", triangles)
+    try:
+        result = _strata.volume_refine_mesh({"positions": positions, "tri_vertices": triangles}, smooth=smooth,
+                                            max_triangles=max_triangles)
+    except _strata.Error as error:
+        raise VolumeError(str(error)) from None
+    return _mesh_from_arrays(mesh.name, result["positions"], result["triangles"])
+
+
+def layers_from_volume_object(context, volume, grid_name, thresholds, name, *, smooth=0, max_triangles=0):
     """One layer mesh per threshold (ascending: outermost first) from a Blender volume object, by
-    Volume to Mesh modifiers (voxel size and transform are the volume's own), applied."""
+    Volume to Mesh modifiers (voxel size and transform are the volume's own), applied, then
+    smoothed and decimated to ``max_triangles`` (0: all) as the native layers are."""
     with _undo_on_error():
         collection = _collection(context, name)
         objects = []
@@ -215,6 +243,10 @@ def layers_from_volume_object(context, volume, grid_name, thresholds, name):
             bpy.data.meshes.remove(old)
             if len(mesh.polygons) == 0:
                 raise VolumeError(f"threshold {threshold:g}: no voxel of grid '{grid_name}' reaches it")
+            refined = _refined(mesh, smooth, max_triangles)
+            if refined is not mesh:
+                obj.data = refined
+                bpy.data.meshes.remove(mesh)
             _mark_layer(obj, index)
             obj["strata_threshold"] = threshold
             objects.append(obj)
@@ -264,7 +296,7 @@ class STRATA_OT_import_volume(Operator, ImportHelper):
             spacing = tuple(self.voxel_size) if all(v > 0 for v in self.voxel_size) else None
             if extension == ".vdb":
                 objects = import_vdb(context, path, thresholds, grid_name=self.grid, unit=self.unit,
-                                     spacing=spacing)
+                                     spacing=spacing, smooth=self.smooth, max_triangles=self.max_triangles)
                 detail = f" from grid '{self.grid}'"
             else:
                 if extension in (".tif", ".tiff") and self.whole_folder and os.path.isfile(path):
@@ -291,7 +323,7 @@ class STRATA_OT_import_volume(Operator, ImportHelper):
         for obj in objects:
             obj.select_set(True)
         context.view_layer.objects.active = objects[0]
-        triangles = sum(len(o.data.polygons) for o in objects)
+        triangles = sum(_triangle_count(o.data) for o in objects)
         self.report({"INFO"}, f"{len(objects)} layers{detail}, {triangles} triangles")
         return {"FINISHED"}
 

@@ -1,4 +1,5 @@
-// _strata.volume_layers: a CT volume file -> one closed layer mesh per density threshold.
+// _strata.volume_layers: a CT volume file -> one closed layer mesh per density threshold;
+// volume_refine_mesh: the same smoothing and decimation for a layer mesh made by Blender (.vdb).
 #include <cmath>
 #include <cstdio>
 
@@ -207,11 +208,57 @@ PyObject* volume_write_entry(PyObject* module, PyObject* args, PyObject* kwargs)
   });
 }
 
+PyDoc_STRVAR(volume_refine_doc,
+             "volume_refine_mesh(mesh, *, smooth=0, max_triangles=0, progress=None) -> dict\n\n"
+             "A layer mesh made elsewhere (Blender's Volume to Mesh, for .vdb files) refined as volume_layers\n"
+             "refines its own: `smooth` Taubin iterations, then edge-collapse decimation to at most\n"
+             "`max_triangles` (0: keep every triangle). `mesh`: a dict of flat buffers with 'positions'\n"
+             "(float32 xyz) and 'tri_vertices' (int32, 3 per triangle). Returns {'positions': array('f'),\n"
+             "'triangles': array('i')}.");
+
+PyObject* volume_refine_entry(PyObject* module, PyObject* args, PyObject* kwargs) {
+  return guarded(module, [&]() -> PyObject* {
+    static const char* keywords[] = {"mesh", "smooth", "max_triangles", "progress", nullptr};
+    PyObject *mesh_object = nullptr, *progress_object = Py_None;
+    int smooth = 0;
+    Py_ssize_t max_triangles = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "O|$inO:volume_refine_mesh", const_cast<char**>(keywords),
+                                     &mesh_object, &smooth, &max_triangles, &progress_object))
+      return nullptr;
+    if (smooth < 0 || smooth > 1000) return raise_error(module, "smooth must be 0 to 1000 iterations"), nullptr;
+    if (max_triangles < 0) return raise_error(module, "max_triangles must be >= 0 (0: no limit)"), nullptr;
+    MeshBuffers buffers;
+    if (!parse_mesh(module, mesh_object, "mesh", buffers)) return nullptr;
+    Progress* progress = nullptr;
+    if (!parse_progress(module, progress_object, &progress)) return nullptr;
+    TriMesh mesh;
+    const MeshView& view = buffers.view;
+    mesh.positions.assign(view.positions, view.positions + view.vertex_count * 3);
+    mesh.triangles.assign(view.tri_vertices, view.tri_vertices + view.triangle_count * 3);
+    const Status status = run_without_gil(progress_object == Py_None ? nullptr : progress_object, [&]() -> Status {
+      if (smooth > 0) STRATA_TRY(smooth_taubin(mesh, smooth));
+      if (max_triangles > 0 && mesh.triangle_count() > std::size_t(max_triangles))
+        STRATA_TRY(decimate(mesh, std::size_t(max_triangles), progress));
+      return {};
+    });
+    if (!status.ok()) return raise_status(module, status), nullptr;
+    PyObject* result = PyDict_New();
+    if (!result || !set_item(result, "positions", vector_array(mesh.positions, "f")) ||
+        !set_item(result, "triangles", vector_array(mesh.triangles, "i"))) {
+      Py_XDECREF(result);
+      return nullptr;
+    }
+    return result;
+  });
+}
+
 PyMethodDef volume_methods[] = {
     {"volume_layers", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(volume_layers_entry)),
      METH_VARARGS | METH_KEYWORDS, volume_layers_doc},
     {"volume_write_metaimage", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(volume_write_entry)),
      METH_VARARGS | METH_KEYWORDS, volume_write_doc},
+    {"volume_refine_mesh", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(volume_refine_entry)),
+     METH_VARARGS | METH_KEYWORDS, volume_refine_doc},
     {nullptr, nullptr, 0, nullptr},
 };
 

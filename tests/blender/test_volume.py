@@ -105,7 +105,19 @@ def scene_state():
             for kind in ("objects", "meshes", "volumes", "materials", "collections")}
 
 
-class ImportVolumeTest(unittest.TestCase):
+class LayersInAMetreScene:
+    """An empty scene in metres before each test; the scene's layers, outermost first."""
+
+    def setUp(self):
+        reset_scene()
+        bpy.context.scene.unit_settings.scale_length = 1.0
+
+    def layers(self):
+        return sorted((o for o in bpy.context.scene.objects if o.type == "MESH" and o.strata.is_layer),
+                      key=lambda o: o.strata.layer_index)
+
+
+class ImportVolumeTest(LayersInAMetreScene, unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.folder = temp_dir("volume")
@@ -116,14 +128,6 @@ class ImportVolumeTest(unittest.TestCase):
         cls.raw = os.path.join(cls.folder, "headerless.raw")
         with open(cls.raw, "wb") as handle:
             array("H", (int(v) for v in cls.values)).tofile(handle)
-
-    def setUp(self):
-        reset_scene()
-        bpy.context.scene.unit_settings.scale_length = 1.0
-
-    def layers(self):
-        return sorted((o for o in bpy.context.scene.objects if o.type == "MESH" and o.strata.is_layer),
-                      key=lambda o: o.strata.layer_index)
 
     def assert_phantom_layers(self, units_per_mm):
         layers = self.layers()
@@ -195,7 +199,7 @@ class ImportVolumeTest(unittest.TestCase):
 
 
 
-class ImportVdbTest(unittest.TestCase):
+class ImportVdbTest(LayersInAMetreScene, unittest.TestCase):
     """Real .vdb files through Blender's own volume import and Volume to Mesh."""
 
     @classmethod
@@ -221,14 +225,6 @@ class ImportVdbTest(unittest.TestCase):
         with open(cls.not_vdb, "wb") as handle:
             handle.write(b"P3 2 2 255 " * 40)
 
-    def setUp(self):
-        reset_scene()
-        bpy.context.scene.unit_settings.scale_length = 1.0
-
-    def layers(self):
-        return sorted((o for o in bpy.context.scene.objects if o.type == "MESH" and o.strata.is_layer),
-                      key=lambda o: o.strata.layer_index)
-
     def assert_ball(self, obj, radius, units_per_mm, centre_mm):
         """Every vertex within one voxel of the sphere of `radius` mm about `centre_mm`."""
         centre = [c * units_per_mm for c in centre_mm]
@@ -238,7 +234,8 @@ class ImportVdbTest(unittest.TestCase):
             self.assertAlmostEqual(distance, radius, delta=VOXEL, msg=f"{obj.name}: vertex at {tuple(co)}")
 
     def test_vdb_shell_and_core_give_two_closed_layers_outermost_first_in_metres(self):
-        result = bpy.ops.strata.import_volume(filepath=self.shell, thresholds="2000, 500", unit="MM")
+        result = bpy.ops.strata.import_volume(filepath=self.shell, thresholds="2000, 500", unit="MM",
+                                              max_triangles=0)
         self.assertEqual(result, {"FINISHED"})
         layers = self.layers()
         self.assertEqual(len(layers), 2)
@@ -250,6 +247,17 @@ class ImportVdbTest(unittest.TestCase):
             self.assertEqual(components(obj), 1, obj.name)
             self.assert_ball(obj, radius, 0.001, centre)
         self.assertFalse(any(o.type == "VOLUME" and o.visible_get() for o in bpy.context.scene.objects))
+
+    def test_vdb_layers_are_smoothed_and_decimated_to_the_budget_and_stay_closed(self):
+        result = bpy.ops.strata.import_volume(filepath=self.shell, thresholds="500, 2000", smooth=3,
+                                              max_triangles=1500)
+        self.assertEqual(result, {"FINISHED"})
+        centre = [VOXEL * (N - 1) / 2.0] * 3
+        for obj, radius in zip(self.layers(), (R_OUTER, R_CORE)):
+            self.assertLessEqual(len(obj.data.polygons), 1500, obj.name)
+            self.assertTrue(all(len(p.vertices) == 3 for p in obj.data.polygons), obj.name)
+            self.assertTrue(closed_manifold(obj), obj.name)
+            self.assert_ball(obj, radius, 0.001, centre)
 
     def test_vdb_in_a_millimetre_scene_and_with_an_overriding_voxel_size(self):
         bpy.context.scene.unit_settings.scale_length = 0.001
