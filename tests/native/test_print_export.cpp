@@ -12,6 +12,7 @@
 #include "strata/image_io.hpp"
 #include "strata/print_export.hpp"
 #include "test_clip_fixtures.hpp"
+#include "test_print_export_lib3mf.hpp"
 #include "test_print_export_util.hpp"
 
 namespace {
@@ -116,6 +117,43 @@ TEST(PrintExport, AdmeshFindsEveryExportedLayerClosed) {
     EXPECT_EQ(export_test::admesh_value(out, "Total disconnected facets"), 0) << out;
     EXPECT_EQ(export_test::admesh_value(out, "Number of parts"), 1) << out;
     EXPECT_EQ(export_test::admesh_value(out, "Backwards edges"), 0) << out;
+  }
+  export_test::remove_tree(dir);
+}
+
+// the one-click 3MF, read by lib3mf: the STLs' triangles and positions, the PNG files' bytes
+TEST(PrintExport, Lib3mfReadsTheExportedThreeMFWithTheSTLsGeometryAndThePNGsAsTextures) {
+  const auto dir = export_test::make_temp_dir("export-3mf");
+  Artifact a;
+  strata::PrintReport report;
+  ASSERT_TRUE(run_export(a, options_for(dir), report).ok());
+  const export_test::Lib3mfRead r = export_test::read_with_lib3mf(dir + "/artifact.3mf");
+  ASSERT_TRUE(r.ok);
+  ASSERT_EQ(r.meshes.size(), 3u);
+  EXPECT_EQ(r.textures.size(), 3u);  // the two untextured layers carry their generated texture
+  for (std::size_t i = 0; i < 3; ++i) {
+    const export_test::Lib3mfMesh& m = r.meshes[i];
+    EXPECT_EQ(m.name, report.layers[i].name);
+    EXPECT_TRUE(m.manifold) << m.name;
+    // the STL holds the same welded triangles: corner by corner, the same floats
+    const std::string stl = export_test::read_text(dir + "/" + report.layers[i].stl_file);
+    ASSERT_GE(stl.size(), 84u);
+    uint32_t count = 0;
+    std::memcpy(&count, stl.data() + 80, 4);
+    ASSERT_EQ(std::size_t(count), m.tris.size() / 3) << m.name;
+    std::size_t different = 0;
+    for (std::size_t t = 0; t < count; ++t)
+      for (int k = 0; k < 3; ++k) {
+        float p[3];
+        std::memcpy(p, stl.data() + 84 + t * 50 + 12 + std::size_t(k) * 12, 12);
+        const float* q = &m.positions[std::size_t(m.tris[t * 3 + std::size_t(k)]) * 3];
+        different += p[0] != q[0] || p[1] != q[1] || p[2] != q[2];
+      }
+    EXPECT_EQ(different, 0u) << m.name;
+    ASSERT_FALSE(m.texture_ids.empty());
+    const auto tex = r.textures.find(m.texture_ids[0]);
+    ASSERT_NE(tex, r.textures.end());
+    EXPECT_TRUE(tex->second == export_test::read_text(dir + "/" + report.layers[i].png_file)) << m.name;
   }
   export_test::remove_tree(dir);
 }
