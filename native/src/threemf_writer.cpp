@@ -82,6 +82,9 @@ char* put(char* p, const char (&text)[N]) {
   return p + N - 1;
 }
 
+// each thread formats its pieces into its own buffer, reused from piece to piece
+thread_local std::string xml_buffer;
+
 // the piece's XML into `buffer` (resized to fit), returns its length
 std::size_t format_piece(const Piece& piece, const std::vector<ThreeMFLayer>& layers, std::string& buffer) {
   buffer.resize(piece.before.size() + (piece.end - piece.begin) * max_chars(piece.kind));
@@ -273,13 +276,12 @@ Status ThreeMFPackage::build_model(const std::string& path, const std::vector<co
   }));
   const std::vector<Piece> pieces = model_pieces(layers, png_names);
   model_.assign(pieces.size(), detail::DeflateChunk{});
-  STRATA_TRY(parallel_for(pieces.size(), threads, [&](std::size_t i) {
-    thread_local std::string buffer;
-    const std::size_t n = format_piece(pieces[i], layers, buffer);
-    const Status s = detail::deflate_chunk(buffer.data(), n, i + 1 == pieces.size(), xml_level, model_[i]);
-    if (buffer.capacity() > (std::size_t(16) << 20)) std::string().swap(buffer);  // no big buffer left behind
-    return s;
-  }));
+  const Status formatted = parallel_for(pieces.size(), threads, [&](std::size_t i) {
+    const std::size_t n = format_piece(pieces[i], layers, xml_buffer);
+    return detail::deflate_chunk(xml_buffer.data(), n, i + 1 == pieces.size(), xml_level, model_[i]);
+  });
+  std::string().swap(xml_buffer);  // this thread's buffer (the helpers' went with them)
+  STRATA_TRY(formatted);
   model_rels_ =
       "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
       "<Relationships xmlns=\"http://schemas.openxmlformats.org/package/2006/relationships\">\n";
