@@ -180,6 +180,8 @@ def import_vdb(context, path, thresholds, *, grid_name="density", unit="MM", spa
         index_to_object = Matrix(grid.matrix_object)
         factor = scene_units_per(unit, context.scene)
         voxel = [index_to_object.col[i].to_3d().length for i in range(3)]
+        if not all(v > 0.0 for v in voxel):
+            raise VolumeError(f"grid '{grid_name}' has a degenerate transform (voxel size {voxel})")
         scale = [factor * (spacing[i] / voxel[i] if spacing else 1.0) for i in range(3)]
         half_voxel = index_to_object.to_3x3() @ Vector((-0.5, -0.5, -0.5))
         volume.matrix_world = Matrix.Diagonal((*scale, 1.0)) @ Matrix.Translation(half_voxel)
