@@ -241,7 +241,7 @@ TEST(RtiModes, SpecularDiffuseGainAndFalseColourNormals) {
 
 // --- HSH
 
-TEST(RtiHsh, ThirdOrderHshRoundTripsWithNormalsWithinFiveDegrees) {
+TEST(RtiHsh, ThirdOrderHshRoundTripsWithNormalsWithinTwoAndAHalfDegrees) {
   const Surface s = make_surface(40, 30);
   const Rti original = fit_rti(s, RtiBasis::hsh, RtiColor::rgb, 9);
   const std::string path = temp_path("fitted.rti");
@@ -252,7 +252,7 @@ TEST(RtiHsh, ThirdOrderHshRoundTripsWithNormalsWithinFiveDegrees) {
   EXPECT_EQ(back.terms, 9);
   EXPECT_EQ(back.basis, RtiBasis::hsh);
   const NormalStats e = normal_error(back, s);
-  EXPECT_LT(e.max, 5.0) << "mean " << e.mean;
+  EXPECT_LT(e.max, 2.5) << "mean " << e.mean;  // 1.6 degrees measured: the fit, not the search
   for (const auto& l : lights_to_check) EXPECT_LT(relit_difference(back, original, l), 4.0 / 255.0);
 }
 
