@@ -38,6 +38,10 @@ Status deflate_chunk(const void* data, std::size_t size, bool last, int level, D
   // raw deflate (negative window bits): zip entries carry no zlib header
   if (deflateInit2(&z, level, Z_DEFLATED, -15, 8, Z_DEFAULT_STRATEGY) != Z_OK)
     return Status::memory("cannot start zlib's deflate");
+  // level 1 retuned for the 3MF's number-heavy XML (deflateTune: good 8, max insert 8, nice 8,
+  // chain 1): one hash-chain probe instead of 4; about 15-30 % less CPU than zlib's level 1 for
+  // the same size on the three-plates model (docs/print-export.md)
+  if (level == 1) deflateTune(&z, 8, 8, 8, 1);
   // compressed into an uninitialised buffer of the worst-case size, then kept at its real size
   const std::size_t bound = deflateBound(&z, uLong(size)) + 16;  // + the sync flush's empty block
   std::unique_ptr<Bytef[]> buffer(new (std::nothrow) Bytef[bound]);
