@@ -34,6 +34,17 @@ struct StrataWeights {
 };
 """ % (MAX_LAYERS // 4)
 WEIGHT_FLOATS = MAX_LAYERS
+# a layer's RTI (strata_rti_lib.glsl, strata_rti_layer_color): the light's basis weights and the
+# mode, per layer; info.w = 0 for a layer without RTI
+RTI_STRUCT = """
+struct StrataRti {
+  vec4 weights[3];  /* rti_weights of the light (9 used) */
+  vec4 light;       /* xyz light in the RTI frame, w = mode (0 default, 1 specular, 2 gain, 3 normals) */
+  vec4 params;      /* kd, ks, exponent, gain */
+  vec4 info;        /* 1 for HSH, terms, colour (0 RGB, 1 LRGB, 2 LUM), coefficient planes */
+};
+"""
+RTI_FLOATS = 24
 
 
 class ShaderError(RuntimeError):
@@ -89,17 +100,19 @@ def create_shaders():
     info.vertex_in(2, "VEC2", "uv")
     info.vertex_in(3, "VEC4", "tan")
     info.vertex_out(iface)
-    info.typedef_source(VIEW_STRUCT)
+    info.typedef_source(VIEW_STRUCT + RTI_STRUCT)
     info.uniform_buf(0, "StrataView", "strata_view")
+    info.uniform_buf(1, "StrataRti", "strata_rti")
     info.push_constant("VEC4", "base_color_factor")
     info.push_constant("VEC4", "material_factors")  # roughness, metallic, normal strength, opacity
     info.push_constant("VEC4", "tint")  # linear rgb, strength (0: no tint)
     info.push_constant("IVEC4", "map_info")  # map flags, roughness / metallic / occlusion channel
     for slot, sampler in enumerate(("base_color_tx", "normal_tx", "roughness_tx", "metallic_tx", "occlusion_tx")):
         info.sampler(slot, "FLOAT_2D", sampler)
+    info.sampler(5, "FLOAT_2D_ARRAY", "rti_coefficients_tx")
     info.fragment_out(0, "VEC4", "out_color")
     info.vertex_source(read_source("strata_layer_vert.glsl"))
-    info.fragment_source(lib + read_source("strata_layer_frag.glsl"))
+    info.fragment_source(lib + read_source("strata_rti_lib.glsl") + read_source("strata_layer_frag.glsl"))
     shaders["layer"] = _compile(gpu, info, "layer")
     keep += [info, iface]
 

@@ -23,7 +23,7 @@ import os
 import bpy
 from bpy.props import BoolProperty, EnumProperty, IntProperty, StringProperty
 
-from . import _strata, bridge, jobs, materials, viewport
+from . import _strata, bridge, jobs, materials, rti, viewport
 
 IMAGE_NAME = "Strata Layer View"
 MAX_SIDE = 16384
@@ -69,14 +69,21 @@ def gather_layers(context, depsgraph):
             maps = [material_dict(m, cache) for m in materials.layer_materials(obj)]
         except ValueError as error:
             raise RenderError(f"layer '{obj.name}': {error}") from error
-        out.append({
+        layer = {
             "name": obj.name,
             "mesh": bridge.mesh_arrays(obj, depsgraph, uvs=True, normals=True),
             "materials": maps,
             "highlight": bool(obj.strata.highlight),
             "tint": tuple(obj.strata.tint),
             "tint_strength": float(obj.strata.tint_strength),
-        })
+        }
+        try:
+            relit = rti.layer_input(obj, cache)  # an RTI layer: relit for the panel's light and mode
+        except rti.RtiError as error:
+            raise RenderError(str(error)) from error
+        if relit is not None:
+            layer["rti"] = relit
+        out.append(layer)
     return out
 
 

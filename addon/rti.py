@@ -8,18 +8,24 @@ wires both into the layer's material, so the PBR layer view shows the RTI's reli
 ``strata.rti_relight_preview`` relights the RTI for the panel's light direction and mode into an
 image (shown in an open Image Editor).
 
-The RTI path, mode and light live on the object in ``Object.strata_rti``.
+Import also resamples the RTI's coefficients into the layer's UV space, as packed float images
+"<layer> RTI Coefficients <i>" (Non-Color, three values per texel in RGB, alpha 1; saved inside
+the .blend), so the layer view (GPU) and Render Layer View (CPU) relight the layer for the panel's
+light and mode without reading the RTI file again: ``layer_input`` gives the renderer's 'rti' dict.
+``strata.rti_drag_light`` sets the light by dragging on a hemisphere drawn over the 3D View.
+
+The RTI path, mode, light and coefficient images live on the object in ``Object.strata_rti``.
 """
 
 import math
 import os
 
 import bpy
-from bpy.props import EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
+from bpy.props import CollectionProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
 from bpy.types import Operator, Panel, PropertyGroup
 from bpy_extras.io_utils import ImportHelper
 
-from . import _strata, bridge, materials
+from . import _strata, bridge, materials, rti_light
 
 NORMAL_NODE = "Strata RTI Normal"
 ALBEDO_NODE = "Strata RTI Albedo"
@@ -37,11 +43,7 @@ MAPPINGS = (
 )
 
 
-def light_from_angles(azimuth, elevation):
-    """Unit light direction in the RTI image frame (+x right, +y up, +z towards the camera) from
-    an azimuth (radians, counter-clockwise from +x) and an elevation above the image plane."""
-    c = math.cos(elevation)
-    return (c * math.cos(azimuth), c * math.sin(azimuth), math.sin(elevation))
+light_from_angles = rti_light.light_from_angles
 
 
 def light_from_object(light, frame_matrix, target):
@@ -60,6 +62,19 @@ def light_from_object(light, frame_matrix, target):
     return (local.x, local.y, max(0.0, local.z))
 
 
+def _redraw(_self, context):
+    """Property update: the layer view shows the new light or mode at once."""
+    screen = getattr(context, "screen", None)
+    for area in screen.areas if screen is not None else ():
+        if area.type in {"VIEW_3D", "IMAGE_EDITOR"}:
+            area.tag_redraw()
+
+
+class StrataRtiPlane(PropertyGroup):
+    image: PointerProperty(name="Coefficients", description="One packed float image of the RTI's coefficient maps",
+                           type=bpy.types.Image)
+
+
 class StrataRtiSettings(PropertyGroup):
     path: StringProperty(name="RTI", description="The RTI file or relight folder attached to this layer",
                          default="", subtype="FILE_PATH")
@@ -68,23 +83,30 @@ class StrataRtiSettings(PropertyGroup):
                           default="UV")
     camera: PointerProperty(name="RTI Camera", description="Camera standing where the RTI camera stood",
                             type=bpy.types.Object, poll=lambda _self, obj: obj.type == "CAMERA")
-    mode: EnumProperty(name="Mode", description="How the RTI is shaded in the relight preview", items=MODES,
-                       default="STANDARD")
-    light: PointerProperty(name="Light", description="A light object that sets the light direction "
-                           "(empty: use azimuth and elevation)", type=bpy.types.Object,
-                           poll=lambda _self, obj: obj.type == "LIGHT")
+    mode: EnumProperty(name="Mode", description="How the RTI is shaded in the layer view, renders and the relight "
+                       "preview", items=MODES, default="STANDARD", update=_redraw)
+    light: PointerProperty(name="Light", description="A light object that sets the light direction (a sun shines "
+                           "along its -Z axis, other lights from where they stand; empty: use azimuth and "
+                           "elevation)", type=bpy.types.Object, poll=lambda _self, obj: obj.type == "LIGHT",
+                           update=_redraw)
     azimuth: FloatProperty(name="Azimuth", description="Light direction around the image, from its right edge",
-                           default=math.radians(45.0), min=-2 * math.pi, max=2 * math.pi, subtype="ANGLE")
+                           default=math.radians(45.0), min=-2 * math.pi, max=2 * math.pi, subtype="ANGLE",
+                           update=_redraw)
     elevation: FloatProperty(name="Elevation", description="Light height above the image plane",
-                             default=math.radians(45.0), min=0.0, max=math.pi / 2, subtype="ANGLE")
+                             default=math.radians(45.0), min=0.0, max=math.pi / 2, subtype="ANGLE", update=_redraw)
     kd: FloatProperty(name="Diffuse", description="Specular enhancement: weight of the RTI colour",
-                      default=0.6, min=0.0, max=2.0)
+                      default=0.6, min=0.0, max=2.0, update=_redraw)
     ks: FloatProperty(name="Specular", description="Specular enhancement: strength of the highlight",
-                      default=0.5, min=0.0, max=2.0)
+                      default=0.5, min=0.0, max=2.0, update=_redraw)
     exponent: FloatProperty(name="Shininess", description="Specular enhancement: highlight exponent (higher is "
-                            "tighter)", default=40.0, min=1.0, max=500.0)
+                            "tighter)", default=40.0, min=1.0, max=500.0, update=_redraw)
     gain: FloatProperty(name="Gain", description="Diffuse gain: how much the relief is exaggerated (1 = unchanged)",
-                        default=4.0, min=0.0, max=50.0)
+                        default=4.0, min=0.0, max=50.0, update=_redraw)
+    basis: StringProperty(name="Basis", description="The RTI's basis ('PTM' or 'HSH')", default="")
+    color: StringProperty(name="Colour", description="The RTI's colour kind ('RGB', 'LRGB' or 'LUM')", default="")
+    terms: IntProperty(name="Terms", description="Basis functions per colour function", default=0, min=0, max=9)
+    coefficients: CollectionProperty(name="Coefficient Maps", description="The RTI's coefficients in the layer's "
+                                     "UV space, packed float images (made by Import RTI)", type=StrataRtiPlane)
 
 
 def _rti_frame(obj, settings):
@@ -108,7 +130,7 @@ def _set_color_space(image, name):
         image.colorspace_settings.name = name
 
 
-def _image(name, width, height, pixels, color_space):
+def _image(name, width, height, pixels, color_space, alpha_mode=None):
     """A packed image with ``pixels`` (float32 RGBA, bottom row first); replaces one of that name."""
     old = bpy.data.images.get(name)
     if old is not None:
@@ -116,6 +138,10 @@ def _image(name, width, height, pixels, color_space):
     float_buffer = color_space == "Non-Color"
     image = bpy.data.images.new(name, width, height, alpha=True, float_buffer=float_buffer)
     _set_color_space(image, color_space)  # first: changing it later resets a generated image
+    if alpha_mode is not None:
+        image.alpha_mode = alpha_mode
+    if float_buffer and hasattr(image, "use_half_precision"):
+        image.use_half_precision = False
     image.pixels.foreach_set(pixels)
     image.file_format = "OPEN_EXR" if float_buffer else "PNG"
     try:
@@ -197,20 +223,73 @@ def attach_rti(context, obj, path, mapping, camera, size):
         options["view"] = bridge.matrix_rows(camera.matrix_world.inverted())
         options["projection"] = bridge.matrix_rows(projection)
     try:
-        result = _strata.rti_bake(rti, mesh, **options)
+        result = _strata.rti_bake(rti, mesh, coefficients=True, **options)
     except _strata.Error as error:
         raise RtiError(str(error)) from None
     base = os.path.basename(os.path.normpath(path))
-    normal = _image(f"{obj.name} RTI Normal", result["width"], result["height"], result["normal_pixels"], "Non-Color")
-    albedo = _image(f"{obj.name} RTI Albedo", result["width"], result["height"], result["albedo_pixels"], "sRGB")
+    width, height = result["width"], result["height"]
+    normal = _image(f"{obj.name} RTI Normal", width, height, result["normal_pixels"], "Non-Color")
+    albedo = _image(f"{obj.name} RTI Albedo", width, height, result["albedo_pixels"], "sRGB")
     _wire_material(obj, albedo, normal)
     settings = obj.strata_rti
+    for plane in settings.coefficients:  # the previous RTI's maps (it may have had more planes)
+        if plane.image is not None:
+            bpy.data.images.remove(plane.image)
+    settings.coefficients.clear()
+    for i, pixels in enumerate(result["coefficient_planes"]):
+        plane = settings.coefficients.add()
+        plane.image = _image(f"{obj.name} RTI Coefficients {i}", width, height, pixels, "Non-Color", "CHANNEL_PACKED")
+    settings.basis, settings.color, settings.terms = rti["basis"], rti["color"], rti["terms"]
     settings.path = path
     settings.format = f"{rti['format']} {rti['width']} x {rti['height']} ({base})"
     settings.mapping = mapping
     if camera is not None:
         settings.camera = camera
     return rti, result
+
+
+def has_coefficients(obj):
+    """Whether the object carries an RTI's coefficient maps (the renderers then relight it)."""
+    settings = getattr(obj, "strata_rti", None)
+    return (settings is not None and settings.terms > 0 and len(settings.coefficients) > 0
+            and all(p.image is not None for p in settings.coefficients))
+
+
+def coefficient_plane_count(obj):
+    return len(obj.strata_rti.coefficients)
+
+
+def shading_parameters(obj):
+    """The layer's RTI light (RTI frame) and mode parameters, as the renderers take them."""
+    settings = obj.strata_rti
+    return {"light": tuple(light_direction(obj)), "mode": settings.mode, "kd": float(settings.kd),
+            "ks": float(settings.ks), "exponent": float(settings.exponent), "gain": float(settings.gain)}
+
+
+def layer_input(obj, cache=None):
+    """The 'rti' entry of ``obj``'s _strata.render layer dict (coefficient planes read from the
+    packed images, the current light and mode), or None when the layer has no RTI maps.
+    ``cache`` (a dict) keeps read pixels between calls of one render."""
+    if not has_coefficients(obj):
+        return None
+    settings = obj.strata_rti
+    cache = {} if cache is None else cache
+    planes = []
+    for plane in settings.coefficients:
+        key = plane.image.name
+        if key not in cache:
+            try:
+                cache[key] = materials.image_pixels(plane.image)
+            except ValueError as error:
+                raise RtiError(f"'{obj.name}': {error}") from None
+        planes.append(cache[key])
+    width, height = planes[0][1], planes[0][2]
+    if any(p[1:] != (width, height) for p in planes):
+        raise RtiError(f"'{obj.name}': its RTI coefficient images differ in size (Import RTI again)")
+    entry = {"planes": [p[0] for p in planes], "width": width, "height": height, "basis": settings.basis,
+             "color": settings.color, "terms": int(settings.terms)}
+    entry.update(shading_parameters(obj))
+    return entry
 
 
 def relight_preview(obj):
@@ -289,6 +368,148 @@ class STRATA_OT_rti_relight_preview(Operator):
         return {"FINISHED"}
 
 
+def _widget_geometry(region):
+    """Centre (x, y) and radius in region pixels of the hemisphere widget."""
+    radius = max(40.0, 0.3 * min(region.width, region.height))
+    return region.width * 0.5, region.height * 0.5, radius
+
+
+def _uniform_color_shader(gpu):
+    try:
+        return gpu.shader.from_builtin("UNIFORM_COLOR")
+    except ValueError:  # Blender before 3.4 spelled it with the 2D_ prefix
+        return gpu.shader.from_builtin("2D_UNIFORM_COLOR")
+
+
+def _draw_widget(operator):
+    """POST_PIXEL draw handler: the hemisphere (seen from above), the light dot and the readout."""
+    context = bpy.context
+    if context.region is None or context.region.as_pointer() != operator.region_pointer:
+        return
+    import blf
+    import gpu
+    from gpu_extras.batch import batch_for_shader
+
+    cx, cy, radius = _widget_geometry(context.region)
+    settings = operator.settings()
+    if settings is None:
+        return
+    shader = _uniform_color_shader(gpu)
+    gpu.state.blend_set("ALPHA")
+    steps = 64
+    ring = [(cx + radius * math.cos(2 * math.pi * i / steps), cy + radius * math.sin(2 * math.pi * i / steps))
+            for i in range(steps + 1)]
+    disc = [(cx, cy)] + ring
+    fan = [(0, i, i + 1) for i in range(1, steps + 1)]
+    shader.bind()
+    shader.uniform_float("color", (0.05, 0.05, 0.05, 0.35))
+    batch_for_shader(shader, "TRIS", {"pos": disc}, indices=fan).draw(shader)
+    shader.uniform_float("color", (0.9, 0.9, 0.9, 0.9))
+    batch_for_shader(shader, "LINE_STRIP", {"pos": ring}).draw(shader)
+    half = [(cx + 0.5 * radius * math.cos(2 * math.pi * i / steps), cy + 0.5 * radius * math.sin(2 * math.pi * i / steps))
+            for i in range(steps + 1)]  # elevation 60 degrees
+    shader.uniform_float("color", (0.9, 0.9, 0.9, 0.35))
+    batch_for_shader(shader, "LINE_STRIP", {"pos": half}).draw(shader)
+    batch_for_shader(shader, "LINES", {"pos": [(cx - radius, cy), (cx + radius, cy), (cx, cy - radius),
+                                               (cx, cy + radius)]}).draw(shader)
+    x, y = rti_light.angles_to_widget(settings.azimuth, settings.elevation)
+    px, py, dot = cx + x * radius, cy + y * radius, 7.0
+    square = [(px - dot, py - dot), (px + dot, py - dot), (px + dot, py + dot), (px - dot, py + dot)]
+    shader.uniform_float("color", (1.0, 0.85, 0.2, 1.0))
+    batch_for_shader(shader, "TRIS", {"pos": square}, indices=((0, 1, 2), (0, 2, 3))).draw(shader)
+    gpu.state.blend_set("NONE")
+    font = 0
+    blf.color(font, 1.0, 1.0, 1.0, 1.0)
+    if bpy.app.version >= (4, 0, 0):
+        blf.size(font, 14)
+    else:
+        blf.size(font, 14, 72)
+    blf.position(font, cx - radius, cy - radius - 22, 0)
+    blf.draw(font, rti_light.readout(settings.azimuth, settings.elevation))
+    blf.position(font, cx - radius, cy - radius - 40, 0)
+    blf.draw(font, "Drag: light direction   Click / Enter: confirm   Esc / right-click: cancel")
+
+
+class STRATA_OT_rti_drag_light(Operator):
+    """Set the RTI light by dragging on a hemisphere drawn over the 3D View (the centre is straight
+    above, the rim the horizon); the layer view relights live. Click or Enter confirms, Esc or
+    right-click restores the previous light"""
+
+    bl_idname = "strata.rti_drag_light"
+    bl_label = "Drag Light"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.active_object
+        return (context.area is not None and context.area.type == "VIEW_3D" and obj is not None
+                and hasattr(obj, "strata_rti") and bool(obj.strata_rti.path))
+
+    def settings(self):
+        obj = bpy.data.objects.get(self.object_name)
+        return obj.strata_rti if obj is not None else None
+
+    def invoke(self, context, event):
+        region = next((r for r in context.area.regions if r.type == "WINDOW"), None)
+        if region is None:
+            self.report({"ERROR"}, "Drag Light needs a 3D View")
+            return {"CANCELLED"}
+        obj = context.active_object
+        settings = obj.strata_rti
+        self.object_name = obj.name
+        self.region_pointer = region.as_pointer()
+        self.region = region
+        self.saved = (settings.light, settings.azimuth, settings.elevation)
+        if settings.light is not None:  # start where the light object shines from, then drag by angles
+            settings.azimuth, settings.elevation = rti_light.angles_from_light(light_direction(obj))
+            settings.light = None
+        self.handle = bpy.types.SpaceView3D.draw_handler_add(_draw_widget, (self,), "WINDOW", "POST_PIXEL")
+        self.dragging = False
+        context.window_manager.modal_handler_add(self)
+        context.area.tag_redraw()
+        return {"RUNNING_MODAL"}
+
+    def _apply(self, context, event):
+        cx, cy, radius = _widget_geometry(self.region)
+        x = (event.mouse_x - self.region.x - cx) / radius
+        y = (event.mouse_y - self.region.y - cy) / radius
+        settings = self.settings()
+        if settings is not None:
+            settings.azimuth, settings.elevation = rti_light.widget_to_angles(x, y)
+        context.area.tag_redraw()
+
+    def _finish(self, context):
+        if self.handle is not None:
+            bpy.types.SpaceView3D.draw_handler_remove(self.handle, "WINDOW")
+            self.handle = None
+        if context.area is not None:
+            context.area.tag_redraw()
+
+    def modal(self, context, event):
+        if event.type in {"ESC", "RIGHTMOUSE"} and event.value == "PRESS":
+            settings = self.settings()
+            if settings is not None:
+                settings.light, settings.azimuth, settings.elevation = self.saved
+            self._finish(context)
+            return {"CANCELLED"}
+        if event.type in {"RET", "NUMPAD_ENTER"} and event.value == "PRESS":
+            self._finish(context)
+            return {"FINISHED"}
+        if event.type == "LEFTMOUSE":
+            if event.value == "PRESS":
+                self.dragging = True
+                self._apply(context, event)
+            elif event.value == "RELEASE" and self.dragging:
+                self._apply(context, event)
+                self._finish(context)
+                return {"FINISHED"}
+            return {"RUNNING_MODAL"}
+        if event.type == "MOUSEMOVE":
+            self._apply(context, event)  # live: the light follows the mouse, a click confirms
+            return {"RUNNING_MODAL"}
+        return {"RUNNING_MODAL"} if event.type.startswith(("MOUSE", "TRACKPAD")) else {"PASS_THROUGH"}
+
+
 class STRATA_PT_rti(Panel):
     bl_space_type = "VIEW_3D"
     bl_region_type = "UI"
@@ -312,6 +533,9 @@ class STRATA_PT_rti(Panel):
             column = layout.column(align=True)
             column.prop(settings, "azimuth")
             column.prop(settings, "elevation")
+        layout.operator(STRATA_OT_rti_drag_light.bl_idname, icon="LIGHT_HEMI")
+        if not has_coefficients(obj):
+            layout.label(text="Import again to relight in the layer view", icon="INFO")
         if settings.mode == "SPECULAR":
             column = layout.column(align=True)
             column.prop(settings, "kd")
@@ -322,7 +546,8 @@ class STRATA_PT_rti(Panel):
         layout.operator(STRATA_OT_rti_relight_preview.bl_idname, icon="LIGHT_SUN")
 
 
-classes = (StrataRtiSettings, STRATA_OT_import_rti, STRATA_OT_rti_relight_preview, STRATA_PT_rti)
+classes = (StrataRtiPlane, StrataRtiSettings, STRATA_OT_import_rti, STRATA_OT_rti_relight_preview,
+           STRATA_OT_rti_drag_light, STRATA_PT_rti)
 
 
 def register():

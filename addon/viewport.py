@@ -27,7 +27,7 @@ from array import array
 import bpy
 from bpy.app.handlers import persistent
 
-from . import bridge, layers, materials
+from . import bridge, layers, materials, rti
 
 SHADING_MODES = {"GEOMETRY": 0, "NORMAL": 1, "PBR": 2}
 
@@ -133,6 +133,27 @@ class _LayerGPU:
         self.material_params = []
         self.triangles = 0
         self.mesh_pointer = 0
+        self.rti_texture = None  # the RTI's coefficient planes (array texture), None without RTI
+        self.rti_ubo = None
+
+
+_RTI_MODES = {"STANDARD": 0, "SPECULAR": 1, "DIFFUSE_GAIN": 2, "NORMALS": 3}
+_RTI_COLORS = {"RGB": 0, "LRGB": 1, "LUM": 2}
+
+
+def rti_uniforms(entry, planes):
+    """The StrataRti uniform block (gpu_shaders.RTI_STRUCT) of a layer's RTI: ``entry`` is
+    rti.shading_parameters() plus 'basis', 'terms', 'color'; the weights come from the native
+    code, so the GPU and the CPU renderer use the same numbers."""
+    from . import _strata
+
+    weights, _half = _strata.rti_weights(entry["basis"], entry["terms"], entry["light"])
+    values = list(weights) + [0.0] * 3
+    values += list(entry["light"]) + [float(_RTI_MODES.get(entry["mode"], 0))]
+    values += [entry["kd"], entry["ks"], entry["exponent"], entry["gain"]]
+    values += [1.0 if entry["basis"] == "HSH" else 0.0, float(entry["terms"]),
+               float(_RTI_COLORS.get(entry["color"], 0)), float(planes)]
+    return array("f", values)
 
 
 class Renderer:
@@ -159,6 +180,9 @@ class Renderer:
         fmt.attr_add(id="tan", comp_type="F32", len=4, fetch_mode="FLOAT")
         self.vert_format = fmt
         self.dummy = gpu.types.GPUTexture((1, 1), format="RGBA8", data=gpu.types.Buffer("FLOAT", 4, [1.0] * 4))
+        self.dummy_rti = gpu.types.GPUTexture((1, 1), layers=1, format="RGBA32F",
+                                              data=gpu.types.Buffer("FLOAT", 4, [0.0] * 4))
+        self.no_rti_ubo = gpu.types.GPUUniformBuf(array("f", [0.0]) * gpu_shaders.RTI_FLOATS)
         self.layers = {}  # object key -> _LayerGPU
         self.textures = {}  # image pointer -> GPUTexture
         self.targets = {}  # space pointer -> dict of targets
@@ -260,6 +284,31 @@ class Renderer:
         layer.geometry_dirty = False
         self.stats["batch_builds"] += 1
 
+    def _rti_texture(self, obj, layer):
+        """The layer's RTI coefficient planes as one RGBA32F array texture (None without RTI),
+        uploaded once per set of images (a light change re-uploads nothing)."""
+        layer.rti_texture = None
+        if not rti.has_coefficients(obj):
+            return
+        key = tuple(p.image.as_pointer() for p in obj.strata_rti.coefficients)
+        if layer.rti_ubo is None:
+            layer.rti_ubo = self.gpu.types.GPUUniformBuf(array("f", [0.0]) * self.flags.RTI_FLOATS)
+        layer.rti_texture = self.textures.get(key)
+        if layer.rti_texture is not None:
+            return
+        try:
+            entry = rti.layer_input(obj)
+        except rti.RtiError:
+            return  # unreadable images: the layer is shaded without its RTI, like a missing map
+        data = array("f")
+        for plane in entry["planes"]:
+            data.extend(plane)
+        size = (entry["width"], entry["height"])
+        layer.rti_texture = self.gpu.types.GPUTexture(size, layers=len(entry["planes"]), format="RGBA32F",
+                                                      data=self.gpu.types.Buffer("FLOAT", len(data), data))
+        self.textures[key] = layer.rti_texture
+        self.stats["texture_uploads"] += 1
+
     def layer_gpu(self, obj, depsgraph):
         key = _key(obj)
         layer = self.layers.get(key)
@@ -269,7 +318,13 @@ class Renderer:
             self._build_batches(obj, depsgraph, layer)
         if layer.materials_dirty:
             layer.material_params = self._material_params(obj)
+            self._rti_texture(obj, layer)
             layer.materials_dirty = False
+        if layer.rti_texture is not None:  # the light may change every frame (the drag widget)
+            settings = obj.strata_rti
+            entry = rti.shading_parameters(obj)
+            entry.update(basis=settings.basis, terms=settings.terms, color=settings.color)
+            layer.rti_ubo.update(rti_uniforms(entry, rti.coefficient_plane_count(obj)))
         return layer
 
     def forget_missing(self, keys):
@@ -321,6 +376,9 @@ class Renderer:
             shader.uniform_float("tint", tint)
             for sampler, tex in params["textures"].items():
                 shader.uniform_sampler(sampler, tex)
+            has_rti = layer.rti_texture is not None
+            shader.uniform_block("strata_rti", layer.rti_ubo if has_rti else self.no_rti_ubo)
+            shader.uniform_sampler("rti_coefficients_tx", layer.rti_texture if has_rti else self.dummy_rti)
             batch.draw(shader)
 
     def render(self, context, space_key, objects, width, height):
@@ -463,6 +521,12 @@ def native_layers(objects, depsgraph):
         if obj.strata.tint_strength > 0.0:
             layer["tint"] = tuple(obj.strata.tint)
             layer["tint_strength"] = float(obj.strata.tint_strength)
+        try:
+            relit = rti.layer_input(obj)
+        except rti.RtiError:
+            relit = None  # the GPU path shades an unreadable RTI normally too
+        if relit is not None:
+            layer["rti"] = relit
         out.append(layer)
     return out
 
@@ -510,6 +574,7 @@ class _Fallback:
             width, height, settings.view_mode, settings.shading, round(settings.v_alpha, 6),
             round(settings.blend_opacity, 6), _scene_generation,
             tuple((o.name, o.strata.highlight, tuple(o.strata.tint), o.strata.tint_strength) for o in objects),
+            tuple(tuple(rti.shading_parameters(o).values()) for o in objects if rti.has_coefficients(o)),
         )
         if key != self.key:
             pixels = native_image(context, objects, width, height)

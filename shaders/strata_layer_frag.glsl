@@ -61,7 +61,15 @@ void main()
     shading_normal = strata_perturb_normal(normal, tangent, world_tangent.w, texel, material_factors.z);
   }
 
-  vec3 color = strata_shade(base_color, roughness, metallic, occlusion, shading_normal, to_viewer);
+  /* an RTI layer: the RTI's colour for the panel's light where it saw the surface
+   * (rti_shade_fragment in native/src/rti_shade.cpp) */
+  vec3 color;
+  if (!(shading_mode != 0 && has_uvs &&
+        strata_rti_layer_color(rti_coefficients_tx, corner_uv, strata_rti.weights, strata_rti.light,
+                               strata_rti.params, strata_rti.info, color)))
+  {
+    color = strata_shade(base_color, roughness, metallic, occlusion, shading_normal, to_viewer);
+  }
   if (tint.a > 0.0) {
     vec3 tinted = tint.rgb * strata_diffuse_lighting(shading_normal, to_viewer, occlusion);
     color = mix(color, tinted, min(tint.a, 1.0));

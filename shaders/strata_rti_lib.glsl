@@ -185,3 +185,89 @@ vec3 strata_rti_shade(int mode, vec3 color_l, vec3 color_n, vec3 n, vec3 l, floa
   }
   return clamp(c, 0.0, 1.0);
 }
+
+/* --- a layer's RTI in the layer view (twin of native/src/rti_shade.cpp, keep in sync)
+ *
+ * rti_bake(coefficients = true) resamples the RTI into the layer's UV space; the planes are the
+ * slices of one RGBA32F array texture, value k of a texel in slice k / 3, channel k % 3:
+ * [coefficients (RGB: red terms, green terms, blue terms; else the luminance terms)]
+ * [LRGB: the colour] [the unit normal in the RTI frame, (0, 0, 0) where the RTI did not see it].
+ * Read bilinearly on texel centres like strata_sample, but clamped to the edge (an RTI does not
+ * tile). The light's basis
+ * weights come precomputed from the CPU (the same code as the CPU renderer's). */
+
+#define STRATA_RTI_MAX_FLOATS 30
+
+vec4 strata_rti_plane(sampler2DArray tx, ivec2 size, vec2 uv, int plane)
+{
+  vec2 f = uv * vec2(size) - 0.5;
+  vec2 fl = floor(f);
+  vec2 a = f - fl;
+  ivec2 i = ivec2(fl);
+  int x0 = clamp(i.x, 0, size.x - 1), x1 = clamp(i.x + 1, 0, size.x - 1);
+  int y0 = clamp(i.y, 0, size.y - 1), y1 = clamp(i.y + 1, 0, size.y - 1);
+  vec4 p00 = texelFetch(tx, ivec3(x0, y0, plane), 0), p10 = texelFetch(tx, ivec3(x1, y0, plane), 0);
+  vec4 p01 = texelFetch(tx, ivec3(x0, y1, plane), 0), p11 = texelFetch(tx, ivec3(x1, y1, plane), 0);
+  vec4 bottom = p00 + a.x * (p10 - p00);
+  vec4 top = p01 + a.x * (p11 - p01);
+  return bottom + a.y * (top - bottom);
+}
+
+/* the RTI's colour of the fragment at uv, linear rgb (the RTI's display values decoded from
+ * sRGB); false where the layer has no RTI or the RTI did not see the texel */
+bool strata_rti_layer_color(sampler2DArray tx, vec2 uv, vec4 weights[3], vec4 light, vec4 params, vec4 info,
+                            out vec3 linear_color)
+{
+  linear_color = vec3(0.0);
+  int planes = int(info.w + 0.5);
+  if (planes <= 0) {
+    return false;
+  }
+  int is_hsh = int(info.x + 0.5), terms = int(info.y + 0.5), color_kind = int(info.z + 0.5);
+  int stride = color_kind == 0 ? 3 * terms : terms;
+  int floats = stride + (color_kind == 1 ? 3 : 0) + 3;
+  float f[STRATA_RTI_MAX_FLOATS];
+  ivec2 size = textureSize(tx, 0).xy;
+  for (int p = 0; p < 10; p++) {
+    if (p < planes) {
+      vec4 v = strata_rti_plane(tx, size, uv, p);
+      f[3 * p] = v.r;
+      f[3 * p + 1] = v.g;
+      f[3 * p + 2] = v.b;
+    }
+  }
+  vec3 n = vec3(f[floats - 3], f[floats - 2], f[floats - 1]);
+  float len2 = dot(n, n);
+  if (!(len2 > 0.25)) {
+    return false;
+  }
+  n *= inversesqrt(len2);
+  float w[9];
+  for (int t = 0; t < 9; t++) {
+    w[t] = weights[t / 4][t % 4];
+  }
+  int mode = int(light.w + 0.5);
+  float wn[9];
+  strata_rti_weights(is_hsh, terms, n, wn);
+  vec3 color_l, color_n;
+  if (color_kind == 0) {
+    vec3 coeff[9];
+    for (int t = 0; t < 9; t++) {
+      coeff[t] = t < terms ? vec3(f[t], f[terms + t], f[2 * terms + t]) : vec3(0.0);
+    }
+    color_l = strata_rti_eval_rgb(coeff, w, terms);
+    color_n = strata_rti_eval_rgb(coeff, wn, terms);
+  }
+  else {
+    float lum[9];
+    for (int t = 0; t < 9; t++) {
+      lum[t] = t < terms ? f[t] : 0.0;
+    }
+    vec3 tint = color_kind == 1 ? vec3(f[stride], f[stride + 1], f[stride + 2]) : vec3(1.0);
+    color_l = strata_rti_eval_lrgb(lum, tint, w, terms);
+    color_n = strata_rti_eval_lrgb(lum, tint, wn, terms);
+  }
+  vec3 c = strata_rti_shade(mode, color_l, color_n, n, light.xyz, params.x, params.y, params.z, params.w);
+  linear_color = strata_srgb_to_linear3(c);
+  return true;
+}

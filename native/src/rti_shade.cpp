@@ -14,22 +14,19 @@ inline int floor_int(float f) {
   return f < float(i) ? i - 1 : i;
 }
 
-inline int wrap(int i, int n) {
-  if (i >= 0 && i < n) return i;
-  i %= n;
-  return i < 0 ? i + n : i;
-}
+inline int clamp_index(int i, int n) { return i < 0 ? 0 : (i >= n ? n - 1 : i); }
 
-// the texel vector at uv: bilinear, repeat wrap, texel centres at (i + 0.5) / size, v = 0 at the
-// bottom row (as sample() in material.cpp and strata_sample in the shaders)
+// the texel vector at uv: bilinear, texel centres at (i + 0.5) / size, v = 0 at the bottom row
+// (as sample() in material.cpp), but clamped to the edge: an RTI does not tile, and wrapping would
+// blend the opposite border into the outermost half texel
 void sample_texel(const RtiView& rti, const float uv[2], int floats, float* out) {
   float fx = uv[0] * float(rti.width) - 0.5f, fy = uv[1] * float(rti.height) - 0.5f;
   if (!(std::fabs(fx) < 1e7f)) fx = 0;  // NaN or absurd uv: any texel, never out of bounds
   if (!(std::fabs(fy) < 1e7f)) fy = 0;
   const int ix = floor_int(fx), iy = floor_int(fy);
   const float ax = fx - float(ix), ay = fy - float(iy);
-  const int x0 = wrap(ix, rti.width), y0 = wrap(iy, rti.height);
-  const int x1 = x0 + 1 == rti.width ? 0 : x0 + 1, y1 = y0 + 1 == rti.height ? 0 : y0 + 1;
+  const int x0 = clamp_index(ix, rti.width), y0 = clamp_index(iy, rti.height);
+  const int x1 = clamp_index(ix + 1, rti.width), y1 = clamp_index(iy + 1, rti.height);
   const std::size_t w = std::size_t(rti.width);
   const std::size_t i00 = (y0 * w + x0) * 4, i10 = (y0 * w + x1) * 4, i01 = (y1 * w + x0) * 4, i11 = (y1 * w + x1) * 4;
   for (int k = 0; k < floats; ++k) {

@@ -144,5 +144,133 @@ class ImportRtiTest(unittest.TestCase):
         self.assertIn("no UV map", str(caught.exception))
 
 
+def image_floats(image):
+    pixels = array("f", [0.0]) * (image.size[0] * image.size[1] * 4)
+    image.pixels.foreach_get(pixels)
+    return pixels
+
+
+class RelightRtiLayerTest(unittest.TestCase):
+    """The RTI's coefficients in the layer's UV space: packed with the file, relit by the native
+    renderer for the panel's light (angles or a light object) and mode."""
+
+    def setUp(self):
+        reset_scene()
+        self.folder = temp_dir("rti_relight")
+        self.path = os.path.join(self.folder, "tablet.ptm")
+        _strata.rti_write(self.path, exact_ptm())
+        bpy.ops.mesh.primitive_plane_add(size=2.0)
+        self.layer = bpy.context.active_object
+        self.layer.name = "Tablet"
+        self.layer.strata.is_layer = True
+        self.layer.strata.tint_strength = 0.0
+        select_only([self.layer])
+        self.assertEqual(bpy.ops.strata.import_rti(filepath=self.path, size=SIZE), {"FINISHED"})
+        scene = bpy.context.scene
+        data = bpy.data.cameras.new("Top")
+        data.type = "ORTHO"
+        data.ortho_scale = 2.0
+        camera = bpy.data.objects.new("Top", data)
+        camera.location = (0.0, 0.0, 5.0)  # one render pixel per texel, looking down at the plane
+        scene.collection.objects.link(camera)
+        scene.camera = camera
+        scene.strata.view_mode, scene.strata.shading = "LAYERS", "PBR"
+
+    def render(self):
+        self.assertEqual(bpy.ops.strata.render_layer_view(width=SIZE, height=SIZE), {"FINISHED"})
+        return image_floats(bpy.data.images["Strata Layer View"])
+
+    def relit(self):
+        self.assertEqual(bpy.ops.strata.rti_relight_preview(), {"FINISHED"})
+        return image_floats(bpy.data.images["Tablet RTI Relit"])
+
+    def test_import_packs_coefficient_maps_that_survive_saving_and_reloading(self):
+        settings = self.layer.strata_rti
+        self.assertEqual((settings.basis, settings.color, settings.terms), ("PTM", "LRGB", 6))
+        self.assertEqual(len(settings.coefficients), 4)  # 6 terms + colour + normal, 3 per image
+        images = [p.image for p in settings.coefficients]
+        self.assertEqual([i.name for i in images], [f"Tablet RTI Coefficients {k}" for k in range(4)])
+        for image in images:
+            self.assertEqual(image.colorspace_settings.name, "Non-Color")
+            self.assertTrue(image.is_float)
+            self.assertIsNotNone(image.packed_file)
+        before = [image_floats(i) for i in images]
+        path = os.path.join(self.folder, "relit.blend")
+        bpy.ops.wm.save_as_mainfile(filepath=path)
+        bpy.ops.wm.open_mainfile(filepath=path)
+        layer = bpy.data.objects["Tablet"]
+        after = [image_floats(p.image) for p in layer.strata_rti.coefficients]
+        self.assertEqual(len(after), 4)
+        for plane, (a, b) in enumerate(zip(before, after)):
+            worst = max(abs(x - y) for x, y in zip(a, b))
+            self.assertLess(worst, 2e-3, f"plane {plane} changed by {worst} on save and reload")
+
+    def test_render_shows_the_rti_relit_as_the_relight_preview_shows_it(self):
+        settings = self.layer.strata_rti
+        for mode in ("STANDARD", "SPECULAR", "DIFFUSE_GAIN", "NORMALS"):
+            settings.mode = mode
+            settings.azimuth, settings.elevation = math.radians(30.0), math.radians(50.0)
+            rendered, expected = self.render(), self.relit()
+            worst = max(abs(rendered[i] - expected[i]) for i in range(len(expected)) if i % 4 != 3)
+            self.assertLess(worst, 2.0 / 255, f"mode {mode}")
+
+    def test_a_light_object_relights_the_render_slopes_facing_it_get_brighter(self):
+        settings = self.layer.strata_rti
+        sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+        bpy.context.scene.collection.objects.link(sun)
+        settings.light = sun
+
+        def tilted_minus_flat(pixels):  # the left half tilts towards +x (TILT), the right is flat
+            y = SIZE // 2
+            return pixels[(y * SIZE + 3) * 4] - pixels[(y * SIZE + 12) * 4]
+
+        sun.rotation_euler = (0.0, math.radians(60.0), 0.0)  # shines from +x (its +Z leans to +x)
+        from_right = self.render()
+        sun.rotation_euler = (0.0, math.radians(-60.0), 0.0)  # from -x
+        from_left = self.render()
+        self.assertNotEqual(list(from_right), list(from_left))
+        self.assertGreater(tilted_minus_flat(from_right), tilted_minus_flat(from_left) + 0.05)
+
+    def test_geometry_shading_ignores_the_rti(self):
+        settings = self.layer.strata_rti
+        bpy.context.scene.strata.shading = "GEOMETRY"
+        settings.azimuth = 0.0
+        first = self.render()
+        settings.azimuth = math.pi
+        self.assertEqual(list(first), list(self.render()))
+
+
+class DragLightMappingTest(unittest.TestCase):
+    """The hemisphere widget's mapping (strata.rti_light, no bpy): the disc seen from above."""
+
+    def setUp(self):
+        import sys
+
+        self.light = sys.modules["strata.rti_light"]
+
+    def test_centre_is_straight_above_and_the_rim_is_the_horizon(self):
+        azimuth, elevation = self.light.widget_to_angles(0.0, 0.0)
+        self.assertAlmostEqual(elevation, math.pi / 2)
+        azimuth, elevation = self.light.widget_to_angles(1.0, 0.0)
+        self.assertAlmostEqual((azimuth, elevation), (0.0, 0.0))
+        azimuth, elevation = self.light.widget_to_angles(0.0, 3.0)  # past the rim: stays on it
+        self.assertAlmostEqual((azimuth, elevation), (math.pi / 2, 0.0))
+
+    def test_a_point_of_the_disc_is_the_light_seen_from_above(self):
+        for x, y in ((0.3, -0.4), (-0.7, 0.1), (0.05, 0.9)):
+            light = self.light.light_from_angles(*self.light.widget_to_angles(x, y))
+            self.assertAlmostEqual(light[0], x, places=6)
+            self.assertAlmostEqual(light[1], y, places=6)
+            self.assertAlmostEqual(light[2], math.sqrt(1 - x * x - y * y), places=6)
+            self.assertEqual(tuple(round(v, 6) for v in self.light.angles_to_widget(
+                *self.light.widget_to_angles(x, y))), (round(x, 6), round(y, 6)))
+
+    def test_angles_of_a_light_round_trip(self):
+        azimuth, elevation = self.light.angles_from_light(self.light.light_from_angles(2.0, 0.4))
+        self.assertAlmostEqual(azimuth, 2.0)
+        self.assertAlmostEqual(elevation, 0.4)
+        self.assertIn("Elevation 23", self.light.readout(2.0, 0.4))
+
+
 if __name__ == "__main__":
     unittest.main()

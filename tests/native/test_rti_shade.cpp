@@ -207,7 +207,6 @@ strata::RenderResult render_quad(const Quad& q, const strata::RtiView& rti, int 
   return out;
 }
 
-// Enabled once the renderer calls rti_shade_fragment from shade_fragment (material.cpp).
 TEST(RtiShade, RenderedQuadEqualsRelightingTheRtiAtEachPixelInEveryMode) {
   const Surface s = make_surface(32, 24);
   const Quad q;

@@ -95,6 +95,8 @@ class CompareWithNativeRendererTest(unittest.TestCase):
             bpy.data.objects.remove(obj)
         if kind == "HOLE":
             self.build_hole_scene()
+        elif kind == "RTI":
+            self.build_rti_scene()
         else:
             self.assertEqual(bpy.ops.strata.add_sample_artifact(kind=kind, **options), {"FINISHED"})
         self.layers = strata_module("bridge").layer_objects(bpy.context.scene)
@@ -126,6 +128,35 @@ class CompareWithNativeRendererTest(unittest.TestCase):
             mesh.materials.append(material)
             obj.strata.is_layer = True
             obj.strata.layer_index = index
+
+    def build_rti_scene(self):
+        """A plate with an RTI attached by its UVs (an LRGB PTM of bumps whose biquadratic peaks at
+        each pixel's normal) over a sphere layer, so RTI and PBR fragments share the image."""
+        import tempfile
+        from array import array
+
+        size, k = 48, 0.5
+        coefficients, rgb = array("f"), array("f")
+        for y in range(size):
+            for x in range(size):
+                nu = 0.35 * math.sin(2 * math.pi * 3 * x / size)
+                nv = 0.25 * math.cos(2 * math.pi * 2 * y / size)
+                coefficients.extend([-k, -k, 0.0, 2 * k * nu, 2 * k * nv, 1.0 - k * (nu * nu + nv * nv)])
+                rgb.extend((0.3 + 0.5 * x / size, 0.6, 0.2 + 0.6 * y / size))
+        path = os.path.join(tempfile.mkdtemp(prefix="strata_rti_view_"), "plate.ptm")
+        _strata = sys.modules["strata._strata"]
+        _strata.rti_write(path, {"width": size, "height": size, "basis": "PTM", "color": "LRGB", "terms": 6,
+                                 "format": "", "coefficients": coefficients, "rgb": rgb})
+        bpy.ops.mesh.primitive_plane_add(size=2.0, location=(0.0, 0.0, 0.3))
+        plate = bpy.context.active_object
+        plate.name = "RTI Plate"
+        plate.strata.is_layer = True
+        plate.strata.layer_index = 0
+        self.assertEqual(bpy.ops.strata.import_rti(filepath=path, size=size), {"FINISHED"})
+        bpy.ops.mesh.primitive_uv_sphere_add(radius=0.6)
+        core = bpy.context.active_object
+        core.strata.is_layer = True
+        core.strata.layer_index = 1
 
     def set_view(self, rotation, distance_scale=1.0, perspective="PERSP"):
         from mathutils import Euler
@@ -216,6 +247,22 @@ class CompareWithNativeRendererTest(unittest.TestCase):
         self.new_scene("PLATES", detail=0)
         self.set_view((math.radians(50), 0.0, math.radians(25)))
         self.check("plates_pbr")
+
+    def test_rti_layer_relit_in_every_mode_like_the_cpu_renderer(self):
+        self.new_scene("RTI")
+        self.set_view((math.radians(35), 0.0, math.radians(20)))
+        settings = self.layers[0].strata_rti
+        settings.azimuth, settings.elevation = math.radians(200.0), math.radians(35.0)
+        for mode in ("STANDARD", "SPECULAR", "DIFFUSE_GAIN", "NORMALS"):
+            settings.mode = mode
+            self.check(f"rti_{mode.lower()}")
+        settings.mode = "STANDARD"
+        before = self.check("rti_light_before")
+        settings.azimuth = math.radians(20.0)  # the light moves: the GPU follows without re-upload
+        uploads = self.viewport.renderer().stats["texture_uploads"]
+        after = self.check("rti_light_after")
+        self.assertEqual(self.viewport.renderer().stats["texture_uploads"], uploads)
+        self.assertNotEqual(before, after)
 
     def test_hole_in_the_outer_layer_shows_the_core_like_the_cpu_renderer(self):
         self.new_scene("HOLE")
