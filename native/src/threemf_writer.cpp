@@ -36,8 +36,8 @@ struct ThreeMFLayer {
 
 namespace {
 
-
-// zlib level 1: level 6 makes the 3MF 9% smaller at 2.6x the CPU (three-plates benchmark)
+// zlib level 1 (retuned in zip_writer.cpp): level 6 makes the XML 25 % smaller at 3-4x the CPU
+// (three-plates benchmark, BENCHMARKS.md)
 constexpr int xml_level = 1;
 constexpr std::size_t elements_per_chunk = 1 << 15;  // ~1-3 MB of XML each
 
