@@ -13,6 +13,7 @@ APT_PACKAGES=(
   lib3mf-dev libzip-dev zlib1g-dev libgtest-dev libgmock-dev libbenchmark-dev libembree-dev
   blender xvfb xauth libgl1-mesa-dri
   admesh cura-engine cura  # print export tests: STL checks, CuraEngine slicing with cura's fdmprinter definition
+  unzip python3-savitar  # print export tests: the 3MF checked by unzip -t and by Cura's 3MF reader
   xdotool  # make figures: clicks the Strata tab of the sidebar (Blender 3.4 has no API for it)
   python3-numpy  # tests only (the add-on never imports it): million-pixel image comparisons in Blender 3.4
   python3-openvdb  # tests only: OpenVDB's own writer makes the real .vdb phantoms for Blender 3.4 (bpy 4.5 bundles one)
