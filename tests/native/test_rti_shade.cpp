@@ -7,6 +7,7 @@
 #include "rti_shade.hpp"
 #include "strata/render.hpp"
 #include "strata/rti.hpp"
+#include "test_render_scenes.hpp"
 #include "test_rti_fixtures.hpp"
 
 namespace {
@@ -14,25 +15,16 @@ namespace {
 using namespace rti_test;
 
 // a flat quad over [-1, 1]^2 at z = 0, UVs over [0, 1]^2, facing +z
-struct Quad {
-  std::vector<float> positions{-1, -1, 0, 1, -1, 0, 1, 1, 0, -1, 1, 0};
-  std::vector<int32_t> tris{0, 1, 2, 0, 2, 3};
-  std::vector<float> uvs;
-  Quad() {
-    const float corner_uv[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
-    for (int32_t v : tris) uvs.insert(uvs.end(), {corner_uv[v][0], corner_uv[v][1]});
-  }
-  strata::MeshView view() const {
-    strata::MeshView v;
-    v.positions = positions.data();
-    v.vertex_count = 4;
-    v.tri_vertices = tris.data();
-    v.triangle_count = 2;
-    v.loop_uvs = uvs.data();
-    v.loop_count = 6;
-    return v;
-  }
-};
+render_test::TestMesh make_quad() {
+  render_test::TestMesh m;
+  const float corner_uv[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  for (const auto& uv : corner_uv) m.add_vertex(2 * uv[0] - 1, 2 * uv[1] - 1, 0);
+  m.add_triangle(0, 1, 2);
+  m.add_triangle(0, 2, 3);
+  for (int32_t v : m.triangles) m.uvs.insert(m.uvs.end(), {corner_uv[v][0], corner_uv[v][1]});
+  return m;
+}
+using Quad = render_test::TestMesh;
 
 struct Baked {
   strata::RtiBakeResult result;
@@ -95,7 +87,7 @@ double worst_against_relight(const strata::Rti& rti, const Baked& baked, const s
 
 TEST(RtiShade, FragmentsAtTexelCentresEqualRelightingTheRtiInEveryMode) {
   const Surface s = make_surface(24, 20);
-  const Quad q;
+  const Quad q = make_quad();
   for (const strata::Rti& rti : {exact_ptm(s, strata::RtiColor::lrgb), exact_ptm(s, strata::RtiColor::rgb),
                                  fit_rti(s, strata::RtiBasis::hsh, strata::RtiColor::rgb, 9),
                                  fit_rti(s, strata::RtiBasis::ptm, strata::RtiColor::lum, 6)}) {
@@ -110,7 +102,7 @@ TEST(RtiShade, FragmentsAtTexelCentresEqualRelightingTheRtiInEveryMode) {
 TEST(RtiShade, LightFromTheLeftBrightensLeftFacingSlopes) {
   const Surface s = make_surface(32, 32);
   const strata::Rti rti = fit_rti(s, strata::RtiBasis::hsh, strata::RtiColor::lum, 9);
-  const Baked baked = bake_uv(rti, Quad());
+  const Baked baked = bake_uv(rti, make_quad());
   auto mean_by_slope = [&](std::array<float, 3> light, bool left) {
     const strata::RtiView view = baked.view(rti, params_for(strata::RelightMode::standard, light));
     double sum = 0;
@@ -141,7 +133,7 @@ TEST(RtiShade, GeometryShadingAndTexelsTheRtiDidNotSeeShadeNormally) {
   o.view = {1, 0, 0, 1, 0, 1, 0, 0, 0, 0, 1, -5, 0, 0, 0, 1};
   o.projection = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, -0.2f, -1, 0, 0, 0, 1};
   Baked baked;
-  ASSERT_TRUE(strata::rti_bake(rti, Quad().view(), o, baked.result).ok());
+  ASSERT_TRUE(strata::rti_bake(rti, make_quad().view(), o, baked.result).ok());
   const strata::RtiView view = baked.view(rti, strata::RelightParams{});
   EXPECT_GE(shade_srgb(view, 0.2f, 0.5f)[0], 0.0f);  // seen
   EXPECT_LT(shade_srgb(view, 0.8f, 0.5f)[0], 0.0f);  // outside the RTI's frame: not relit
@@ -152,7 +144,7 @@ TEST(RtiShade, GeometryShadingAndTexelsTheRtiDidNotSeeShadeNormally) {
 TEST(RtiShade, BadViewsAreRefusedNamingTheLayer) {
   const Surface s = make_surface(8, 8);
   const strata::Rti rti = exact_ptm(s, strata::RtiColor::lrgb);
-  const Baked baked = bake_uv(rti, Quad());
+  const Baked baked = bake_uv(rti, make_quad());
   const strata::RtiView good = baked.view(rti, strata::RelightParams{});
   EXPECT_TRUE(strata::check_rti_view(good, "layers[0]").ok());
   EXPECT_TRUE(strata::check_rti_view(strata::RtiView{}, "layers[0]").ok());  // no RTI
@@ -183,7 +175,7 @@ TEST(RtiShade, CoefficientMapsAreRefusedWhenTheyWouldNotFitInMemory) {
   o.width = o.height = 16384;
   o.coefficients = true;
   strata::RtiBakeResult r;
-  const strata::Status status = strata::rti_bake(rti, Quad().view(), o, r);
+  const strata::Status status = strata::rti_bake(rti, make_quad().view(), o, r);
   EXPECT_FALSE(status.ok());
   EXPECT_NE(status.message().find("GiB"), std::string::npos);
 }
@@ -209,7 +201,7 @@ strata::RenderResult render_quad(const Quad& q, const strata::RtiView& rti, int 
 
 TEST(RtiShade, RenderedQuadEqualsRelightingTheRtiAtEachPixelInEveryMode) {
   const Surface s = make_surface(32, 24);
-  const Quad q;
+  const Quad q = make_quad();
   for (const strata::Rti& rti : {exact_ptm(s, strata::RtiColor::lrgb),
                                  fit_rti(s, strata::RtiBasis::hsh, strata::RtiColor::rgb, 9)}) {
     const Baked baked = bake_uv(rti, q);
@@ -231,7 +223,7 @@ TEST(RtiShade, RenderedQuadEqualsRelightingTheRtiAtEachPixelInEveryMode) {
 TEST(RtiShade, RenderedQuadLitFromTheLeftIsBrighterOnLeftFacingSlopes) {
   const Surface s = make_surface(32, 32);
   const strata::Rti rti = exact_ptm(s, strata::RtiColor::lum);
-  const Quad q;
+  const Quad q = make_quad();
   const Baked baked = bake_uv(rti, q);
   const auto left = render_quad(q, baked.view(rti, params_for(strata::RelightMode::standard, {-0.8f, 0, 0.6f})), 32, 32);
   const auto right = render_quad(q, baked.view(rti, params_for(strata::RelightMode::standard, {0.8f, 0, 0.6f})), 32, 32);
