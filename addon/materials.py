@@ -2,7 +2,9 @@
 """What a layer's materials look like, read from their Principled BSDF.
 
 For each material slot: the image (if any) and the factor of base colour, normal map,
-roughness, metallic and occlusion, and a bump/height image. Image pixels are read with
+roughness, metallic and occlusion, and a bump/height image. A single-value map read through a
+Separate RGB/Color node (glTF's packed occlusion-roughness-metallic image) keeps the channel it
+reads in ``<map>_channel`` (0 = R, 1 = G, 2 = B; 0 also for an image linked directly). Image pixels are read with
 ``foreach_get`` as float32 RGBA, bottom row first, values as Blender stores them (sRGB
 bytes / 255 for 8-bit sRGB images; linear for float images).
 """
@@ -68,9 +70,12 @@ def material_maps(material):
         "normal_strength": 1.0,
         "roughness": None,
         "roughness_factor": 0.5,
+        "roughness_channel": 0,
         "metallic": None,
         "metallic_factor": 0.0,
+        "metallic_channel": 0,
         "occlusion": None,
+        "occlusion_channel": 0,
         "height": None,
         "height_strength": 0.0,
     }
@@ -86,8 +91,9 @@ def material_maps(material):
     for key in ("roughness", "metallic"):
         socket = _input(node, key.capitalize())
         if socket is not None:
-            maps[key], _ = linked_image(socket)
+            maps[key], channel = linked_image(socket)
             maps[key + "_factor"] = 1.0 if maps[key] else float(socket.default_value)
+            maps[key + "_channel"] = channel or 0
     normal = _input(node, "Normal")
     if normal is not None and normal.is_linked:
         source = normal.links[0].from_node
@@ -103,7 +109,8 @@ def material_maps(material):
     # occlusion has no Principled input: glTF keeps it in a "glTF Settings"/"glTF Material Output" group
     for group in material.node_tree.nodes:
         if group.type == "GROUP" and group.node_tree is not None and group.node_tree.name.startswith("glTF"):
-            maps["occlusion"], _ = linked_image(group.inputs.get("Occlusion"))
+            maps["occlusion"], channel = linked_image(group.inputs.get("Occlusion"))
+            maps["occlusion_channel"] = channel or 0
     return maps
 
 

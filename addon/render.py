@@ -54,6 +54,8 @@ def material_dict(maps, cache):
     out["base_color_factor"] = tuple(maps["base_color_factor"])
     for key in ("normal_strength", "roughness_factor", "metallic_factor"):
         out[key] = float(maps[key])
+    for key in ("roughness_channel", "metallic_channel", "occlusion_channel"):
+        out[key] = int(maps[key])
     return out
 
 

@@ -256,6 +256,8 @@ class Renderer:
                 "base_color_factor": tuple(maps["base_color_factor"]),
                 "factors": (float(maps["roughness_factor"]), float(maps["metallic_factor"]),
                             float(maps["normal_strength"]), 0.0),
+                "channels": (int(maps["roughness_channel"]), int(maps["metallic_channel"]),
+                             int(maps["occlusion_channel"])),
             })
         return params
 
@@ -370,7 +372,7 @@ class Renderer:
             if batch is None:
                 continue
             flags = params["flags"] | (self.flags.HAS_UVS if layer.has_uvs else 0)
-            shader.uniform_int("map_info", (flags, 0, 0, 0))
+            shader.uniform_int("map_info", (flags,) + params["channels"])
             shader.uniform_float("base_color_factor", params["base_color_factor"])
             shader.uniform_float("material_factors", params["factors"][:3] + (opacity,))
             shader.uniform_float("tint", tint)
@@ -501,6 +503,9 @@ def native_layers(objects, depsgraph):
                 "normal_strength": float(maps["normal_strength"]),
                 "roughness_factor": float(maps["roughness_factor"]),
                 "metallic_factor": float(maps["metallic_factor"]),
+                "roughness_channel": int(maps["roughness_channel"]),
+                "metallic_channel": int(maps["metallic_channel"]),
+                "occlusion_channel": int(maps["occlusion_channel"]),
             }
             for key in _MAP_KEYS:
                 image = maps[key]

@@ -99,6 +99,24 @@ class RenderLayerViewTest(unittest.TestCase):
         self.assertPixel(pixels, 16, 25, face_on(RED))
         self.assertPixel(pixels, 1, 1, None, alpha=0.0)
 
+    def test_roughness_read_through_separate_color_uses_that_channel_of_a_packed_image(self):
+        # glTF packs occlusion, roughness, metallic into R, G, B of one image
+        packed = bpy.data.images.new("ORM", 4, 4, float_buffer=True)
+        packed.colorspace_settings.name = "Non-Color"
+        packed.pixels.foreach_set(array("f", [1.0, 0.5, 0.0, 1.0] * 16))
+        tree = self.outer.data.materials[0].node_tree
+        bsdf = next(n for n in tree.nodes if n.type == "BSDF_PRINCIPLED")
+        texture = tree.nodes.new("ShaderNodeTexImage")
+        texture.image = packed
+        separate = tree.nodes.new("ShaderNodeSeparateColor")
+        tree.links.new(texture.outputs["Color"], separate.inputs[0])
+        tree.links.new(separate.outputs["Green"], bsdf.inputs["Roughness"])
+        self.scene.strata.shading = "PBR"
+        pixels = self.render()
+        self.assertPixel(pixels, 7, 16, face_on(RED, roughness=0.5))  # not R's 1.0
+        tree.links.new(separate.outputs["Red"], bsdf.inputs["Roughness"])
+        self.assertPixel(self.render(), 7, 16, face_on(RED, roughness=1.0))
+
     def test_highlighting_the_inner_layer_with_v_alpha_1_shows_it_alone(self):
         self.inner.strata.highlight = True
         self.scene.strata.v_alpha = 1.0
