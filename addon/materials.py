@@ -131,6 +131,24 @@ def editable_principled(obj, make_material):
             yield tree, principled
 
 
+NATIVE_MAPS = ("base_color", "normal", "roughness", "metallic", "occlusion")
+
+
+def native_material(maps, image_entry):
+    """A material_maps() dict as ``_strata.render`` takes it. ``image_entry(image)`` gives the
+    image's (pixels, width, height, srgb), or None to leave the map out."""
+    out = {"base_color_factor": tuple(maps["base_color_factor"])}
+    for key in ("normal_strength", "roughness_factor", "metallic_factor"):
+        out[key] = float(maps[key])
+    for key in ("roughness_channel", "metallic_channel", "occlusion_channel"):
+        out[key] = int(maps[key])
+    for key in NATIVE_MAPS:
+        entry = image_entry(maps[key]) if maps.get(key) is not None else None
+        if entry is not None:
+            out[key] = entry
+    return out
+
+
 def layer_materials(obj):
     """One maps dict per material slot of ``obj`` (at least one: a default material)."""
     slots = [slot.material for slot in obj.material_slots] or [None]

@@ -46,17 +46,9 @@ def _image_entry(image, cache):
 
 
 def material_dict(maps, cache):
-    """A materials.material_maps() dict with its images as pixel buffers, for _strata.render."""
-    out = {}
-    for key in ("base_color", "normal", "roughness", "metallic", "occlusion"):
-        image = maps.get(key)
-        out[key] = _image_entry(image, cache) if image is not None else None
-    out["base_color_factor"] = tuple(maps["base_color_factor"])
-    for key in ("normal_strength", "roughness_factor", "metallic_factor"):
-        out[key] = float(maps[key])
-    for key in ("roughness_channel", "metallic_channel", "occlusion_channel"):
-        out[key] = int(maps[key])
-    return out
+    """A materials.material_maps() dict with its images as pixel buffers, for _strata.render
+    (an unreadable image is an error here: the render would not show what the user sees)."""
+    return materials.native_material(maps, lambda image: _image_entry(image, cache))
 
 
 def gather_layers(context, depsgraph):

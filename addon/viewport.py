@@ -488,7 +488,14 @@ class Renderer:
 
 # --- the CPU renderer's image of the same view (fallback, and the tests' reference)
 
-_MAP_KEYS = ("base_color", "normal", "roughness", "metallic", "occlusion")
+def _readable_image(image):
+    """(pixels, width, height, srgb), or None for an image without pixels: the GPU path reads a
+    missing image as no map too."""
+    try:
+        pixels, width, height = materials.image_pixels(image)
+    except ValueError:
+        return None
+    return pixels, width, height, materials.is_srgb(image)
 
 
 def native_layers(objects, depsgraph):
@@ -496,27 +503,7 @@ def native_layers(objects, depsgraph):
     (same meshes, same images and sRGB flags, same factors, same tint rule)."""
     out = []
     for obj in objects:
-        mats = []
-        for maps in materials.layer_materials(obj):
-            material = {
-                "base_color_factor": tuple(maps["base_color_factor"]),
-                "normal_strength": float(maps["normal_strength"]),
-                "roughness_factor": float(maps["roughness_factor"]),
-                "metallic_factor": float(maps["metallic_factor"]),
-                "roughness_channel": int(maps["roughness_channel"]),
-                "metallic_channel": int(maps["metallic_channel"]),
-                "occlusion_channel": int(maps["occlusion_channel"]),
-            }
-            for key in _MAP_KEYS:
-                image = maps[key]
-                if image is None:
-                    continue
-                try:
-                    pixels, width, height = materials.image_pixels(image)
-                except ValueError:
-                    continue  # the GPU path reads a missing image as no map too
-                material[key] = (pixels, width, height, materials.is_srgb(image))
-            mats.append(material)
+        mats = [materials.native_material(maps, _readable_image) for maps in materials.layer_materials(obj)]
         layer = {
             "mesh": bridge.mesh_arrays(obj, depsgraph, uvs=True, normals=True),
             "materials": mats,
