@@ -9,25 +9,51 @@ namespace strata::render_internal {
 Status alpha_blend_tile(const Scene& scene, int tile, TileScratch& scratch, RenderResult& out) {
   const TileTarget r = tile_rect(scene, tile);
   const std::size_t n = std::size_t(r.w) * r.h;
+  const int tx1 = r.x0 + r.w - 1, ty1 = r.y0 + r.h - 1;
   scratch.accum.assign(n * 4, 0.0f);  // premultiplied linear rgb, alpha
   float* accum = scratch.accum.data();
-  const int tx1 = r.x0 + r.w - 1, ty1 = r.y0 + r.h - 1;
-  for_each_in_tile(scene, tile, [&](const Setup& s) {
-    const float opacity = scene.settings->blend_opacity;
-    const float a = opacity >= 0.0f ? opacity : scene.layers[s.layer].weight;
-    if (a <= 0.0f) return;
-    rasterize(s, r.x0, r.y0, tx1, ty1, [&](int px, int py, float, float l0, float l1, float l2) {
-      Hit hit{s.tri, 0, 0};
-      source_barycentrics(s, l0, l1, l2, hit.b1, hit.b2);
-      const shading::Vec3 c = shade_fragment(scene, s.layer, hit, s.front != 0);
-      float* d = accum + (std::size_t(py - r.y0) * r.w + (px - r.x0)) * 4;
+  const float blend_opacity = scene.settings->blend_opacity;
+  auto opacity_of = [&](std::size_t layer) { return blend_opacity >= 0.0f ? blend_opacity : scene.layers[layer].weight; };
+  // fragments are collected in submission order (runs of one layer follow each other), shaded
+  // in batches, then blended in that order; a bounded number at a time, so memory does not grow
+  // with the tile's depth complexity
+  std::vector<ShadeRequest>& requests = scratch.requests;
+  std::vector<uint16_t>& layers = scratch.request_layers;
+  requests.clear();
+  layers.clear();
+  auto blend = [&] {
+    scratch.colors.resize(requests.size());
+    for (std::size_t first = 0; first < requests.size();) {
+      std::size_t end = first + 1;
+      while (end < requests.size() && layers[end] == layers[first]) ++end;
+      shade_fragments(scene, layers[first], requests.data() + first, end - first, scratch.colors.data() + first);
+      first = end;
+    }
+    for (std::size_t i = 0; i < requests.size(); ++i) {
+      const float a = opacity_of(layers[i]);
+      const shading::Vec3 c = scratch.colors[i];
+      float* d = accum + std::size_t(requests[i].pixel) * 4;
       // "over": the later fragment on top
       d[0] = c.x * a + d[0] * (1.0f - a);
       d[1] = c.y * a + d[1] * (1.0f - a);
       d[2] = c.z * a + d[2] * (1.0f - a);
       d[3] = a + d[3] * (1.0f - a);
+    }
+    requests.clear();
+    layers.clear();
+  };
+  constexpr std::size_t max_pending = std::size_t(1) << 16;
+  for_each_in_tile(scene, tile, [&](const Setup& s) {
+    if (opacity_of(s.layer) <= 0.0f) return;
+    rasterize(s, r.x0, r.y0, tx1, ty1, [&](int px, int py, float, float l0, float l1, float l2) {
+      ShadeRequest q{s.tri, 0, 0, uint32_t(std::size_t(py - r.y0) * r.w + (px - r.x0)), s.front != 0};
+      source_barycentrics(s, l0, l1, l2, q.b1, q.b2);
+      requests.push_back(q);
+      layers.push_back(s.layer);
+      if (requests.size() == max_pending) blend();
     });
   });
+  blend();
   for (int y = 0; y < r.h; ++y)
     for (int x = 0; x < r.w; ++x) {
       const float* d = accum + (std::size_t(y) * r.w + x) * 4;

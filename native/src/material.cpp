@@ -351,11 +351,4 @@ void shade_fragments(const Scene& scene, std::size_t layer_index, const ShadeReq
   }
 }
 
-Vec3 shade_fragment(const Scene& scene, std::size_t layer, const Hit& hit, bool front) {
-  const ShadeRequest request{hit.tri, hit.b1, hit.b2, 0, front};
-  Vec3 color;
-  shade_fragments(scene, layer, &request, 1, &color);
-  return color;
-}
-
 }  // namespace strata::render_internal

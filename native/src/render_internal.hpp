@@ -180,8 +180,6 @@ void prepare_material(const MaterialView& view, const std::vector<DecodedImage>&
 // are gathered per fragment, then the lighting runs over batches in SIMD lanes
 void shade_fragments(const Scene& scene, std::size_t layer, const ShadeRequest* requests, std::size_t count,
                      shading::Vec3* colors);
-// one fragment (front: seen from outside), in linear rgb
-shading::Vec3 shade_fragment(const Scene& scene, std::size_t layer, const Hit& hit, bool front);
 
 // per-thread memory reused from tile to tile
 struct TileScratch {
@@ -194,6 +192,7 @@ struct TileScratch {
   std::vector<float> accum;       // resolve: weighted linear rgb; alpha blending: premultiplied rgb + alpha
   std::vector<float> weight_sum;  // resolve: weights of the present layers
   std::vector<ShadeRequest> requests;
+  std::vector<uint16_t> request_layers;  // alpha blending: the layer of each request
   std::vector<shading::Vec3> colors;
 };
 
