@@ -54,7 +54,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   options.write_stl = formats & 1;
   options.write_png = formats & 2;
   options.write_obj = formats & 4;
-  options.write_3mf = (formats & 24) == 24;  // lib3mf is slow: a quarter of the runs
+  options.write_3mf = (formats & 24) == 24;  // a quarter of the runs: the 3MF is the largest file
   options.require_closed = fdp.ConsumeBool();
   options.keep_source_alpha = fdp.ConsumeBool();
   options.png_compression = fdp.ConsumeIntegralInRange<int>(-1, 10);
