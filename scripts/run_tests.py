@@ -114,7 +114,8 @@ def sanitized_ctest():
     for stale in (junit, os.path.join(build_asan, "blender-asan.json"), os.path.join(build_asan, "bpy45-asan.json")):
         if os.path.exists(stale):
             os.remove(stale)
-    env_junit = dict(os.environ, STRATA_ASAN_JUNIT=junit)
+    # its Blender runs need the same PATH as the other Blender suites (see child_environment)
+    env_junit = dict(child_environment(), STRATA_ASAN_JUNIT=junit)
     print("\n=== C++ under ASan + UBSan: scripts/sanitize.sh --blender", flush=True)
     started = time.monotonic()
     try:
