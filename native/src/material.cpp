@@ -85,8 +85,6 @@ void prepare_material(const MaterialView& view, const std::vector<DecodedImage>&
   out.roughness = texture_of(view.roughness, view.roughness_channel, decoded);
   out.metallic = texture_of(view.metallic, view.metallic_channel, decoded);
   out.occlusion = texture_of(view.occlusion, view.occlusion_channel, decoded);
-  out.orm_shared = !out.roughness.empty() && out.roughness.texels == out.metallic.texels &&
-                   out.roughness.texels == out.occlusion.texels;
   out.base_color_factor = {view.base_color_factor[0], view.base_color_factor[1], view.base_color_factor[2]};
   out.normal_strength = view.normal_strength;
   out.roughness_factor = view.roughness_factor;
@@ -292,17 +290,14 @@ inline __attribute__((always_inline)) void light_lanes(const Scene& scene, const
 
 // the RTI's relit colour of lanes [0, n) where the layer shows an RTI (a scalar call per lane: only
 // RTI layers pay for it)
-void gather_rti(const Scene& scene, const LayerView& view, ShadingMode mode, std::size_t n, Batch& b) {
+void gather_rti(const LayerView& view, ShadingMode mode, std::size_t n, Batch& b) {
   const bool rti = !view.rti.empty() && view.mesh.loop_uvs;
   for (std::size_t i = 0; i < n; ++i) b.has_relit[i] = 0.0f;
   if (!rti) return;
   for (std::size_t i = 0; i < n; ++i) {
     const float uv[2] = {b.uv[0][i], b.uv[1][i]};
-    const Vec3 position{b.position[0][i], b.position[1][i], b.position[2][i]};
-    const Vec3 normal = shading::normalize(Vec3{b.normal[0][i], b.normal[1][i], b.normal[2][i]}) * b.facing[i];
-    const Vec3 to_viewer = scene.perspective ? shading::normalize(scene.camera_position - position) : scene.camera_back;
     Vec3 color;
-    if (!rti_shade_fragment(view.rti, mode, uv, normal, to_viewer, color)) continue;
+    if (!rti_shade_fragment(view.rti, mode, uv, color)) continue;
     b.relit[0][i] = color.x;
     b.relit[1][i] = color.y;
     b.relit[2][i] = color.z;
@@ -324,7 +319,7 @@ void shade_batch(const Scene& scene, const LayerView& view, const PreparedMateri
   Batch b;
   gather_geometry(mesh, mapped, requests, n, b);
   gather_material(mat, mode == ShadingMode::pbr && mesh.loop_uvs, mapped, n, b);
-  gather_rti(scene, view, mode, n, b);
+  gather_rti(view, mode, n, b);
   const bool tinted = view.has_tint && view.tint_strength > 0;
   if (scene.perspective) {
     if (tinted) light_lanes<true, true>(scene, view, b, n, colors);

@@ -64,7 +64,6 @@ struct PreparedMaterial {
   Texture base_color, normal, roughness, metallic, occlusion;  // rgb, rgb, 1, 1, 1 channels read
   shading::Vec3 base_color_factor{0.8f, 0.8f, 0.8f};
   float normal_strength = 1, roughness_factor = 0.5f, metallic_factor = 0;
-  bool orm_shared = false;  // roughness, metallic and occlusion from one image: one fetch
 };
 
 struct PreparedLayer {

@@ -39,8 +39,7 @@ void sample_texel(const RtiView& rti, const float uv[2], int floats, float* out)
 
 }  // namespace
 
-bool rti_shade_fragment(const RtiView& rti, ShadingMode mode, const float uv[2], shading::Vec3 /*normal*/,
-                        shading::Vec3 /*to_viewer*/, shading::Vec3& linear_color_out) {
+bool rti_shade_fragment(const RtiView& rti, ShadingMode mode, const float uv[2], shading::Vec3& linear_color_out) {
   if (rti.empty() || mode == ShadingMode::geometry) return false;
   const RtiRelightSetup& setup = rti.setup;
   const int floats = rti_texel_floats(setup.color, setup.terms);

@@ -15,10 +15,10 @@ namespace strata {
 // the relit colour of the fragment at `uv`, linear rgb (the RTI's display-referred values decoded
 // from sRGB, so the renderer's sRGB output gives them back). Returns true when the RTI gave the
 // colour (it replaces the PBR result; tint still applies), false to shade normally: no RTI,
-// geometry shading, or a texel the RTI does not see. `normal` and `to_viewer` (world space) are
-// not used yet: the RTI is lit in its own frame with the viewer at its +z, as RTI viewers do.
-bool rti_shade_fragment(const RtiView& rti, ShadingMode mode, const float uv[2], shading::Vec3 normal,
-                        shading::Vec3 to_viewer, shading::Vec3& linear_color_out);
+// geometry shading, or a texel the RTI does not see. Only the uv matters: the RTI is lit in its
+// own frame with the viewer at its +z, as RTI viewers do, so the fragment's world-space normal
+// and view direction do not enter.
+bool rti_shade_fragment(const RtiView& rti, ShadingMode mode, const float uv[2], shading::Vec3& linear_color_out);
 
 // refuses an RtiView the renderer cannot read (bad sizes, plane count, terms, null planes,
 // non-finite light or parameters, weights that are not the light's), naming `what` (the layer)

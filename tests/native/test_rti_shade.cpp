@@ -55,7 +55,7 @@ std::array<float, 3> shade_srgb(const strata::RtiView& view, float u, float v,
                                 strata::ShadingMode mode = strata::ShadingMode::pbr) {
   const float uv[2] = {u, v};
   strata::shading::Vec3 c;
-  if (!strata::rti_shade_fragment(view, mode, uv, {0, 0, 1}, {0, 0, 1}, c)) return {-1, -1, -1};
+  if (!strata::rti_shade_fragment(view, mode, uv, c)) return {-1, -1, -1};
   return {strata::shading::linear_to_srgb(c.x), strata::shading::linear_to_srgb(c.y),
           strata::shading::linear_to_srgb(c.z)};
 }
