@@ -66,20 +66,29 @@ def from_json(path, code):
     return counts
 
 
+def from_junit(path):
+    """(passed, failed, skipped) of a CTest JUnit file, None when it is missing or broken."""
+    try:
+        suite = ET.parse(path).getroot()
+    except (OSError, ET.ParseError):
+        return None
+    total = int(suite.get("tests", 0))
+    failed = int(suite.get("failures", 0)) + int(suite.get("errors", 0))
+    skipped = int(suite.get("skipped", 0) or suite.get("disabled", 0) or 0)
+    return (total - failed - skipped, failed, skipped)
+
+
 def ctest():
     junit = os.path.join(RESULTS, "ctest.xml")
     code = run("C++ unit tests", ["ctest", "--test-dir", BUILD, "-j", "2", "--output-on-failure", "--output-junit", junit,
                                   "--timeout", "600"], 1800)
-    try:
-        suite = ET.parse(junit).getroot()
-    except (OSError, ET.ParseError):
+    counts = from_junit(junit)
+    if counts is None:
         return (0, 1, 0)
-    total = int(suite.get("tests", 0))
-    failed = int(suite.get("failures", 0)) + int(suite.get("errors", 0))
-    skipped = int(suite.get("skipped", 0) or suite.get("disabled", 0) or 0)
+    passed, failed, skipped = counts
     if code != 0 and failed == 0:
         failed = 1
-    return (total - failed - skipped, failed, skipped)
+    return (passed, failed, skipped)
 
 
 def blender_tests(name, command_prefix, results_name, timeout=1800):
@@ -123,14 +132,10 @@ def sanitized_ctest():
     except subprocess.TimeoutExpired:
         code = -1
     print(f"=== C++ under ASan + UBSan: exit {code} in {time.monotonic() - started:.1f} s", flush=True)
-    try:
-        suite = ET.parse(junit).getroot()
-    except (OSError, ET.ParseError):
+    counts = from_junit(junit)
+    if counts is None:
         return (0, 1, 0)
-    total = int(suite.get("tests", 0))
-    failed = int(suite.get("failures", 0)) + int(suite.get("errors", 0))
-    skipped = int(suite.get("skipped", 0) or suite.get("disabled", 0) or 0)
-    passed = total - failed - skipped
+    passed, failed, skipped = counts
     for name in ("blender-asan.json", "bpy45-asan.json"):  # tests/blender/ against the sanitized module
         path = os.path.join(ROOT, os.environ.get("STRATA_ASAN_BUILD_DIR", "build-asan"), name)
         if os.path.exists(path):
