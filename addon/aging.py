@@ -24,6 +24,7 @@ import bpy
 from bpy.app.handlers import persistent
 
 from . import manifest
+from .registration import StrataSubPanel, class_registration
 
 OBJECT_KEY = "strata_epochs"
 MATERIAL_KEY = "strata_crossfade"
@@ -284,12 +285,8 @@ _HANDLERS = (
 )
 
 
-class STRATA_PT_aging(bpy.types.Panel):
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Strata"
+class STRATA_PT_aging(StrataSubPanel, bpy.types.Panel):
     bl_label = "Aging"
-    bl_parent_id = "STRATA_PT_main"
 
     @classmethod
     def poll(cls, context):
@@ -317,9 +314,11 @@ class STRATA_PT_aging(bpy.types.Panel):
 classes = (STRATA_PT_aging,)
 
 
+_register_classes, _unregister_classes = class_registration(classes)
+
+
 def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
+    _register_classes()
     for handlers, function in _HANDLERS:
         if function not in handlers:
             handlers.append(function)
@@ -329,5 +328,4 @@ def unregister():
     for handlers, function in _HANDLERS:
         if function in handlers:
             handlers.remove(function)
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+    _unregister_classes()

@@ -23,6 +23,7 @@ import bpy
 from bpy.props import BoolProperty, StringProperty
 
 from . import _strata, bridge, jobs, materials
+from .registration import StrataSubPanel, class_registration
 
 # the last export's summary per scene name (kept outside the scene: exporting changes nothing)
 _last_summary = {}
@@ -319,12 +320,8 @@ def cli_export(argv):
 # --- UI
 
 
-class STRATA_PT_export(bpy.types.Panel):
+class STRATA_PT_export(StrataSubPanel, bpy.types.Panel):
     bl_label = "Print Export"
-    bl_parent_id = "STRATA_PT_main"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Strata"
     bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
@@ -364,13 +361,4 @@ def menu_export(self, _context):
 classes = (STRATA_OT_export_print, STRATA_OT_preview_print, STRATA_PT_export)
 
 
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
-    bpy.types.TOPBAR_MT_file_export.append(menu_export)
-
-
-def unregister():
-    bpy.types.TOPBAR_MT_file_export.remove(menu_export)
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+register, unregister = class_registration(classes, menu_entries=(("TOPBAR_MT_file_export", menu_export),))

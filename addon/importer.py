@@ -18,6 +18,7 @@ from mathutils import Matrix
 
 from . import _strata, aging, layers, manifest, materials
 from .manifest import ManifestError
+from .registration import StrataSubPanel, class_registration
 
 # the datablock collections an importer may add to; checked before and after
 _DATA = ("objects", "meshes", "materials", "images", "node_groups", "textures", "cameras", "lights", "actions",
@@ -503,12 +504,8 @@ def _menu_import(self, _context):
     self.layout.operator(STRATA_OT_import_artifact.bl_idname, text="Strata Layered Artifact (.json)")
 
 
-class STRATA_PT_import(bpy.types.Panel):
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Strata"
+class STRATA_PT_import(StrataSubPanel, bpy.types.Panel):
     bl_label = "Import"
-    bl_parent_id = "STRATA_PT_main"
     bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, _context):
@@ -520,13 +517,4 @@ class STRATA_PT_import(bpy.types.Panel):
 classes = (STRATA_OT_import_artifact, STRATA_OT_height_to_normal, STRATA_PT_import)
 
 
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
-    bpy.types.TOPBAR_MT_file_import.append(_menu_import)
-
-
-def unregister():
-    bpy.types.TOPBAR_MT_file_import.remove(_menu_import)
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+register, unregister = class_registration(classes, menu_entries=(("TOPBAR_MT_file_import", _menu_import),))

@@ -6,6 +6,7 @@ from bpy.props import EnumProperty
 from mathutils import Vector
 
 from . import bridge, layers, validation
+from .registration import class_registration
 
 
 class STRATA_OT_make_layers(bpy.types.Operator):
@@ -118,11 +119,4 @@ class STRATA_OT_add_window(bpy.types.Operator):
 classes = (STRATA_OT_make_layers, STRATA_OT_move_layer, STRATA_OT_add_window)
 
 
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+register, unregister = class_registration(classes)

@@ -17,6 +17,7 @@ from bpy.props import (
 from bpy.types import PropertyGroup
 
 from . import layers
+from .registration import class_registration
 
 MAX_LAYERS = layers.MAX_LAYERS
 
@@ -171,9 +172,11 @@ class StrataSceneSettings(PropertyGroup):
 classes = (StrataObjectSettings, StrataSceneSettings)
 
 
+_register_classes, _unregister_classes = class_registration(classes)
+
+
 def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
+    _register_classes()
     bpy.types.Object.strata = PointerProperty(type=StrataObjectSettings)
     bpy.types.Scene.strata = PointerProperty(type=StrataSceneSettings)
 
@@ -181,5 +184,4 @@ def register():
 def unregister():
     del bpy.types.Scene.strata
     del bpy.types.Object.strata
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+    _unregister_classes()

@@ -24,6 +24,7 @@ import bpy
 from bpy.props import BoolProperty, EnumProperty, IntProperty, StringProperty
 
 from . import _strata, bridge, jobs, materials, rti, viewport
+from .registration import StrataSubPanel, class_registration
 
 IMAGE_NAME = "Strata Layer View"
 MAX_SIDE = 16384
@@ -328,12 +329,8 @@ def render_figures(context, directory, *, width=0, height=0):
 # --- UI
 
 
-class STRATA_PT_render(bpy.types.Panel):
+class STRATA_PT_render(StrataSubPanel, bpy.types.Panel):
     bl_label = "Render"
-    bl_parent_id = "STRATA_PT_main"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Strata"
     bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
@@ -352,11 +349,4 @@ class STRATA_PT_render(bpy.types.Panel):
 classes = (STRATA_OT_render_layer_view, STRATA_PT_render)
 
 
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+register, unregister = class_registration(classes)

@@ -26,6 +26,7 @@ from bpy.types import Operator, Panel, PropertyGroup
 from bpy_extras.io_utils import ImportHelper
 
 from . import _strata, bridge, materials, rti_light
+from .registration import StrataSubPanel, class_registration
 
 NORMAL_NODE = "Strata RTI Normal"
 ALBEDO_NODE = "Strata RTI Albedo"
@@ -510,12 +511,8 @@ class STRATA_OT_rti_drag_light(Operator):
         return {"RUNNING_MODAL"} if event.type.startswith(("MOUSE", "TRACKPAD")) else {"PASS_THROUGH"}
 
 
-class STRATA_PT_rti(Panel):
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Strata"
+class STRATA_PT_rti(StrataSubPanel, Panel):
     bl_label = "RTI"
-    bl_parent_id = "STRATA_PT_main"
     bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
@@ -550,14 +547,15 @@ classes = (StrataRtiPlane, StrataRtiSettings, STRATA_OT_import_rti, STRATA_OT_rt
            STRATA_OT_rti_drag_light, STRATA_PT_rti)
 
 
+_register_classes, _unregister_classes = class_registration(classes)
+
+
 def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
+    _register_classes()
     bpy.types.Object.strata_rti = PointerProperty(type=StrataRtiSettings)
 
 
 def unregister():
     del bpy.types.Object.strata_rti
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+    _unregister_classes()
     _cache.clear()

@@ -14,6 +14,7 @@ import bpy
 from bpy.props import EnumProperty, IntProperty
 
 from . import _strata, layers
+from .registration import class_registration
 
 VESSEL_LAYERS = (
     # name, material name, base colour (linear), roughness
@@ -161,11 +162,4 @@ class STRATA_OT_add_sample_artifact(bpy.types.Operator):
 classes = (STRATA_OT_add_sample_artifact,)
 
 
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+register, unregister = class_registration(classes)

@@ -4,12 +4,7 @@
 import bpy
 
 from . import bridge, viewport
-
-
-class StrataPanel:
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Strata"
+from .registration import StrataPanel, StrataSubPanel, class_registration
 
 
 class STRATA_UL_layers(bpy.types.UIList):
@@ -60,9 +55,8 @@ class STRATA_PT_main(StrataPanel, bpy.types.Panel):
             box.prop(obj.strata, "tint_strength")
 
 
-class STRATA_PT_view(StrataPanel, bpy.types.Panel):
+class STRATA_PT_view(StrataSubPanel, bpy.types.Panel):
     bl_label = "Layer View"
-    bl_parent_id = "STRATA_PT_main"
 
     def draw(self, context):
         layout = self.layout
@@ -78,9 +72,8 @@ class STRATA_PT_view(StrataPanel, bpy.types.Panel):
         layout.prop(settings, "epoch")
 
 
-class STRATA_PT_windows(StrataPanel, bpy.types.Panel):
+class STRATA_PT_windows(StrataSubPanel, bpy.types.Panel):
     bl_label = "Print Windows"
-    bl_parent_id = "STRATA_PT_main"
 
     def draw(self, context):
         layout = self.layout
@@ -96,12 +89,4 @@ class STRATA_PT_windows(StrataPanel, bpy.types.Panel):
 
 classes = (STRATA_UL_layers, STRATA_PT_main, STRATA_PT_view, STRATA_PT_windows)
 
-
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+register, unregister = class_registration(classes)

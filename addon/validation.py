@@ -20,6 +20,7 @@ from array import array
 import bpy
 
 from . import _strata, bridge, jobs, layers
+from .registration import StrataSubPanel, class_registration
 
 SCENE_KEY = "strata_validation"
 
@@ -218,12 +219,8 @@ class STRATA_OT_validate_layers(bpy.types.Operator):
             self.report({"WARNING"}, f"{bad} layer(s) and {bad_pairs} pair(s) with findings; see the Validation panel")
 
 
-class STRATA_PT_validation(bpy.types.Panel):
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Strata"
+class STRATA_PT_validation(StrataSubPanel, bpy.types.Panel):
     bl_label = "Validation"
-    bl_parent_id = "STRATA_PT_main"
 
     def draw(self, context):
         layout = self.layout
@@ -252,11 +249,4 @@ class STRATA_PT_validation(bpy.types.Panel):
 classes = (STRATA_OT_validate_layers, STRATA_PT_validation)
 
 
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+register, unregister = class_registration(classes)

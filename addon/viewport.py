@@ -28,6 +28,7 @@ import bpy
 from bpy.app.handlers import persistent
 
 from . import bridge, layers, materials, rti
+from .registration import class_registration
 
 SHADING_MODES = {"GEOMETRY": 0, "NORMAL": 1, "PBR": 2}
 
@@ -805,9 +806,11 @@ _HANDLERS = (
 classes = (STRATA_OT_layer_view_toggle,)
 
 
+_register_classes, _unregister_classes = class_registration(classes)
+
+
 def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
+    _register_classes()
     for name, function in _HANDLERS:
         getattr(bpy.app.handlers, name).append(function)
 
@@ -822,5 +825,4 @@ def unregister():
         restore_all()
     except (AttributeError, RuntimeError):
         pass  # restricted context (e.g. quitting): the saved state stays in the file
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+    _unregister_classes()

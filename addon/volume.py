@@ -26,6 +26,7 @@ from bpy_extras.io_utils import ImportHelper
 from mathutils import Matrix, Vector
 
 from . import _strata, vdb_file
+from .registration import StrataSubPanel, class_registration
 
 UNITS = (
     ("UM", "Micrometres", "Voxel sizes in micrometres", 1e-6),
@@ -334,12 +335,8 @@ def _menu_import(self, _context):
     self.layout.operator(STRATA_OT_import_volume.bl_idname, text="Strata CT Volume Layers")
 
 
-class STRATA_PT_volume(Panel):
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "Strata"
+class STRATA_PT_volume(StrataSubPanel, Panel):
     bl_label = "CT Volume"
-    bl_parent_id = "STRATA_PT_main"
     bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, _context):
@@ -349,13 +346,4 @@ class STRATA_PT_volume(Panel):
 classes = (STRATA_OT_import_volume, STRATA_PT_volume)
 
 
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
-    bpy.types.TOPBAR_MT_file_import.append(_menu_import)
-
-
-def unregister():
-    bpy.types.TOPBAR_MT_file_import.remove(_menu_import)
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+register, unregister = class_registration(classes, menu_entries=(("TOPBAR_MT_file_import", _menu_import),))

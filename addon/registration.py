@@ -1,0 +1,44 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""What every Strata module shares with Blender's class registry: where its panels go, and
+the register()/unregister() pair for its ``classes`` tuple.
+
+It imports nothing of the add-on, so any module can use it (ui.py cannot be that place: it
+imports viewport.py, which imports rti.py, which has a panel of its own).
+"""
+
+import bpy
+
+
+class StrataPanel:
+    """Mixin of every Strata panel: the Strata tab of the 3D View's sidebar."""
+
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Strata"
+
+
+class StrataSubPanel(StrataPanel):
+    """Mixin of a panel nested in the main Strata panel (ui.STRATA_PT_main)."""
+
+    bl_parent_id = "STRATA_PT_main"
+
+
+def class_registration(classes, menu_entries=()):
+    """(register, unregister) for a module: register ``classes`` in order, then append each
+    ``(menu_name, draw_function)`` entry to the menu ``bpy.types.<menu_name>``; unregister
+    undoes all of it in reverse order (a class is registered after those it refers to).
+    Menus are looked up when registering, not at import time."""
+
+    def register():
+        for cls in classes:
+            bpy.utils.register_class(cls)
+        for menu_name, draw in menu_entries:
+            getattr(bpy.types, menu_name).append(draw)
+
+    def unregister():
+        for menu_name, draw in reversed(menu_entries):
+            getattr(bpy.types, menu_name).remove(draw)
+        for cls in reversed(classes):
+            bpy.utils.unregister_class(cls)
+
+    return register, unregister
