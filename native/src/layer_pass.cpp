@@ -1,6 +1,7 @@
 // The fast path of the layer view: one depth-tested pass per layer into per-layer nearest
 // fragment buffers of a tile (depth, facing, source triangle), then the shared resolve.
 // Only each layer's nearest fragment matters (ARCHITECTURE.md §4), so no lists are kept.
+#include <algorithm>
 #include <limits>
 
 #include "render_internal.hpp"
@@ -9,7 +10,20 @@ namespace strata::render_internal {
 
 namespace {
 
-// nearest fragment of every layer at every pixel of the tile (layer-major arrays)
+// blocks of the tile whose farthest nearest depth decides whether a back face can be skipped
+constexpr int block_size = 8;
+constexpr int blocks_per_side = tile_size / block_size;
+
+// a fragment's interpolated depth can fall below its corners' least by rounding (l2 = 1 - l0 -
+// l1 in floats); far more than that margin, but far less than any depth difference that counts
+constexpr float depth_rounding = 1e-6f;
+
+// nearest fragment of every layer at every pixel of the tile (layer-major arrays). The order of
+// the triangles does not matter: a fragment replaces the stored one when it is nearer, or as
+// near and earlier in submission order (as the A-buffer's sort), so the result is one total order.
+// That allows the front faces first and then the back faces, which a closed layer hides behind
+// its front faces: a back face whose nearest corner is behind the farthest stored depth of every
+// block it touches can fail no test but every one, so it is not rasterized at all.
 void nearest_fragments(const Scene& scene, int tile, const TileTarget& r, bool count, TileScratch& scratch) {
   const std::size_t n = std::size_t(r.w) * r.h;
   const std::size_t k = scene.layers.size();
@@ -22,19 +36,45 @@ void nearest_fragments(const Scene& scene, int tile, const TileTarget& r, bool c
   uint8_t* front = scratch.front.data();
   uint32_t* counts = scratch.counts.data();
   const int tx1 = r.x0 + r.w - 1, ty1 = r.y0 + r.h - 1;
-  for_each_in_tile(scene, tile, [&](const Setup& s) {
+  auto draw = [&](const Setup& s) {
     const std::size_t base = std::size_t(s.layer) * n;
     rasterize(s, r.x0, r.y0, tx1, ty1, [&](int px, int py, float z, float l0, float l1, float l2) {
       const std::size_t p = std::size_t(py - r.y0) * r.w + (px - r.x0);
       if (count) ++counts[p];
       const std::size_t i = base + p;
-      if (z < depth[i]) {  // strict: on equal depth the first submitted triangle stays
+      if (z < depth[i] || (z == depth[i] && s.tri < hits[i].tri)) {
         depth[i] = z;
         hits[i].tri = s.tri;
         source_barycentrics(s, l0, l1, l2, hits[i].b1, hits[i].b2);
         front[i] = s.front;
       }
     });
+  };
+  if (count) {  // the diagnostics count every fragment: nothing may be skipped
+    for_each_in_tile(scene, tile, draw);
+    return;
+  }
+  for_each_in_tile_facing(scene, tile, true, draw);
+  // the farthest stored depth of each block, per layer (infinite where a pixel has none)
+  std::vector<float>& block_far = scratch.block_far;
+  block_far.assign(k * blocks_per_side * blocks_per_side, 0.0f);
+  for (std::size_t l = 0; l < k; ++l)
+    for (int y = 0; y < r.h; ++y) {
+      const float* row = depth + l * n + std::size_t(y) * r.w;
+      float* far = block_far.data() + (l * blocks_per_side + std::size_t(y / block_size)) * blocks_per_side;
+      for (int x = 0; x < r.w; ++x) far[x / block_size] = std::max(far[x / block_size], row[x]);
+    }
+  for_each_in_tile_facing(scene, tile, false, [&](const Setup& s) {
+    const int bx0 = (std::max(s.px0, r.x0) - r.x0) / block_size, bx1 = (std::min(s.px1, tx1) - r.x0) / block_size;
+    const int by0 = (std::max(s.py0, r.y0) - r.y0) / block_size, by1 = (std::min(s.py1, ty1) - r.y0) / block_size;
+    const float nearest = s.z_min - depth_rounding;
+    const float* far = block_far.data() + std::size_t(s.layer) * blocks_per_side * blocks_per_side;
+    for (int by = by0; by <= by1; ++by)
+      for (int bx = bx0; bx <= bx1; ++bx)
+        if (!(nearest > far[by * blocks_per_side + bx])) {
+          draw(s);
+          return;
+        }
   });
 }
 

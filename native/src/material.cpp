@@ -2,6 +2,7 @@
 // surface (position, normal, uv, Principled inputs) of a fragment from its source triangle.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "render_internal.hpp"
 #include "rti_shade.hpp"
@@ -34,13 +35,6 @@ const SrgbTable& srgb_table() {
   return table;
 }
 
-// floor without a libm call (baseline x86-64 has no rounding instruction), and written so a loop
-// over it vectorises; |f| < 2^31
-inline int floor_int(float f) {
-  const int i = static_cast<int>(f);
-  return f < float(i) ? i - 1 : i;
-}
-
 Texture texture_of(const ImageView& view, int channel, const std::vector<DecodedImage>& decoded) {
   Texture t;
   if (view.empty()) return t;
@@ -71,11 +65,14 @@ std::vector<DecodedImage> srgb_images(const std::vector<LayerView>& layers) {
   return out;
 }
 
-void decode_image(DecodedImage& image) {
-  const std::size_t n = std::size_t(image.width) * std::size_t(image.height) * 4;
-  image.linear.resize(n);
+void decode_texels(DecodedImage& image, std::size_t first, std::size_t count) {
   const SrgbTable& table = srgb_table();
-  for (std::size_t i = 0; i < n; ++i) image.linear[i] = (i % 4 == 3) ? image.source[i] : table(image.source[i]);
+  const float* in = image.source + first * 4;
+  float* out = image.linear.data() + first * 4;
+  for (std::size_t i = 0; i < count; ++i, in += 4, out += 4) {
+    for (int c = 0; c < 3; ++c) out[c] = table(in[c]);
+    out[3] = in[3];  // alpha is linear
+  }
 }
 
 void prepare_material(const MaterialView& view, const std::vector<DecodedImage>& decoded, PreparedMaterial& out) {
@@ -121,40 +118,70 @@ std::size_t material_index(const PreparedLayer& layer, const MeshView& mesh, std
   return std::min(m, layer.materials.size() - 1);
 }
 
+// 8 lanes as one value (GCC / Clang vector extensions: one AVX register in the AVX2 clone, two
+// SSE registers in the baseline one). These helpers are inline only, so GCC's note that passing
+// 32-byte vectors without AVX changes the calling convention concerns no call that exists.
+#pragma GCC diagnostic ignored "-Wpsabi"
+typedef float Float8 __attribute__((vector_size(32)));
+typedef int32_t Int8 __attribute__((vector_size(32)));
+constexpr std::size_t group = 8;
+static_assert(batch_size % group == 0, "a batch is whole groups of lanes");
+
+inline Float8 load8(const float* p) {
+  Float8 x;
+  std::memcpy(&x, p, sizeof x);
+  return x;
+}
+inline void store8(float* p, Float8 x) { std::memcpy(p, &x, sizeof x); }
+inline void store8(int32_t* p, Int8 x) { std::memcpy(p, &x, sizeof x); }
+inline Float8 to_float(Int8 i) { return __builtin_convertvector(i, Float8); }
+// floor per lane, |f| < 2^31 (a comparison is -1 where true)
+inline Int8 floor8(Float8 f) {
+  const Int8 i = __builtin_convertvector(f, Int8);  // towards zero
+  return i + (f < to_float(i));
+}
+
 // bilinear, repeat wrap, texel centres at (i + 0.5) / size, v = 0 at the bottom row: all four
-// channels of lanes [0, n) into `out` (channel-major). The addresses of all lanes are one
-// vectorised loop, the blends one 4-channel step per lane.
-inline __attribute__((always_inline)) void sample_lanes(const Texture& t, const Lanes& u, const Lanes& v, std::size_t n, Lanes (&out)[4]) {
+// channels of lanes [0, n) into `out` (channel-major). The addresses are computed 8 lanes at a
+// time, the blends one 4-channel step per lane. Lanes past n up to the group's end are computed
+// too (from whatever their uv holds: every index is in range whatever the input).
+inline __attribute__((always_inline)) void sample_lanes(const Texture& t, const Lanes& u, const Lanes& v, std::size_t n,
+                                                        Lanes (&out)[4]) {
   int32_t corner[4][batch_size];  // texel index of (x0, y0), (x1, y0), (x0, y1), (x1, y1)
   Lanes ax, ay;
-  const int w = t.width, h = t.height;
-  for (std::size_t i = 0; i < n; ++i) {
+  const int32_t w = t.width, h = t.height;
+  const Float8 fw = Float8{} + float(w), fh = Float8{} + float(h), zero = Float8{}, limit = zero + 1e6f;
+  for (std::size_t g = 0; g < batch_size && g < n; g += group) {  // (the first bound for the compiler)
     // repeat: the fractional part first (exact in floats), so every index below is in range;
     // a NaN or absurd uv reads texel 0, never out of bounds
-    float fu = std::fabs(u[i]) < 1e6f ? u[i] : 0.0f, fv = std::fabs(v[i]) < 1e6f ? v[i] : 0.0f;
-    fu -= float(floor_int(fu));
-    fv -= float(floor_int(fv));
-    const float fx = fu * float(w) - 0.5f, fy = fv * float(h) - 0.5f;  // in [-0.5, size - 0.5]
-    const int ix = floor_int(fx), iy = floor_int(fy);                  // in [-1, size - 1]
-    ax[i] = fx - float(ix);
-    ay[i] = fy - float(iy);
-    const int x0 = ix < 0 ? w - 1 : ix, x1 = ix + 1 >= w ? 0 : ix + 1;
-    const int y0 = iy < 0 ? h - 1 : iy, y1 = iy + 1 >= h ? 0 : iy + 1;
-    corner[0][i] = y0 * w + x0;
-    corner[1][i] = y0 * w + x1;
-    corner[2][i] = y1 * w + x0;
-    corner[3][i] = y1 * w + x1;
+    Float8 fu = load8(u + g), fv = load8(v + g);
+    fu = (fu < limit && fu > -limit) ? fu : zero;
+    fv = (fv < limit && fv > -limit) ? fv : zero;
+    fu -= to_float(floor8(fu));
+    fv -= to_float(floor8(fv));
+    const Float8 fx = fu * fw - 0.5f, fy = fv * fh - 0.5f;  // in [-0.5, size - 0.5]
+    const Int8 ix = floor8(fx), iy = floor8(fy);           // in [-1, size - 1]
+    store8(ax + g, fx - to_float(ix));
+    store8(ay + g, fy - to_float(iy));
+    const Int8 x0 = ix < 0 ? ix + w : ix, x1 = ix + 1 >= w ? ix + 1 - w : ix + 1;
+    const Int8 y0 = (iy < 0 ? iy + h : iy) * w, y1 = (iy + 1 >= h ? iy + 1 - h : iy + 1) * w;
+    store8(corner[0] + g, y0 + x0);
+    store8(corner[1] + g, y0 + x1);
+    store8(corner[2] + g, y1 + x0);
+    store8(corner[3] + g, y1 + x1);
   }
+  typedef float Texel __attribute__((vector_size(16)));
+  auto load = [&](int32_t index) {
+    Texel x;
+    std::memcpy(&x, t.texels + std::size_t(index) * 4, sizeof x);  // the caller's pixels may be unaligned
+    return x;
+  };
   for (std::size_t i = 0; i < n; ++i) {
-    const float* p00 = t.texels + std::size_t(corner[0][i]) * 4;
-    const float* p10 = t.texels + std::size_t(corner[1][i]) * 4;
-    const float* p01 = t.texels + std::size_t(corner[2][i]) * 4;
-    const float* p11 = t.texels + std::size_t(corner[3][i]) * 4;
-    for (int c = 0; c < 4; ++c) {
-      const float bottom = p00[c] + ax[i] * (p10[c] - p00[c]);
-      const float top = p01[c] + ax[i] * (p11[c] - p01[c]);
-      out[c][i] = bottom + ay[i] * (top - bottom);
-    }
+    const Texel p00 = load(corner[0][i]), p10 = load(corner[1][i]);
+    const Texel p01 = load(corner[2][i]), p11 = load(corner[3][i]);
+    const Texel bottom = p00 + ax[i] * (p10 - p00), top = p01 + ax[i] * (p11 - p01);
+    const Texel blend = bottom + ay[i] * (top - bottom);
+    for (int c = 0; c < 4; ++c) out[c][i] = blend[c];
   }
 }
 
@@ -231,21 +258,23 @@ inline __attribute__((always_inline)) void gather_material(const PreparedMateria
   }
   if (textured) {
     // one fetch when one image holds roughness, metallic and occlusion (glTF's ORM)
+    const Texture* maps[3] = {&mat.roughness, &mat.metallic, &mat.occlusion};
     const Texture* fetched = nullptr;
-    auto channel_of = [&](const Texture& map) -> const float* {
-      if (map.empty()) return nullptr;
-      if (fetched == nullptr || fetched->texels != map.texels) {
+    for (int k = 0; k < 3; ++k) {
+      const Texture& map = *maps[k];
+      if (map.empty()) continue;
+      if (!fetched || fetched->texels != map.texels || fetched->width != map.width || fetched->height != map.height) {
         sample_lanes(map, b.uv[0], b.uv[1], n, texel);
         fetched = &map;
       }
-      return texel[map.channel];
-    };
-    if (const float* r = channel_of(mat.roughness))
-      for (std::size_t i = 0; i < n; ++i) b.roughness[i] *= r[i];
-    if (const float* m = channel_of(mat.metallic))
-      for (std::size_t i = 0; i < n; ++i) b.metallic[i] *= m[i];
-    if (const float* o = channel_of(mat.occlusion))
-      for (std::size_t i = 0; i < n; ++i) b.occlusion[i] = o[i];
+      const float* channel = texel[map.channel];
+      if (k == 0)
+        for (std::size_t i = 0; i < n; ++i) b.roughness[i] *= channel[i];
+      else if (k == 1)
+        for (std::size_t i = 0; i < n; ++i) b.metallic[i] *= channel[i];
+      else
+        for (std::size_t i = 0; i < n; ++i) b.occlusion[i] = channel[i];
+    }
   }
   if (mapped) sample_lanes(mat.normal, b.uv[0], b.uv[1], n, texel);
   for (int c = 0; c < 3; ++c)

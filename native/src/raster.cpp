@@ -59,37 +59,43 @@ int clip_polygon(ClipVertex* poly, int n, unsigned planes) {
   return n;
 }
 
-inline int32_t floor_div(int64_t a, int64_t b) {
-  int64_t q = a / b;
-  if ((a % b != 0) && ((a < 0) != (b < 0))) --q;
-  return static_cast<int32_t>(q);
-}
-
-// one clipped triangle -> a Setup, or nothing when it covers no pixel centre
-void emit_setup(const Scene& scene, const ClipVertex& v0, const ClipVertex& v1, const ClipVertex& v2,
-                uint32_t tri, uint16_t layer, std::vector<Setup>& out) {
-  const ClipVertex* v[3] = {&v0, &v1, &v2};
-  Setup s;
+// the window position of a clip-space point; false where it has none (the eye point itself, or a
+// finite input that overflows to inf - inf, e.g. a camera with huge entries: such a vertex has
+// no place in the image, and a NaN depth would break the depth sort's ordering)
+inline bool to_window(const Scene& scene, const float* c, WindowVertex& out) {
+  const float w = c[3];
+  if (!(w > 1e-30f)) return false;
   const float w_scale = float(scene.width) * 0.5f * subpixel_one;
   const float h_scale = float(scene.height) * 0.5f * subpixel_one;
   const float max_x = float(scene.width) * subpixel_one, max_y = float(scene.height) * subpixel_one;
+  const float inv = 1.0f / w;
+  // clipping keeps x, y inside the frustum up to rounding: clamp, then round to fixed point
+  const float x = std::min(std::max((c[0] * inv + 1.0f) * w_scale, 0.0f), max_x);
+  const float y = std::min(std::max((c[1] * inv + 1.0f) * h_scale, 0.0f), max_y);
+  const float depth = c[2] * inv;
+  if (std::isnan(x) || std::isnan(y) || std::isnan(depth)) return false;
+  out.x = static_cast<int32_t>(x + 0.5f);
+  out.y = static_cast<int32_t>(y + 0.5f);
+  out.z = std::min(std::max(depth * 0.5f + 0.5f, 0.0f), 1.0f);
+  out.inv_w = inv;
+  return true;
+}
+
+// the corners' positions in their source triangle when it is not clipped
+constexpr float corner_b1[3] = {0, 1, 0}, corner_b2[3] = {0, 0, 1};
+
+// one triangle in window coordinates -> a Setup, or nothing when it covers no pixel centre
+void emit_setup(const Scene& scene, const WindowVertex& v0, const WindowVertex& v1, const WindowVertex& v2,
+                const float* b1, const float* b2, uint32_t tri, uint16_t layer, std::vector<Setup>& out) {
+  const WindowVertex* v[3] = {&v0, &v1, &v2};
+  Setup s;
   for (int i = 0; i < 3; ++i) {
-    const float w = v[i]->c[3];
-    if (!(w > 1e-30f)) return;  // only the eye point itself; no area to draw
-    const float inv = 1.0f / w;
-    // clipping keeps x, y inside the frustum up to rounding: clamp, then round to fixed point
-    const float x = std::min(std::max((v[i]->c[0] * inv + 1.0f) * w_scale, 0.0f), max_x);
-    const float y = std::min(std::max((v[i]->c[1] * inv + 1.0f) * h_scale, 0.0f), max_y);
-    const float depth = v[i]->c[2] * inv;
-    // finite inputs can still overflow to inf - inf (a camera with huge entries): such a
-    // vertex has no place in the image, and a NaN depth would break the depth sort's ordering
-    if (std::isnan(x) || std::isnan(y) || std::isnan(depth)) return;
-    s.x[i] = static_cast<int32_t>(x + 0.5f);
-    s.y[i] = static_cast<int32_t>(y + 0.5f);
-    s.z[i] = std::min(std::max(depth * 0.5f + 0.5f, 0.0f), 1.0f);
-    s.inv_w[i] = inv;
-    s.b1[i] = v[i]->b1;
-    s.b2[i] = v[i]->b2;
+    s.x[i] = v[i]->x;
+    s.y[i] = v[i]->y;
+    s.z[i] = v[i]->z;
+    s.inv_w[i] = v[i]->inv_w;
+    s.b1[i] = b1[i];
+    s.b2[i] = b2[i];
   }
   int64_t area = (int64_t(s.x[1]) - s.x[0]) * (int64_t(s.y[2]) - s.y[0]) -
                  (int64_t(s.x[2]) - s.x[0]) * (int64_t(s.y[1]) - s.y[0]);
@@ -104,6 +110,16 @@ void emit_setup(const Scene& scene, const ClipVertex& v0, const ClipVertex& v1, 
     std::swap(s.b2[1], s.b2[2]);
     area = -area;
   }
+  // pixel centres at (i + 1/2) in fixed point: the first centre at or right of the minimum, the
+  // last at or left of the maximum (the numerators are positive, so integer division floors)
+  constexpr int32_t half = subpixel_one / 2;
+  const int32_t min_x = std::min({s.x[0], s.x[1], s.x[2]}), max_x = std::max({s.x[0], s.x[1], s.x[2]});
+  const int32_t min_y = std::min({s.y[0], s.y[1], s.y[2]}), max_y = std::max({s.y[0], s.y[1], s.y[2]});
+  s.px0 = std::max(0, (min_x - half + subpixel_one - 1) / subpixel_one);
+  s.px1 = std::min(scene.width - 1, (max_x - half + subpixel_one) / subpixel_one - 1);
+  s.py0 = std::max(0, (min_y - half + subpixel_one - 1) / subpixel_one);
+  s.py1 = std::min(scene.height - 1, (max_y - half + subpixel_one) / subpixel_one - 1);
+  if (s.px0 > s.px1 || s.py0 > s.py1) return;  // between pixel centres
   s.inv_area = float(1.0 / double(area));
   for (int e = 0; e < 3; ++e) {
     const int i = (e + 1) % 3, j = (e + 2) % 3;
@@ -112,14 +128,7 @@ void emit_setup(const Scene& scene, const ClipVertex& v0, const ClipVertex& v1, 
     const bool owns = dy < 0 || (dy == 0 && dx < 0);
     s.bias[e] = owns ? 0 : -1;
   }
-  const int64_t min_x = std::min({s.x[0], s.x[1], s.x[2]}), max_xf = std::max({s.x[0], s.x[1], s.x[2]});
-  const int64_t min_y = std::min({s.y[0], s.y[1], s.y[2]}), max_yf = std::max({s.y[0], s.y[1], s.y[2]});
-  const int64_t half = subpixel_one / 2;
-  s.px0 = std::max(0, floor_div(min_x - half + subpixel_one - 1, subpixel_one));
-  s.px1 = std::min(scene.width - 1, floor_div(max_xf - half, subpixel_one));
-  s.py0 = std::max(0, floor_div(min_y - half + subpixel_one - 1, subpixel_one));
-  s.py1 = std::min(scene.height - 1, floor_div(max_yf - half, subpixel_one));
-  if (s.px0 > s.px1 || s.py0 > s.py1) return;  // between pixel centres
+  s.z_min = std::min({s.z[0], s.z[1], s.z[2]});
   s.tri = tri;
   s.layer = layer;
   out.push_back(s);
@@ -134,13 +143,16 @@ std::size_t total_triangles(const Scene& scene) {
 }
 
 void transform_vertices(const Scene& scene, std::size_t layer, std::size_t first, std::size_t count,
-                        float* clip) {
+                        ProjectedLayer& out) {
   const MeshView& mesh = scene.layers[layer].view->mesh;
   const float* m = scene.clip_from_world;
   for (std::size_t v = first; v < first + count; ++v) {
     const float* p = mesh.position(v);
-    float* c = clip + v * 4;
+    float* c = out.clip.data() + v * 4;
     for (int r = 0; r < 4; ++r) c[r] = m[r * 4 + 0] * p[0] + m[r * 4 + 1] * p[1] + m[r * 4 + 2] * p[2] + m[r * 4 + 3];
+    uint8_t code = static_cast<uint8_t>(outcode(c));
+    if (code == 0 && !to_window(scene, c, out.window[v])) code = no_window;
+    out.outcode[v] = code;
   }
 }
 
@@ -150,49 +162,55 @@ void build_chunk(const Scene& scene, std::size_t first, std::size_t count, Chunk
   std::size_t layer_begin = 0;
   for (std::size_t l = 0; l < scene.layers.size(); ++l) {
     const MeshView& mesh = scene.layers[l].view->mesh;
+    const ProjectedLayer& projected = scene.projected[l];
     const std::size_t layer_end = layer_begin + mesh.triangle_count;
     const std::size_t lo = std::max(first, layer_begin), hi = std::min(first + count, layer_end);
-    const float* clip = scene.clip_positions[l].data();
     for (std::size_t g = lo; g < hi; ++g) {
       const std::size_t t = g - layer_begin;
-      ClipVertex poly[12];
-      unsigned codes[3];
-      for (int c = 0; c < 3; ++c) {
-        const float* cp = clip + mesh.vertex(t, c) * 4;
-        std::copy(cp, cp + 4, poly[c].c);
-        codes[c] = outcode(cp);
-      }
-      poly[0].b1 = 0, poly[0].b2 = 0;
-      poly[1].b1 = 1, poly[1].b2 = 0;
-      poly[2].b1 = 0, poly[2].b2 = 1;
-      if (codes[0] & codes[1] & codes[2]) continue;  // outside one plane: not visible
+      const std::size_t corner[3] = {mesh.vertex(t, 0), mesh.vertex(t, 1), mesh.vertex(t, 2)};
+      const unsigned codes[3] = {projected.outcode[corner[0]], projected.outcode[corner[1]], projected.outcode[corner[2]]};
+      if (codes[0] & codes[1] & codes[2] & ~unsigned(no_window)) continue;  // outside one plane: not visible
       const uint32_t tri = static_cast<uint32_t>(t);
       const uint16_t layer = static_cast<uint16_t>(l);
       const unsigned crossing = codes[0] | codes[1] | codes[2];
-      if (!crossing) {
-        emit_setup(scene, poly[0], poly[1], poly[2], tri, layer, out.setups);
+      if (!crossing) {  // inside the frustum: the vertices' window positions as they are
+        emit_setup(scene, projected.window[corner[0]], projected.window[corner[1]], projected.window[corner[2]],
+                   corner_b1, corner_b2, tri, layer, out.setups);
         continue;
       }
+      if (crossing & no_window) continue;  // a corner at the eye point: no area to draw
+      ClipVertex poly[12];
+      for (int c = 0; c < 3; ++c) {
+        const float* cp = projected.clip.data() + corner[c] * 4;
+        std::copy(cp, cp + 4, poly[c].c);
+        poly[c].b1 = corner_b1[c];
+        poly[c].b2 = corner_b2[c];
+      }
       const int n = clip_polygon(poly, 3, crossing);
-      for (int i = 1; i + 1 < n; ++i) emit_setup(scene, poly[0], poly[i], poly[i + 1], tri, layer, out.setups);
+      WindowVertex window[12];
+      bool placed = n >= 3;
+      for (int i = 0; i < n && placed; ++i) placed = to_window(scene, poly[i].c, window[i]);
+      if (!placed) continue;
+      for (int i = 1; i + 1 < n; ++i) {
+        const float b1[3] = {poly[0].b1, poly[i].b1, poly[i + 1].b1}, b2[3] = {poly[0].b2, poly[i].b2, poly[i + 1].b2};
+        emit_setup(scene, window[0], window[i], window[i + 1], b1, b2, tri, layer, out.setups);
+      }
     }
     layer_begin = layer_end;
   }
-  // bins: counting sort of the setups by tile, ascending setup index within a tile
+  // bins: counting sort of the setups by (tile, facing), ascending setup index within a bin
   const int tiles = scene.tiles_x * scene.tiles_y;
-  out.tile_start.assign(std::size_t(tiles) + 1, 0);
-  for (const Setup& s : out.setups)
+  out.tile_start.assign(2 * std::size_t(tiles) + 1, 0);
+  auto for_each_bin = [&](const Setup& s, auto&& f) {
     for (int ty = s.py0 / tile_size; ty <= s.py1 / tile_size; ++ty)
-      for (int tx = s.px0 / tile_size; tx <= s.px1 / tile_size; ++tx) ++out.tile_start[ty * scene.tiles_x + tx + 1];
-  for (int t = 0; t < tiles; ++t) out.tile_start[t + 1] += out.tile_start[t];
-  out.tile_items.resize(out.tile_start[tiles]);
+      for (int tx = s.px0 / tile_size; tx <= s.px1 / tile_size; ++tx) f(2 * (ty * scene.tiles_x + tx) + (s.front ? 0 : 1));
+  };
+  for (const Setup& s : out.setups) for_each_bin(s, [&](int bin) { ++out.tile_start[bin + 1]; });
+  for (int b = 0; b < 2 * tiles; ++b) out.tile_start[b + 1] += out.tile_start[b];
+  out.tile_items.resize(out.tile_start[2 * tiles]);
   std::vector<uint32_t> fill(out.tile_start.begin(), out.tile_start.end() - 1);
-  for (std::size_t i = 0; i < out.setups.size(); ++i) {
-    const Setup& s = out.setups[i];
-    for (int ty = s.py0 / tile_size; ty <= s.py1 / tile_size; ++ty)
-      for (int tx = s.px0 / tile_size; tx <= s.px1 / tile_size; ++tx)
-        out.tile_items[fill[ty * scene.tiles_x + tx]++] = static_cast<uint32_t>(i);
-  }
+  for (std::size_t i = 0; i < out.setups.size(); ++i)
+    for_each_bin(out.setups[i], [&](int bin) { out.tile_items[fill[bin]++] = static_cast<uint32_t>(i); });
 }
 
 }  // namespace strata::render_internal

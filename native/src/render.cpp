@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 #include <thread>
+#include <utility>
 
 #include "render_internal.hpp"
 #include "rti_shade.hpp"
@@ -212,19 +213,45 @@ Status render(const std::vector<LayerView>& layers, const RenderSettings& settin
     out.layer_depth.assign(pixels * layers.size(), 1.0f);
   }
 
-  // phase 0: sRGB images decoded once, then materials and clip-space vertices per layer
+  // phase 0: sRGB images decoded once (in runs of texels, so one large image keeps both threads
+  // busy), then materials and clip-space vertices per layer
   scene.decoded = srgb_images(layers);
-  STRATA_TRY(parallel_for(threads, scene.decoded.size(), progress, 0.0, 0.03, [&](std::size_t i, int) -> Status {
-    decode_image(scene.decoded[i]);
+  constexpr std::size_t texel_run = 1 << 18;
+  std::vector<std::pair<std::size_t, std::size_t>> texel_runs;  // (image, first texel)
+  for (std::size_t i = 0; i < scene.decoded.size(); ++i) {
+    DecodedImage& d = scene.decoded[i];
+    const std::size_t texels = std::size_t(d.width) * std::size_t(d.height);
+    d.linear.resize(texels * 4);
+    for (std::size_t first = 0; first < texels; first += texel_run) texel_runs.emplace_back(i, first);
+  }
+  STRATA_TRY(parallel_for(threads, texel_runs.size(), progress, 0.0, 0.03, [&](std::size_t r, int) -> Status {
+    const auto [image, first] = texel_runs[r];
+    DecodedImage& d = scene.decoded[image];
+    decode_texels(d, first, std::min(texel_run, std::size_t(d.width) * std::size_t(d.height) - first));
     return {};
   }));
-  for (std::size_t i = 0; i < layers.size(); ++i) scene.clip_positions.emplace_back(layers[i].mesh.vertex_count * 4);
-  STRATA_TRY(parallel_for(threads, layers.size(), progress, 0.03, 0.05, [&](std::size_t i, int) -> Status {
+  STRATA_TRY(parallel_for(threads, layers.size(), progress, 0.03, 0.04, [&](std::size_t i, int) -> Status {
     PreparedLayer& p = scene.layers[i];
     const std::vector<MaterialView>& views = layers[i].materials;
     p.materials.resize(std::max<std::size_t>(views.size(), 1));
     for (std::size_t m = 0; m < views.size(); ++m) prepare_material(views[m], scene.decoded, p.materials[m]);
-    transform_vertices(scene, i, 0, layers[i].mesh.vertex_count, scene.clip_positions[i].data());
+    return {};
+  }));
+  // the vertices in runs over all layers, so both threads get work
+  constexpr std::size_t vertex_run = 65536;
+  std::vector<std::pair<std::size_t, std::size_t>> runs;  // (layer, first vertex)
+  scene.projected.resize(layers.size());
+  for (std::size_t i = 0; i < layers.size(); ++i) {
+    const std::size_t n = layers[i].mesh.vertex_count;
+    scene.projected[i].clip.resize(n * 4);
+    scene.projected[i].outcode.resize(n);
+    scene.projected[i].window.resize(n);
+    for (std::size_t first = 0; first < n; first += vertex_run) runs.emplace_back(i, first);
+  }
+  STRATA_TRY(parallel_for(threads, runs.size(), progress, 0.04, 0.05, [&](std::size_t r, int) -> Status {
+    const auto [layer, first] = runs[r];
+    transform_vertices(scene, layer, first, std::min(vertex_run, layers[layer].mesh.vertex_count - first),
+                       scene.projected[layer]);
     return {};
   }));
 

@@ -23,6 +23,22 @@ constexpr int subpixel_bits = 8;    // fixed-point window coordinates: 1/256 pix
 constexpr int subpixel_one = 1 << subpixel_bits;
 constexpr uint32_t no_triangle = 0xffffffffu;
 
+// a vertex after the transform: its clip-space position, which frustum planes it is outside,
+// and, when it is inside all of them, its window position (computed once per vertex, so every
+// triangle that shares it snaps it to the same point: the mesh stays watertight)
+struct WindowVertex {
+  int32_t x, y;  // fixed point (1/256 pixel), y up
+  float z;       // window depth in [0, 1]
+  float inv_w;   // 1 / clip w
+};
+
+struct ProjectedLayer {
+  std::vector<float> clip;            // x, y, z, w per vertex
+  std::vector<uint8_t> outcode;       // bit p: outside frustum plane p; no_window: no window position
+  std::vector<WindowVertex> window;   // valid where outcode is 0
+};
+constexpr uint8_t no_window = 1u << 6;  // inside the frustum, but at the eye point (or overflowing)
+
 // one screen-space triangle after clipping, counter-clockwise (front facing or swapped to be)
 struct Setup {
   int32_t x[3], y[3];       // window position, fixed point (1/256 pixel), y up
@@ -30,18 +46,21 @@ struct Setup {
   float inv_w[3];           // 1 / clip w, for perspective-correct attributes
   float b1[3], b2[3];       // barycentric coordinates in the source triangle (clipping moves them)
   float inv_area;           // 1 / (twice the fixed-point area)
-  int32_t bias[3];          // top-left fill rule: 0 for an edge that owns its pixels, -1 otherwise
+  float z_min;              // the nearest corner's depth
   int32_t px0, py0, px1, py1;  // pixel-centre bounding box, inclusive, inside the image
   uint32_t tri;             // source triangle index in its layer
   uint16_t layer;
   uint8_t front;            // 1 when the source triangle faces the camera
+  int8_t bias[3];           // top-left fill rule: 0 for an edge that owns its pixels, -1 otherwise
 };
 
-// the setups of a run of source triangles, with their bins (CSR: tile -> setup indices)
+// the setups of a run of source triangles, with their bins (CSR: tile and facing -> setup
+// indices): tile t's front-facing setups are tile_items[tile_start[2t] .. tile_start[2t + 1]),
+// its back-facing ones follow up to tile_start[2t + 2], each run ascending (= submission order)
 struct Chunk {
   std::vector<Setup> setups;
-  std::vector<uint32_t> tile_start;  // tiles + 1
-  std::vector<uint32_t> tile_items;  // setup indices, ascending (= submission order)
+  std::vector<uint32_t> tile_start;  // 2 tiles + 1
+  std::vector<uint32_t> tile_items;
 };
 
 // an RGBA float image in linear values: the caller's pixels when they are linear already,
@@ -83,7 +102,7 @@ struct Scene {
   shading::Vec3 camera_back;      // orthographic cameras: unit vector towards the viewer
   int width = 0, height = 0, tiles_x = 0, tiles_y = 0;
   std::vector<DecodedImage> decoded;  // sRGB images of all materials, decoded to linear
-  std::vector<std::vector<float>> clip_positions;  // per layer: x, y, z, w per vertex
+  std::vector<ProjectedLayer> projected;  // per layer, per vertex
   std::vector<Chunk> chunks;      // in submission order: layer 0 first, triangles ascending
 };
 
@@ -108,9 +127,9 @@ struct TileTarget {
 };
 
 // --- raster.cpp
-// clip-space positions of layer vertices [first, first + count)
+// clip-space and window positions of layer vertices [first, first + count) into scene.projected
 void transform_vertices(const Scene& scene, std::size_t layer, std::size_t first, std::size_t count,
-                        float* clip);
+                        ProjectedLayer& out);
 // builds a chunk from source triangles [first, first + count) numbered over the layers in order
 void build_chunk(const Scene& scene, std::size_t first, std::size_t count, Chunk& out);
 // the triangles of all layers, numbered in submission order
@@ -170,9 +189,10 @@ struct ShadeRequest {
 };
 
 // --- material.cpp
-// the distinct sRGB images of the layers' materials, not decoded yet (decode_image does it)
+// the distinct sRGB images of the layers' materials, not decoded yet (decode_texels does it)
 std::vector<DecodedImage> srgb_images(const std::vector<LayerView>& layers);
-void decode_image(DecodedImage& image);
+// decodes texels [first, first + count) of `image` into image.linear (sized by the caller)
+void decode_texels(DecodedImage& image, std::size_t first, std::size_t count);
 // the material's maps, pointing into `decoded` for sRGB images
 void prepare_material(const MaterialView& view, const std::vector<DecodedImage>& decoded, PreparedMaterial& out);
 // the shaded colours (linear rgb) of `count` fragments of layer `layer`: attributes and texels
@@ -185,6 +205,7 @@ struct TileScratch {
   std::vector<float> depth;       // layer-major nearest depth (per-layer pass)
   std::vector<Hit> hits;          // layer-major nearest fragment
   std::vector<uint8_t> front;     // layer-major: 1 where the layer is present (its nearest fragment faces us)
+  std::vector<float> block_far;   // per-layer pass: farthest nearest depth of each 8 x 8 block, per layer
   std::vector<uint32_t> counts;   // fragments per pixel
   std::vector<uint32_t> offsets;  // A-buffer prefix sums
   std::vector<Fragment> fragments;
@@ -223,12 +244,30 @@ inline TileTarget tile_rect(const Scene& scene, int tile) {
   return t;
 }
 
-// calls f(setup) for every setup binned into `tile`, in submission order
+// calls f(setup) for every setup binned into `tile`, in submission order (the two facing runs
+// of each chunk merged)
 template <class F>
 inline void for_each_in_tile(const Scene& scene, int tile, F&& f) {
   for (const Chunk& c : scene.chunks) {
     if (c.tile_start.empty()) continue;
-    for (uint32_t i = c.tile_start[tile]; i < c.tile_start[tile + 1]; ++i) f(c.setups[c.tile_items[i]]);
+    const uint32_t* front = c.tile_items.data() + c.tile_start[2 * tile];
+    const uint32_t* back = c.tile_items.data() + c.tile_start[2 * tile + 1];
+    const uint32_t* const front_end = back;
+    const uint32_t* const back_end = c.tile_items.data() + c.tile_start[2 * tile + 2];
+    while (front < front_end || back < back_end) {
+      const bool take_front = back == back_end || (front < front_end && *front < *back);
+      f(c.setups[take_front ? *front++ : *back++]);
+    }
+  }
+}
+
+// calls f(setup) for every setup of one facing binned into `tile`, in submission order
+template <class F>
+inline void for_each_in_tile_facing(const Scene& scene, int tile, bool front, F&& f) {
+  const int run = 2 * tile + (front ? 0 : 1);
+  for (const Chunk& c : scene.chunks) {
+    if (c.tile_start.empty()) continue;
+    for (uint32_t i = c.tile_start[run]; i < c.tile_start[run + 1]; ++i) f(c.setups[c.tile_items[i]]);
   }
 }
 

@@ -74,6 +74,15 @@ TEST(RenderPaths, PerLayerAndABufferAgreeOnEveryPixelOfRandomScenes) {
     EXPECT_EQ(fast.front_layer, reference.front_layer) << "seed " << seed;
     EXPECT_EQ(fast.fragment_count, reference.fragment_count) << "seed " << seed;
     EXPECT_EQ(fast.layer_depth, reference.layer_depth) << "seed " << seed;
+    // without diagnostics the per-layer path skips back faces hidden behind the front ones
+    // (nothing counts every fragment then): the image must not change
+    scene.settings.path = strata::RenderPath::per_layer;
+    scene.settings.diagnostics = false;
+    strata::RenderResult culled;
+    ASSERT_TRUE(strata::render(scene.layers, scene.settings, culled).ok());
+    differing = 0;
+    for (std::size_t i = 0; i < culled.rgba.size(); ++i) differing += culled.rgba[i] != reference.rgba[i];
+    EXPECT_EQ(differing, 0u) << "seed " << seed << ", without diagnostics";
     compared += fast.front_layer.size();
     fragments += reference.fragments;
   }
