@@ -12,11 +12,13 @@
 //
 //   bench_render [--quick]   prints Markdown tables (as in BENCHMARKS.md)
 //   bench_render --target    the target configuration only, both paths (for a profiler)
-//   bench_render --once      one single-threaded per-layer render of it (for callgrind)
+//   bench_render --once [N]  N (default 1) single-threaded per-layer renders of it (for callgrind
+//                            or perf)
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 #include <thread>
@@ -312,12 +314,22 @@ EmbreeResult embree_all_hits(const Artifact& a, const strata::RenderSettings& s,
 int main(int argc, char** argv) {
   const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
   const bool target_only = argc > 1 && std::strcmp(argv[1], "--target") == 0;
-  if (argc > 1 && std::strcmp(argv[1], "--once") == 0) {  // one per-layer render of the target (for callgrind)
+  if (argc > 1 && std::strcmp(argv[1], "--once") == 0) {  // per-layer renders of the target (for a profiler)
     const Artifact a(3, lods[2]);
     strata::RenderSettings s = camera(1.0);
     s.threads = 1;
     strata::RenderResult r;
-    return strata::render(a.layers, s, r).ok() ? 0 : 1;
+    const int count = argc > 2 ? std::max(1, std::atoi(argv[2])) : 1;
+    std::vector<double> cpu;
+    for (int i = 0; i < count; ++i) {
+      const double c0 = cpu_ms();
+      if (!strata::render(a.layers, s, r).ok()) return 1;
+      cpu.push_back(cpu_ms() - c0);
+    }
+    std::sort(cpu.begin(), cpu.end());
+    std::printf("per-layer, 1 thread: %.1f ms CPU (least), %.1f ms (median) of %d renders\n", cpu.front(),
+                cpu[cpu.size() / 2], count);
+    return 0;
   }
   const int runs = quick ? 3 : 7;
   if (target_only) {  // the target configuration alone (for profiling)
