@@ -159,7 +159,7 @@ def run_export(context, directory="", progress=None):
 # --- operators
 
 
-class STRATA_OT_export_print(bpy.types.Operator):
+class STRATA_OT_export_print(jobs.NativeJobOperator, bpy.types.Operator):
     """Export the layers as colour 3D-print files (STL, PNG, OBJ+MTL, 3MF) with the windows transparent"""
 
     bl_idname = "strata.export_print"
@@ -173,44 +173,23 @@ class STRATA_OT_export_print(bpy.types.Operator):
         subtype="DIR_PATH",
     )
 
-    _job = None
+    job_title = "Print export"
+    job_cancelled_message = "Print export cancelled: nothing was written"
+    job_errors = (ExportError, _strata.Error, ValueError)
+    job_thread_name = "strata-export"
+    job_pass_events = True
 
     @classmethod
     def poll(cls, context):
         return context.scene is not None
 
-    def execute(self, context):
-        try:
-            report = run_export(context, self.directory)
-        except (ExportError, _strata.Error, ValueError) as error:
-            self.report({"ERROR"}, f"Print export failed: {error}")
-            return {"CANCELLED"}
-        return self._finish(context, report)
+    def run_now(self, context):
+        return self.job_done(context, run_export(context, self.directory))
 
-    def invoke(self, context, _event):
-        if bpy.app.background:
-            return self.execute(context)
-        try:
-            arguments = export_arguments(context, self.directory)
-        except (ExportError, _strata.Error, ValueError) as error:
-            self.report({"ERROR"}, f"Print export failed: {error}")
-            return {"CANCELLED"}
-        self._job = jobs.NativeJob(_strata.export_print, arguments, "strata-export", pass_events=True)
-        return self._job.start(self, context)
+    def job_call(self, context):
+        return _strata.export_print, export_arguments(context, self.directory)
 
-    def modal(self, context, event):
-        state = self._job.step(context, event)
-        if state is not None:
-            return state
-        if self._job.cancelled:
-            self.report({"WARNING"}, "Print export cancelled: nothing was written")
-            return {"CANCELLED"}
-        if self._job.error is not None:
-            self.report({"ERROR"}, f"Print export failed: {self._job.error}")
-            return {"CANCELLED"}
-        return self._finish(context, self._job.result)
-
-    def _finish(self, context, report):
+    def job_done(self, context, report):
         summary = summary_of(report)
         _last_summary[context.scene.name] = summary
         level = {"INFO"} if summary["watertight"] else {"WARNING"}

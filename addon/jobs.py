@@ -6,9 +6,13 @@ function and its arguments to a NativeJob. The worker thread never touches bpy; 
 call releases the GIL and reports through a strata.Progress. The operator's modal() passes
 every event to step(), which moves Blender's progress bar, turns Esc into progress.cancel()
 and returns None once the call has ended (then `result` or `error` is set).
+
+NativeJobOperator is that operator's execute/invoke/modal, shared by every long operation.
 """
 
 import threading
+
+import bpy
 
 from . import _strata
 
@@ -58,3 +62,52 @@ class NativeJob:
         wm.event_timer_remove(self._timer)
         wm.progress_end()
         return None
+
+
+class NativeJobOperator:
+    """Mixin of an operator whose work is one long native call: run synchronously from scripts
+    and in background mode, otherwise on a NativeJob (progress bar, Esc cancels). A failure of a
+    kind listed in ``job_errors`` is reported as "<job_title> failed: <message>" and cancels the
+    operator; anything else is a bug and raises. The operator defines:
+
+    - ``job_title``, ``job_cancelled_message``, ``job_errors``, ``job_thread_name``, and
+      ``job_pass_events`` (let the rest of Blender handle events while the call runs);
+    - ``run_now(context)``: the whole work on this thread; returns what execute() returns;
+    - ``job_call(context)``: (native function, keyword arguments), read from Blender on the main
+      thread (the worker thread must not touch bpy);
+    - ``job_done(context, result)``: stores and reports ``result``; returns what modal() returns.
+    """
+
+    job_pass_events = False
+    _job = None
+
+    def execute(self, context):
+        try:
+            return self.run_now(context)
+        except self.job_errors as error:
+            return self.report_failure(error)
+
+    def invoke(self, context, _event):
+        if bpy.app.background:
+            return self.execute(context)
+        try:
+            function, arguments = self.job_call(context)
+        except self.job_errors as error:
+            return self.report_failure(error)
+        self._job = NativeJob(function, arguments, self.job_thread_name, pass_events=self.job_pass_events)
+        return self._job.start(self, context)
+
+    def modal(self, context, event):
+        state = self._job.step(context, event)
+        if state is not None:
+            return state
+        if self._job.cancelled:
+            self.report({"WARNING"}, self.job_cancelled_message)
+            return {"CANCELLED"}
+        if self._job.error is not None:
+            return self.report_failure(self._job.error)
+        return self.job_done(context, self._job.result)
+
+    def report_failure(self, error):
+        self.report({"ERROR"}, f"{self.job_title} failed: {error}")
+        return {"CANCELLED"}

@@ -190,7 +190,7 @@ def render_to_image(context, *, filepath="", use_camera=True, width=0, height=0,
 # --- the operator
 
 
-class STRATA_OT_render_layer_view(bpy.types.Operator):
+class STRATA_OT_render_layer_view(jobs.NativeJobOperator, bpy.types.Operator):
     """Render the layer view on the CPU (no GPU needed) into the image "Strata Layer View", optionally saved as PNG/EXR"""
 
     bl_idname = "strata.render_layer_view"
@@ -232,7 +232,10 @@ class STRATA_OT_render_layer_view(bpy.types.Operator):
         default="PER_LAYER",
     )
 
-    _job = None
+    job_title = "Render Layer View"
+    job_cancelled_message = "Render Layer View cancelled"
+    job_errors = (RenderError, _strata.Error, ValueError)
+    job_thread_name = "strata-render"
 
     @classmethod
     def poll(cls, context):
@@ -241,42 +244,19 @@ class STRATA_OT_render_layer_view(bpy.types.Operator):
     def _options(self):
         return {"use_camera": self.use_camera, "width": self.width, "height": self.height, "method": self.method}
 
-    def execute(self, context):
-        try:
-            image, path = render_to_image(context, filepath=self.filepath, **self._options())
-        except (RenderError, _strata.Error, ValueError) as error:
-            self.report({"ERROR"}, f"Render Layer View failed: {error}")
-            return {"CANCELLED"}
+    def run_now(self, context):
+        image, path = render_to_image(context, filepath=self.filepath, **self._options())
         return self._report_done(image, path)
 
-    def invoke(self, context, _event):
-        if bpy.app.background:
-            return self.execute(context)
-        try:
-            arguments = render_arguments(context, **self._options())
-        except (RenderError, _strata.Error, ValueError) as error:
-            self.report({"ERROR"}, f"Render Layer View failed: {error}")
-            return {"CANCELLED"}
-        self._job = jobs.NativeJob(_strata.render, arguments, "strata-render")
-        return self._job.start(self, context)
+    def job_call(self, context):
+        return _strata.render, render_arguments(context, **self._options())
 
-    def modal(self, context, event):
-        state = self._job.step(context, event)
-        if state is not None:
-            return state
-        if self._job.cancelled:
-            self.report({"WARNING"}, "Render Layer View cancelled")
-            return {"CANCELLED"}
-        if self._job.error is not None:
-            self.report({"ERROR"}, f"Render Layer View failed: {self._job.error}")
-            return {"CANCELLED"}
+    def job_done(self, context, result):
         try:
-            result = self._job.result
             image = store_image(result, context=context)
             path = save_image(result, self.filepath) if self.filepath else None
-        except (RenderError, _strata.Error, ValueError, OSError) as error:
-            self.report({"ERROR"}, f"Render Layer View failed: {error}")
-            return {"CANCELLED"}
+        except self.job_errors + (OSError,) as error:  # the file may not be writable
+            return self.report_failure(error)
         return self._report_done(image, path)
 
     def _report_done(self, image, path):

@@ -156,7 +156,7 @@ def cli_validate(argv):
     return 0 if report["ok"] else 2
 
 
-class STRATA_OT_validate_layers(bpy.types.Operator):
+class STRATA_OT_validate_layers(jobs.NativeJobOperator, bpy.types.Operator):
     """Check every layer (closed, manifold, outward, self-intersections) and every pair of
     neighbouring layers (intersecting, nested) with CGAL; never changes the layers"""
 
@@ -164,51 +164,32 @@ class STRATA_OT_validate_layers(bpy.types.Operator):
     bl_label = "Validate Layers"
     bl_options = {"REGISTER"}
 
-    _job = None
+    job_title = "Validation"
+    job_cancelled_message = "Validation cancelled"
+    job_errors = (_strata.Error,)
+    job_thread_name = "strata-validate"
 
     @classmethod
     def poll(cls, context):
         return bool(bridge.layer_objects(context.scene))
 
-    def execute(self, context):
+    def run_now(self, context):
         # scripts and --background: synchronous (the native part still releases the GIL)
-        try:
-            report = validate_scene(context.scene, context.evaluated_depsgraph_get())
-        except _strata.Error as error:
-            self.report({"ERROR"}, f"Validation failed: {error}")
-            return {"CANCELLED"}
-        self._report_result(report)
+        self._report_result(validate_scene(context.scene, context.evaluated_depsgraph_get()))
         return {"FINISHED"}
 
-    def invoke(self, context, _event):
-        if bpy.app.background:
-            return self.execute(context)
-        try:
-            self._names, self._groups, meshes = gather(context.scene, context.evaluated_depsgraph_get())
-        except _strata.Error as error:
-            self.report({"ERROR"}, f"Validation failed: {error}")
-            return {"CANCELLED"}
+    def job_call(self, context):
+        self._names, self._groups, meshes = gather(context.scene, context.evaluated_depsgraph_get())
         self._started = time.perf_counter()
-        self._job = jobs.NativeJob(_strata.validate_layers, {"layers": meshes}, "strata-validate")
-        return self._job.start(self, context)
+        return _strata.validate_layers, {"layers": meshes}
 
-    def modal(self, context, event):
-        state = self._job.step(context, event)
-        if state is not None:
-            return state
-        if self._job.error is None:
-            report = _report(self._names, self._groups, self._job.result, context.scene,
-                             time.perf_counter() - self._started)
-            store(context.scene, report)
-            self._report_result(report)
-            for area in context.screen.areas if context.screen else ():
-                area.tag_redraw()
-            return {"FINISHED"}
-        if self._job.cancelled:
-            self.report({"WARNING"}, "Validation cancelled")
-        else:
-            self.report({"ERROR"}, f"Validation failed: {self._job.error}")
-        return {"CANCELLED"}
+    def job_done(self, context, result):
+        report = _report(self._names, self._groups, result, context.scene, time.perf_counter() - self._started)
+        store(context.scene, report)
+        self._report_result(report)
+        for area in context.screen.areas if context.screen else ():
+            area.tag_redraw()
+        return {"FINISHED"}
 
     def _report_result(self, report):
         bad = sum(1 for layer in report["layers"] if not layer["ok"])
