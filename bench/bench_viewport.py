@@ -25,6 +25,9 @@ import sys
 import time
 import traceback
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
+import blender_window  # noqa: E402
+
 
 def parse_args():
     argv = sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else []
@@ -40,20 +43,11 @@ def parse_args():
 ARGS = parse_args()
 
 
-def view3d():
-    import bpy
-
-    window = bpy.context.window_manager.windows[0]
-    area = max((a for a in window.screen.areas if a.type == "VIEW_3D"), key=lambda a: a.width * a.height)
-    region = next(r for r in area.regions if r.type == "WINDOW")
-    return window, area, region
-
-
 def frame_ms(frames):
     """Mean wall time of `frames` region redraws with buffer swap, in ms."""
     import bpy
 
-    window, area, region = view3d()
+    window, area, region = blender_window.largest_view3d()
     with bpy.context.temp_override(window=window, area=area, region=region):
         start = time.perf_counter()
         bpy.ops.wm.redraw_timer(type="DRAW_SWAP", iterations=frames)
@@ -64,7 +58,7 @@ def set_view(on):
     import bpy
 
     viewport = sys.modules["strata.viewport"]
-    window, area, region = view3d()
+    window, area, region = blender_window.largest_view3d()
     if viewport.is_enabled(area.spaces.active) != on:
         with bpy.context.temp_override(window=window, area=area, region=region):
             bpy.ops.strata.layer_view_toggle()
@@ -75,7 +69,7 @@ def coverage():
     import bpy
 
     viewport = sys.modules["strata.viewport"]
-    window, area, region = view3d()
+    window, area, region = blender_window.largest_view3d()
     with bpy.context.temp_override(window=window, area=area, region=region):
         bpy.ops.wm.redraw_timer(type="DRAW", iterations=1)
     flat, width, height = viewport.renderer().read_composite(area.spaces.active.as_pointer())
@@ -85,7 +79,7 @@ def coverage():
 
 def distance_for(target):
     """View distance at which the plates cover `target` of the region (bisection)."""
-    _w, area, _r = view3d()
+    _w, area, _r = blender_window.largest_view3d()
     r3d = area.spaces.active.region_3d
     lo, hi = 0.05, 20.0
     for _ in range(10):
@@ -145,7 +139,7 @@ def measure_modes(rounds):
     import bpy
 
     viewport = sys.modules["strata.viewport"]
-    _w, area, _r = view3d()
+    _w, area, _r = blender_window.largest_view3d()
     times = {"layers": [], "blend": [], "solid": []}
     inner = {"layers": [], "blend": []}
     for name in times:  # warm: batches and targets are built on the first frame
@@ -201,10 +195,10 @@ def run():
         import gpu
 
         results["gpu"] = f"{gpu.platform.renderer_get()} / {gpu.platform.version_get()}"
-        window, area, region = view3d()
+        window, area, region = blender_window.largest_view3d()
         with bpy.context.temp_override(window=window, area=area, region=region):
             bpy.ops.screen.screen_full_area(use_hide_panels=True)
-        window, area, region = view3d()
+        window, area, region = blender_window.largest_view3d()
         space = area.spaces.active
         space.overlay.show_overlays = True
         r3d = space.region_3d
@@ -270,18 +264,7 @@ def run():
     except Exception:
         traceback.print_exc()
         code = 1
-    sys.stdout.flush()
-    os._exit(code)
+    blender_window.exit_blender(code)
 
 
-def main():
-    import bpy
-
-    if bpy.app.background:
-        print("bench_viewport: needs a window (run under xvfb-run without --background)")
-        sys.exit(1)
-    bpy.context.preferences.view.show_splash = False
-    bpy.app.timers.register(run, first_interval=1.0)
-
-
-main()
+blender_window.start("bench_viewport", run)

@@ -19,6 +19,7 @@ import traceback
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
+import blender_window  # noqa: E402
 
 
 def parse_args():
@@ -35,20 +36,12 @@ OUT = os.path.abspath(ARGS.out)
 PANEL_DRAWS = []  # filled by a wrapper around the Strata panel's draw(): tells us the tab is shown
 
 
-def view3d():
-    import bpy
-
-    window = bpy.context.window_manager.windows[0]
-    area = max((a for a in window.screen.areas if a.type == "VIEW_3D"), key=lambda a: a.width * a.height)
-    return window, area, next(r for r in area.regions if r.type == "WINDOW")
-
-
 def frame_camera_view():
     """The 3D View looks from the scene camera's position at the vessel (no camera frame)."""
     import bpy
     from mathutils import Vector
 
-    _window, area, _region = view3d()
+    _window, area, _region = blender_window.largest_view3d()
     r3d = area.spaces.active.region_3d
     camera = bpy.context.scene.camera
     r3d.view_perspective = "PERSP"
@@ -67,7 +60,7 @@ def redraw(times=2):
 def screenshot_window(name):
     import bpy
 
-    window, _area, _region = view3d()
+    window, _area, _region = blender_window.largest_view3d()
     path = os.path.join(OUT, name)
     with bpy.context.temp_override(window=window):
         bpy.ops.screen.screenshot(filepath=path)
@@ -77,7 +70,7 @@ def screenshot_window(name):
 def screenshot_view(name):
     import bpy
 
-    window, area, _region = view3d()
+    window, area, _region = blender_window.largest_view3d()
     path = os.path.join(OUT, name)
     with bpy.context.temp_override(window=window, area=area):
         bpy.ops.screen.screenshot_area(filepath=path)
@@ -104,7 +97,7 @@ def setup():
 
     panel.draw = draw
     bpy.context.scene.camera.hide_set(True)  # the view stands where the camera is
-    _window, area, _region = view3d()
+    _window, area, _region = blender_window.largest_view3d()
     area.spaces.active.show_region_ui = True
     frame_camera_view()
 
@@ -120,7 +113,7 @@ def renders():
 def click_strata_tab():
     """Clicks the sidebar's tabs from the bottom up until the Strata panel draws (Blender 3.4
     has no API to pick a sidebar tab)."""
-    window, area, _region = view3d()
+    window, area, _region = blender_window.largest_view3d()
     sidebar = next(r for r in area.regions if r.type == "UI")
     x = sidebar.x + sidebar.width - 8
     top = window.height - (sidebar.y + sidebar.height)
@@ -138,7 +131,7 @@ def click_strata_tab():
 def layer_view_on():
     import bpy
 
-    window, area, region = view3d()
+    window, area, region = blender_window.largest_view3d()
     with bpy.context.temp_override(window=window, area=area, region=region):
         bpy.ops.strata.layer_view_toggle()
     redraw(3)
@@ -164,7 +157,7 @@ def screenshots_layer_view():
 def print_preview():
     import bpy
 
-    window, area, region = view3d()
+    window, area, region = blender_window.largest_view3d()
     with bpy.context.temp_override(window=window, area=area, region=region):
         bpy.ops.strata.layer_view_toggle()  # off: Blender draws the preview objects itself
     folder = tempfile.mkdtemp(prefix="strata_figures_print_")
@@ -206,22 +199,10 @@ def tick():
         return next(RUNNING)
     except StopIteration:
         print("figures: done")
-        sys.stdout.flush()
-        os._exit(0)
+        blender_window.exit_blender(0)
     except Exception:
         traceback.print_exc()
-        sys.stdout.flush()
-        os._exit(1)
+        blender_window.exit_blender(1)
 
 
-def main():
-    import bpy
-
-    if bpy.app.background:
-        print("figures.py needs a window: run it under xvfb-run without --background")
-        sys.exit(1)
-    bpy.context.preferences.view.show_splash = False
-    bpy.app.timers.register(tick, first_interval=1.0)
-
-
-main()
+blender_window.start("figures", tick)

@@ -16,6 +16,8 @@ import traceback
 import unittest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, "..", "..", "scripts"))
+import blender_window  # noqa: E402
 
 
 def parse_args():
@@ -69,20 +71,7 @@ def run_tests():
         exit_code = 0 if failed == 0 and result.testsRun > 0 else 1
     except Exception:  # the runner itself broke: say why, then fail
         traceback.print_exc()
-    sys.stdout.flush()
-    # quit from outside the timer: os._exit keeps Blender from asking to save
-    os._exit(exit_code)
+    blender_window.exit_blender(exit_code)
 
 
-def main():
-    import bpy
-
-    if bpy.app.background:
-        print("viewport runner: needs a window (run under xvfb-run without --background)")
-        sys.exit(1)
-    # scripts run before Blender decides to show its splash screen, which would cover the 3D View
-    bpy.context.preferences.view.show_splash = False
-    bpy.app.timers.register(run_tests, first_interval=1.0)
-
-
-main()
+blender_window.start("viewport runner", run_tests)

@@ -1,0 +1,41 @@
+"""Start and end of a script that needs Blender's real window (screenshots, redraw timings, the
+viewport tests): scripts/figures.py, bench/bench_viewport.py and tests/viewport/runner.py.
+
+    xvfb-run -a -s "-screen 0 1280x1024x24" blender --factory-startup --python SCRIPT -- ...
+
+Such a script puts this folder on sys.path, defines its work as a timer function and ends with
+``blender_window.start(name, work)``; the work ends Blender with ``exit_blender(code)``.
+"""
+
+import os
+import sys
+
+
+def start(name, step):
+    """Runs ``step`` from a timer once Blender's event loop is up (the window must exist and
+    have drawn before anything can look at it); ``step`` returns the seconds until its next
+    call, or None. In background mode there is no window: exits with 1 at once."""
+    import bpy
+
+    if bpy.app.background:
+        print(f"{name}: needs a window (run it under xvfb-run without --background)")
+        sys.exit(1)
+    # scripts run before Blender decides to show its splash screen, which would cover the 3D View
+    bpy.context.preferences.view.show_splash = False
+    bpy.app.timers.register(step, first_interval=1.0)
+
+
+def exit_blender(code):
+    """Ends Blender with exit status ``code``, also from inside a timer (os._exit: a normal quit
+    would ask to save the changed file)."""
+    sys.stdout.flush()
+    os._exit(code)
+
+
+def largest_view3d():
+    """(window, area, region) of the largest 3D View in the first window, and its main region."""
+    import bpy
+
+    window = bpy.context.window_manager.windows[0]
+    area = max((a for a in window.screen.areas if a.type == "VIEW_3D"), key=lambda a: a.width * a.height)
+    return window, area, next(r for r in area.regions if r.type == "WINDOW")
