@@ -19,6 +19,9 @@ import sys
 import tempfile
 import time
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bench_common import enable_staged_addon  # noqa: E402
+
 
 def parse_args():
     argv = sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else []
@@ -31,13 +34,10 @@ def parse_args():
 
 def main():
     args = parse_args()
-    import addon_utils
     import bpy
     from mathutils import Matrix
 
-    sys.path.insert(0, os.path.abspath(args.build))
-    if addon_utils.enable("strata", default_set=True) is None:
-        raise SystemExit("bench: the strata add-on failed to enable (was it built?)")
+    enable_staged_addon(args.build)
     from strata import _strata, bridge, export
 
     for collection in (bpy.data.objects, bpy.data.meshes, bpy.data.materials, bpy.data.images):
