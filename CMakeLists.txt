@@ -84,6 +84,7 @@ target_compile_options(strata_core PRIVATE ${STRATA_WARNINGS} -fno-math-errno -f
 # only the CGAL code needs it (exact predicates), not the renderer's float shading
 set_source_files_properties(native/src/material.cpp native/src/resolve.cpp native/src/raster.cpp
                             native/src/layer_pass.cpp native/src/abuffer.cpp native/src/alpha_blend.cpp
+                            native/src/render.cpp
                             PROPERTIES COMPILE_OPTIONS -fno-rounding-math)
 target_compile_definitions(strata_core PUBLIC STRATA_VERSION="${STRATA_VERSION}"
                                               GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)

@@ -193,23 +193,44 @@ inline __attribute__((always_inline)) void gather_geometry(const MeshView& mesh,
   const bool loop_tangents = want_tangents && mesh.loop_tangents != nullptr;
   const bool derived_tangents = want_tangents && !loop_tangents;
   Lanes position[3][3], uv[3][2], normal[3][3], tangent[3][3], b1, b2;  // [corner][component]
+  std::size_t loops[3][batch_size];  // the corners' loop indices
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t t = requests[i].tri;
     b1[i] = requests[i].b1;
     b2[i] = requests[i].b2;
     b.facing[i] = requests[i].front ? 1.0f : -1.0f;
-    b.sign[i] = loop_tangents ? mesh.loop_tangents[mesh.loop(t, 0) * 4 + 3] : 1.0f;
     for (int c = 0; c < 3; ++c) {
       const float* p = mesh.position(mesh.vertex(t, c));
-      const std::size_t loop = mesh.loop(t, c);
       for (int k = 0; k < 3; ++k) position[c][k][i] = p[k];
-      for (int k = 0; k < 2; ++k) uv[c][k][i] = has_uvs ? mesh.loop_uvs[loop * 2 + k] : 0.0f;
-      if (has_normals)
-        for (int k = 0; k < 3; ++k) normal[c][k][i] = mesh.loop_normals[loop * 3 + k];
-      if (loop_tangents)
-        for (int k = 0; k < 3; ++k) tangent[c][k][i] = mesh.loop_tangents[loop * 4 + k];
     }
   }
+  // one loop per attribute the mesh has, so no loop tests what the mesh has per fragment
+  if (has_uvs || has_normals || loop_tangents) {
+    if (mesh.tri_loops)
+      for (std::size_t i = 0; i < n; ++i)
+        for (int c = 0; c < 3; ++c) loops[c][i] = std::size_t(mesh.tri_loops[std::size_t(requests[i].tri) * 3 + c]);
+    else
+      for (std::size_t i = 0; i < n; ++i)
+        for (int c = 0; c < 3; ++c) loops[c][i] = std::size_t(requests[i].tri) * 3 + c;
+  }
+  for (int c = 0; c < 3; ++c)
+    for (int k = 0; k < 2; ++k)
+      for (std::size_t i = 0; i < n; ++i) uv[c][k][i] = 0.0f;
+  if (has_uvs)
+    for (std::size_t i = 0; i < n; ++i)
+      for (int c = 0; c < 3; ++c)
+        for (int k = 0; k < 2; ++k) uv[c][k][i] = mesh.loop_uvs[loops[c][i] * 2 + k];
+  if (has_normals)
+    for (std::size_t i = 0; i < n; ++i)
+      for (int c = 0; c < 3; ++c)
+        for (int k = 0; k < 3; ++k) normal[c][k][i] = mesh.loop_normals[loops[c][i] * 3 + k];
+  for (std::size_t i = 0; i < n; ++i) b.sign[i] = 1.0f;
+  if (loop_tangents)
+    for (std::size_t i = 0; i < n; ++i) {
+      b.sign[i] = mesh.loop_tangents[loops[0][i] * 4 + 3];
+      for (int c = 0; c < 3; ++c)
+        for (int k = 0; k < 3; ++k) tangent[c][k][i] = mesh.loop_tangents[loops[c][i] * 4 + k];
+    }
   auto at = [](const Lanes (&v)[3], std::size_t i) { return Vec3{v[0][i], v[1][i], v[2][i]}; };
   auto store = [](Lanes (&v)[3], std::size_t i, Vec3 x) {
     v[0][i] = x.x;

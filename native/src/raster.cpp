@@ -202,8 +202,12 @@ void build_chunk(const Scene& scene, std::size_t first, std::size_t count, Chunk
   const int tiles = scene.tiles_x * scene.tiles_y;
   out.tile_start.assign(2 * std::size_t(tiles) + 1, 0);
   auto for_each_bin = [&](const Setup& s, auto&& f) {
-    for (int ty = s.py0 / tile_size; ty <= s.py1 / tile_size; ++ty)
-      for (int tx = s.px0 / tile_size; tx <= s.px1 / tile_size; ++tx) f(2 * (ty * scene.tiles_x + tx) + (s.front ? 0 : 1));
+    // pixel coordinates are >= 0: unsigned division is a shift
+    const unsigned tx0 = unsigned(s.px0) / tile_size, tx1 = unsigned(s.px1) / tile_size;
+    const unsigned ty0 = unsigned(s.py0) / tile_size, ty1 = unsigned(s.py1) / tile_size;
+    const unsigned facing = s.front ? 0 : 1, tiles_x = unsigned(scene.tiles_x);
+    for (unsigned ty = ty0; ty <= ty1; ++ty)
+      for (unsigned tx = tx0; tx <= tx1; ++tx) f(2 * (ty * tiles_x + tx) + facing);
   };
   for (const Setup& s : out.setups) for_each_bin(s, [&](int bin) { ++out.tile_start[bin + 1]; });
   for (int b = 0; b < 2 * tiles; ++b) out.tile_start[b + 1] += out.tile_start[b];

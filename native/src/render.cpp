@@ -21,12 +21,20 @@ using namespace render_internal;
 
 bool all_finite(const float* values, std::size_t count) {
   if (!values) return true;
-  for (std::size_t i = 0; i < count; ++i)
-    if (!std::isfinite(values[i])) return false;
+  // without an early exit per value, so the loop vectorises (meshes have millions of values);
+  // NaN fails the comparison as infinity does
+  constexpr std::size_t run = 4096;
+  for (std::size_t first = 0; first < count; first += run) {
+    int32_t non_finite = 0;
+    const std::size_t end = std::min(count, first + run);
+    for (std::size_t i = first; i < end; ++i) non_finite += !(std::fabs(values[i]) <= std::numeric_limits<float>::max());
+    if (non_finite) return false;
+  }
   return true;
 }
 
 std::size_t first_non_finite(const float* values, std::size_t count) {
+  if (all_finite(values, count)) return count;  // the common case, vectorised
   for (std::size_t i = 0; i < count; ++i)
     if (!std::isfinite(values[i])) return i;
   return count;
