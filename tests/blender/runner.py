@@ -54,6 +54,27 @@ def selected(suite, pattern):
             yield test
 
 
+def run_suite(tests_dir, pattern, results_path, label):
+    """Runs the tests of ``tests_dir``/test_*.py whose id contains ``pattern`` (None: all), prints
+    the counts after ``label`` and writes them to ``results_path`` (JSON, when given). True when
+    tests ran and none failed. tests/viewport/runner.py runs its suite with this too."""
+    import bpy
+
+    loader = unittest.TestLoader()
+    suite = unittest.TestSuite(selected(loader.discover(tests_dir, pattern="test_*.py", top_level_dir=tests_dir),
+                                        pattern))
+    result = unittest.TextTestRunner(verbosity=2, stream=sys.stdout).run(suite)
+    failed = len(result.failures) + len(result.errors) + len(result.unexpectedSuccesses)
+    skipped = len(result.skipped)
+    passed = result.testsRun - failed - skipped
+    summary = {"passed": passed, "failed": failed, "skipped": skipped, "blender": bpy.app.version_string}
+    print(f"{label}: {passed} passed, {failed} failed, {skipped} skipped (Blender {bpy.app.version_string})")
+    if results_path:
+        with open(results_path, "w", encoding="utf-8") as handle:
+            json.dump(summary, handle)
+    return failed == 0 and result.testsRun > 0
+
+
 def main():
     args = parse_args()
     os.environ.setdefault("STRATA_BUILD_DIR", os.path.abspath(args.build))
@@ -62,20 +83,9 @@ def main():
     import bpy
 
     print(f"runner: Blender {bpy.app.version_string}, background={bpy.app.background}")
-    loader = unittest.TestLoader()
-    suite = unittest.TestSuite(selected(loader.discover(args.tests, pattern="test_*.py", top_level_dir=args.tests),
-                                        args.pattern))
-    result = unittest.TextTestRunner(verbosity=2, stream=sys.stdout).run(suite)
-    failed = len(result.failures) + len(result.errors) + len(result.unexpectedSuccesses)
-    skipped = len(result.skipped)
-    passed = result.testsRun - failed - skipped
-    summary = {"passed": passed, "failed": failed, "skipped": skipped, "blender": bpy.app.version_string}
-    print(f"runner: {passed} passed, {failed} failed, {skipped} skipped (Blender {bpy.app.version_string})")
-    if args.results:
-        with open(args.results, "w", encoding="utf-8") as handle:
-            json.dump(summary, handle)
+    all_passed = run_suite(args.tests, args.pattern, args.results, "runner")
     sys.stdout.flush()
-    if failed or result.testsRun == 0:
+    if not all_passed:
         sys.exit(1)
 
 

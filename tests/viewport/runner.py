@@ -9,15 +9,23 @@ Blender quits with exit code 1 when a test fails or errors (and 0 otherwise).
 """
 
 import argparse
-import json
+import importlib.util
 import os
 import sys
 import traceback
-import unittest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "..", "scripts"))
 import blender_window  # noqa: E402
+
+
+def load_blender_runner():
+    """tests/blender/runner.py as a module, for its run_suite() (loaded by path: this file is
+    called runner.py too)."""
+    spec = importlib.util.spec_from_file_location("blender_runner", os.path.join(HERE, "..", "blender", "runner.py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def parse_args():
@@ -31,14 +39,6 @@ def parse_args():
 
 
 ARGS = parse_args()
-
-
-def selected(suite, pattern):
-    for test in suite:
-        if isinstance(test, unittest.TestSuite):
-            yield from selected(test, pattern)
-        elif pattern is None or pattern in test.id():
-            yield test
 
 
 def run_tests():
@@ -56,19 +56,8 @@ def run_tests():
         if addon_utils.enable("strata", default_set=True) is None:
             raise RuntimeError("the strata add-on failed to enable")
         print(f"viewport runner: Blender {bpy.app.version_string}, background={bpy.app.background}")
-        loader = unittest.TestLoader()
-        suite = unittest.TestSuite(selected(loader.discover(HERE, pattern="test_*.py", top_level_dir=HERE),
-                                            ARGS.pattern))
-        result = unittest.TextTestRunner(verbosity=2, stream=sys.stdout).run(suite)
-        failed = len(result.failures) + len(result.errors) + len(result.unexpectedSuccesses)
-        skipped = len(result.skipped)
-        passed = result.testsRun - failed - skipped
-        print(f"viewport runner: {passed} passed, {failed} failed, {skipped} skipped")
-        if ARGS.results:
-            with open(ARGS.results, "w", encoding="utf-8") as handle:
-                json.dump({"passed": passed, "failed": failed, "skipped": skipped,
-                           "blender": bpy.app.version_string}, handle)
-        exit_code = 0 if failed == 0 and result.testsRun > 0 else 1
+        all_passed = load_blender_runner().run_suite(HERE, ARGS.pattern, ARGS.results, "viewport runner")
+        exit_code = 0 if all_passed else 1
     except Exception:  # the runner itself broke: say why, then fail
         traceback.print_exc()
     blender_window.exit_blender(exit_code)
