@@ -44,7 +44,7 @@ Texture texture_of(const ImageView& view, int channel, const std::vector<Decoded
   t.texels = view.rgba;
   if (view.srgb)
     for (const DecodedImage& d : decoded)
-      if (d.source == view.rgba && d.width == view.width && d.height == view.height) t.texels = d.linear.data();
+      if (d.source == view.rgba && d.width == view.width && d.height == view.height) t.texels = d.linear.get();
   return t;
 }
 
@@ -60,7 +60,7 @@ std::vector<DecodedImage> srgb_images(const std::vector<LayerView>& layers) {
         bool known = false;
         for (const DecodedImage& d : out)
           known |= d.source == view->rgba && d.width == view->width && d.height == view->height;
-        if (!known) out.push_back(DecodedImage{view->rgba, view->width, view->height, {}});
+        if (!known) out.push_back(DecodedImage{view->rgba, view->width, view->height, nullptr});
       }
   return out;
 }
@@ -68,7 +68,7 @@ std::vector<DecodedImage> srgb_images(const std::vector<LayerView>& layers) {
 void decode_texels(DecodedImage& image, std::size_t first, std::size_t count) {
   const SrgbTable& table = srgb_table();
   const float* in = image.source + first * 4;
-  float* out = image.linear.data() + first * 4;
+  float* out = image.linear.get() + first * 4;
   for (std::size_t i = 0; i < count; ++i, in += 4, out += 4) {
     for (int c = 0; c < 3; ++c) out[c] = table(in[c]);
     out[3] = in[3];  // alpha is linear

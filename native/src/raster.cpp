@@ -148,7 +148,7 @@ void transform_vertices(const Scene& scene, std::size_t layer, std::size_t first
   const float* m = scene.clip_from_world;
   for (std::size_t v = first; v < first + count; ++v) {
     const float* p = mesh.position(v);
-    float* c = out.clip.data() + v * 4;
+    float* c = out.clip.get() + v * 4;
     for (int r = 0; r < 4; ++r) c[r] = m[r * 4 + 0] * p[0] + m[r * 4 + 1] * p[1] + m[r * 4 + 2] * p[2] + m[r * 4 + 3];
     uint8_t code = static_cast<uint8_t>(outcode(c));
     if (code == 0 && !to_window(scene, c, out.window[v])) code = no_window;
@@ -181,7 +181,7 @@ void build_chunk(const Scene& scene, std::size_t first, std::size_t count, Chunk
       if (crossing & no_window) continue;  // a corner at the eye point: no area to draw
       ClipVertex poly[12];
       for (int c = 0; c < 3; ++c) {
-        const float* cp = projected.clip.data() + corner[c] * 4;
+        const float* cp = projected.clip.get() + corner[c] * 4;
         std::copy(cp, cp + 4, poly[c].c);
         poly[c].b1 = corner_b1[c];
         poly[c].b2 = corner_b2[c];

@@ -229,7 +229,7 @@ Status render(const std::vector<LayerView>& layers, const RenderSettings& settin
   for (std::size_t i = 0; i < scene.decoded.size(); ++i) {
     DecodedImage& d = scene.decoded[i];
     const std::size_t texels = std::size_t(d.width) * std::size_t(d.height);
-    d.linear.resize(texels * 4);
+    d.linear.reset(new float[texels * 4]);
     for (std::size_t first = 0; first < texels; first += texel_run) texel_runs.emplace_back(i, first);
   }
   STRATA_TRY(parallel_for(threads, texel_runs.size(), progress, 0.0, 0.03, [&](std::size_t r, int) -> Status {
@@ -251,9 +251,9 @@ Status render(const std::vector<LayerView>& layers, const RenderSettings& settin
   scene.projected.resize(layers.size());
   for (std::size_t i = 0; i < layers.size(); ++i) {
     const std::size_t n = layers[i].mesh.vertex_count;
-    scene.projected[i].clip.resize(n * 4);
-    scene.projected[i].outcode.resize(n);
-    scene.projected[i].window.resize(n);
+    scene.projected[i].clip.reset(new float[n * 4]);
+    scene.projected[i].outcode.reset(new uint8_t[n]);
+    scene.projected[i].window.reset(new WindowVertex[n]);
     for (std::size_t first = 0; first < n; first += vertex_run) runs.emplace_back(i, first);
   }
   STRATA_TRY(parallel_for(threads, runs.size(), progress, 0.04, 0.05, [&](std::size_t r, int) -> Status {
@@ -264,7 +264,7 @@ Status render(const std::vector<LayerView>& layers, const RenderSettings& settin
   }));
 
   // phase 1: clipping, setup and binning in chunks of source triangles (submission order)
-  constexpr std::size_t chunk_triangles = 16384;
+  constexpr std::size_t chunk_triangles = 4096;  // a chunk's setups stay in the cache for binning
   const std::size_t triangles = total_triangles(scene);
   scene.chunks.resize((triangles + chunk_triangles - 1) / chunk_triangles);
   STRATA_TRY(parallel_for(threads, scene.chunks.size(), progress, 0.05, 0.25, [&](std::size_t c, int) -> Status {

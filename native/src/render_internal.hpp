@@ -11,6 +11,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "strata/render.hpp"
@@ -32,10 +33,12 @@ struct WindowVertex {
   float inv_w;   // 1 / clip w
 };
 
+// (arrays left uninitialised until the transform writes every element: zeroing them first
+// would cost a pass over memory per render)
 struct ProjectedLayer {
-  std::vector<float> clip;            // x, y, z, w per vertex
-  std::vector<uint8_t> outcode;       // bit p: outside frustum plane p; no_window: no window position
-  std::vector<WindowVertex> window;   // valid where outcode is 0
+  std::unique_ptr<float[]> clip;            // x, y, z, w per vertex
+  std::unique_ptr<uint8_t[]> outcode;       // bit p: outside frustum plane p; no_window: no window position
+  std::unique_ptr<WindowVertex[]> window;   // valid where outcode is 0
 };
 constexpr uint8_t no_window = 1u << 6;  // inside the frustum, but at the eye point (or overflowing)
 
@@ -76,7 +79,7 @@ struct Texture {
 struct DecodedImage {
   const float* source = nullptr;
   int width = 0, height = 0;
-  std::vector<float> linear;  // rgba, alpha kept
+  std::unique_ptr<float[]> linear;  // rgba, alpha kept (uninitialised until decode_texels)
 };
 
 struct PreparedMaterial {
