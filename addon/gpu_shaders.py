@@ -88,6 +88,12 @@ def create_shaders():
     shaders = {}
     keep = []
 
+    def finish(name, info, iface, *fragment_files):
+        """The fragment stage (the shading library first), compiled as shaders[name]."""
+        info.fragment_source(lib + "".join(read_source(f) for f in fragment_files))
+        shaders[name] = _compile(gpu, info, name)
+        keep.extend((info, iface))  # the shader refers to both: they must outlive it
+
     # geometry pass: one layer into its slice (or, with opacity >= 0, into the blend target)
     info = gpu.types.GPUShaderCreateInfo()
     iface = gpu.types.GPUStageInterfaceInfo("strata_layer_iface")
@@ -112,9 +118,7 @@ def create_shaders():
     info.sampler(5, "FLOAT_2D_ARRAY", "rti_coefficients_tx")
     info.fragment_out(0, "VEC4", "out_color")
     info.vertex_source(read_source("strata_layer_vert.glsl"))
-    info.fragment_source(lib + read_source("strata_rti_lib.glsl") + read_source("strata_layer_frag.glsl"))
-    shaders["layer"] = _compile(gpu, info, "layer")
-    keep += [info, iface]
+    finish("layer", info, iface, "strata_rti_lib.glsl", "strata_layer_frag.glsl")
 
     info, iface = _fullscreen_info(gpu, "resolve")
     info.typedef_source(WEIGHTS_STRUCT)
@@ -123,25 +127,19 @@ def create_shaders():
     info.sampler(0, "FLOAT_2D_ARRAY", "layer_color_tx")
     info.fragment_out(0, "VEC4", "out_color")
     info.fragment_out(1, "FLOAT", "out_depth")
-    info.fragment_source(lib + read_source("strata_resolve_frag.glsl"))
-    shaders["resolve"] = _compile(gpu, info, "resolve")
-    keep += [info, iface]
+    finish("resolve", info, iface, "strata_resolve_frag.glsl")
 
     info, iface = _fullscreen_info(gpu, "blend")
     info.sampler(0, "FLOAT_2D", "accum_tx")
     info.fragment_out(0, "VEC4", "out_color")
     info.fragment_out(1, "FLOAT", "out_depth")
-    info.fragment_source(lib + read_source("strata_blend_frag.glsl"))
-    shaders["blend"] = _compile(gpu, info, "blend")
-    keep += [info, iface]
+    finish("blend", info, iface, "strata_blend_frag.glsl")
 
     info, iface = _fullscreen_info(gpu, "composite")
     info.sampler(0, "FLOAT_2D", "composite_tx")
     info.sampler(1, "FLOAT_2D", "composite_depth_tx")
     info.fragment_out(0, "VEC4", "out_color")
-    info.fragment_source(lib + read_source("strata_composite_frag.glsl"))
-    shaders["composite"] = _compile(gpu, info, "composite")
-    keep += [info, iface]
+    finish("composite", info, iface, "strata_composite_frag.glsl")
 
     shaders["_keep"] = keep
     return shaders
