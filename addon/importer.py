@@ -164,18 +164,8 @@ def _load_image(plan, texture, where):
     if width == 0 or height == 0 or not image.has_data:
         bpy.data.images.remove(image)
         raise ManifestError(f"{where}: '{relative}' is not a readable image (corrupt or unsupported)")
-    set_color_space(image, texture.color_space)
+    materials.set_color_space(image, texture.color_space)
     return image
-
-
-def set_color_space(image, name):
-    """sRGB / Non-Color / Linear, whatever this Blender calls linear ("Linear" in 3.x,
-    "Linear Rec.709" in 4.x)."""
-    available = image.colorspace_settings.bl_rna.properties["name"].enum_items.keys()
-    if name == "Linear":
-        name = next((n for n in ("Linear Rec.709", "Linear", "Linear CIE-XYZ D65") if n in available), "Non-Color")
-    if name in available:
-        image.colorspace_settings.name = name
 
 
 def normal_image_from_height(plan, texture, settings, name, where):
@@ -192,7 +182,7 @@ def normal_image_from_height(plan, texture, settings, name, where):
 def new_normal_image(name, result):
     """A Blender image (float, Non-Color, packed) from a height_*_to_normal result."""
     image = bpy.data.images.new(name, result["width"], result["height"], alpha=True, float_buffer=True)
-    set_color_space(image, "Non-Color")  # first: changing it later resets a generated image's pixels
+    materials.set_color_space(image, "Non-Color")  # first: changing it later resets a generated image's pixels
     image.pixels.foreach_set(result["pixels"])
     image.file_format = "OPEN_EXR"  # packed as a float file, so it is saved with the .blend
     try:

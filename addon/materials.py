@@ -162,6 +162,16 @@ def is_srgb(image):
     return image.colorspace_settings.name not in {"Non-Color", "Raw", "Linear", "Linear Rec.709"}
 
 
+def set_color_space(image, name):
+    """sRGB / Non-Color / Linear, whatever this Blender calls linear ("Linear" in 3.x,
+    "Linear Rec.709" in 4.x); a name this Blender lacks leaves the image as it is."""
+    available = image.colorspace_settings.bl_rna.properties["name"].enum_items.keys()
+    if name == "Linear":
+        name = next((n for n in ("Linear Rec.709", "Linear", "Linear CIE-XYZ D65") if n in available), "Non-Color")
+    if name in available:
+        image.colorspace_settings.name = name
+
+
 def image_pixels(image):
     """(pixels, width, height): float32 RGBA, bottom row first. Raises ValueError with a clear
     message when the image has no pixels (missing file, failed load)."""

@@ -125,12 +125,6 @@ def light_direction(obj):
     return light_from_angles(settings.azimuth, settings.elevation)
 
 
-def _set_color_space(image, name):
-    available = image.colorspace_settings.bl_rna.properties["name"].enum_items.keys()
-    if name in available:
-        image.colorspace_settings.name = name
-
-
 def _image(name, width, height, pixels, color_space, alpha_mode=None):
     """A packed image with ``pixels`` (float32 RGBA, bottom row first); replaces one of that name."""
     old = bpy.data.images.get(name)
@@ -138,7 +132,7 @@ def _image(name, width, height, pixels, color_space, alpha_mode=None):
         bpy.data.images.remove(old)
     float_buffer = color_space == "Non-Color"
     image = bpy.data.images.new(name, width, height, alpha=True, float_buffer=float_buffer)
-    _set_color_space(image, color_space)  # first: changing it later resets a generated image
+    materials.set_color_space(image, color_space)  # first: changing it later resets a generated image
     if alpha_mode is not None:
         image.alpha_mode = alpha_mode
     if float_buffer and hasattr(image, "use_half_precision"):
