@@ -320,7 +320,7 @@ inline __attribute__((always_inline)) void light_lanes(const Scene& scene, const
     const Vec3 normal = shading::normalize(Vec3{b.normal[0][i], b.normal[1][i], b.normal[2][i]}) * b.facing[i];
     const Vec3 tangent = Vec3{b.tangent[0][i], b.tangent[1][i], b.tangent[2][i]} * b.facing[i];
     const float texel[3] = {b.texel[0][i], b.texel[1][i], b.texel[2][i]};
-    const Vec3 perturbed = shading::perturb_normal(normal, tangent, b.sign[i], texel, b.strength[i]);
+    const Vec3 perturbed = shading::perturb_unit_normal(normal, tangent, b.sign[i], texel, b.strength[i]);
     shading::Surface s;
     s.base_color = Vec3{b.base[0][i], b.base[1][i], b.base[2][i]};
     s.roughness = b.roughness[i];

@@ -62,8 +62,8 @@ float linear_to_srgb(float c);
 // tangent-space normal map (Blender's convention): `texel` rgb in [0, 1] (linear data), tangent
 // from the UV map (+U), bitangent = sign * cross(normal, tangent) (+V, green up); `strength`
 // scales the xy tilt like Blender's Normal Map node. Vectors need not be orthonormal.
-inline Vec3 perturb_normal(Vec3 normal, Vec3 tangent, float bitangent_sign, const float texel[3], float strength) {
-  const Vec3 n = normalize(normal);
+// (perturb_unit_normal: the same for a normal that is unit length already)
+inline Vec3 perturb_unit_normal(Vec3 n, Vec3 tangent, float bitangent_sign, const float texel[3], float strength) {
   // tangent made orthogonal to the normal; bitangent from the sign as Blender does
   const Vec3 t = normalize(tangent - n * dot(n, tangent));
   const Vec3 b = cross(n, t) * (bitangent_sign < 0 ? -1.0f : 1.0f);
@@ -72,6 +72,9 @@ inline Vec3 perturb_normal(Vec3 normal, Vec3 tangent, float bitangent_sign, cons
   // Blender's Normal Map node: strength blends from the geometric to the mapped normal
   const Vec3 blended = normalize(mix(n, mapped, max_of(strength, 0.0f)));
   return select(strength == 1.0f, mapped, blended);
+}
+inline Vec3 perturb_normal(Vec3 normal, Vec3 tangent, float bitangent_sign, const float texel[3], float strength) {
+  return perturb_unit_normal(normalize(normal), tangent, bitangent_sign, texel, strength);
 }
 
 // ambient radiance arriving around `normal` (hemisphere light: sky at +Z, ground at -Z)
