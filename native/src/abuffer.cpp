@@ -80,7 +80,7 @@ Status abuffer_tile(const Scene& scene, int tile, TileScratch& scratch, RenderRe
   const bool diagnostics = scene.settings->diagnostics;
   const std::size_t pixels = std::size_t(scene.width) * scene.height;
   const std::size_t k = scene.layers.size();
-  scratch.hits.assign(k * n, Hit{});
+  scratch.hits.resize(k * n);  // read only where present (scratch.front), which writes it
   scratch.front.assign(k * n, 0);  // 1 where present
   for (int y = 0; y < r.h; ++y)
     for (int x = 0; x < r.w; ++x) {

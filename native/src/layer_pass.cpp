@@ -28,7 +28,7 @@ void nearest_fragments(const Scene& scene, int tile, const TileTarget& r, bool c
   const std::size_t n = std::size_t(r.w) * r.h;
   const std::size_t k = scene.layers.size();
   scratch.depth.assign(k * n, std::numeric_limits<float>::infinity());
-  scratch.hits.assign(k * n, Hit{});
+  scratch.hits.resize(k * n);  // read only where written this tile (where the depth is finite)
   scratch.front.assign(k * n, 0);
   if (count) scratch.counts.assign(n, 0);
   float* depth = scratch.depth.data();
@@ -93,7 +93,7 @@ void write_nearest_diagnostics(const Scene& scene, const TileTarget& r, const Ti
       float nearest_depth = std::numeric_limits<float>::infinity();
       for (std::size_t l = 0; l < k; ++l) {
         const float z = scratch.depth[l * n + p];
-        out.layer_depth[l * pixels + o] = scratch.hits[l * n + p].tri == no_triangle ? 1.0f : z;
+        out.layer_depth[l * pixels + o] = z <= 1.0f ? z : 1.0f;  // infinite: no fragment of the layer
         if (scratch.front[l * n + p] && z < nearest_depth) {
           nearest_depth = z;
           nearest = static_cast<int32_t>(l);

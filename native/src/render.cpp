@@ -184,7 +184,10 @@ Status render(const std::vector<LayerView>& layers, const RenderSettings& settin
               Progress* progress) {
   out = RenderResult{};
   STRATA_TRY(check_settings(settings, layers.size()));
-  for (std::size_t i = 0; i < layers.size(); ++i) STRATA_TRY(check_layer(layers[i], i));
+  const int threads = settings.threads > 0 ? settings.threads : std::max(1u, std::thread::hardware_concurrency());
+  // every value of every mesh is read: layers in parallel (the first failing layer's message wins)
+  STRATA_TRY(parallel_for(threads, layers.size(), nullptr, 0.0, 0.0,
+                          [&](std::size_t i, int) { return check_layer(layers[i], i); }));
   if (Progress::cancelled(progress)) return Status::cancelled();
 
   Scene scene;
@@ -210,7 +213,6 @@ Status render(const std::vector<LayerView>& layers, const RenderSettings& settin
     p.weight = layer_weight(p.highlight, highlighted, layers.size(), settings.v_alpha);
   }
 
-  const int threads = settings.threads > 0 ? settings.threads : std::max(1u, std::thread::hardware_concurrency());
   const std::size_t pixels = std::size_t(settings.width) * settings.height;
   out.width = settings.width;
   out.height = settings.height;

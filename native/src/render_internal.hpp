@@ -206,7 +206,7 @@ void shade_fragments(const Scene& scene, std::size_t layer, const ShadeRequest* 
 // per-thread memory reused from tile to tile
 struct TileScratch {
   std::vector<float> depth;       // layer-major nearest depth (per-layer pass)
-  std::vector<Hit> hits;          // layer-major nearest fragment
+  std::vector<Hit> hits;          // layer-major nearest fragment (valid where `front` or a finite depth says so)
   std::vector<uint8_t> front;     // layer-major: 1 where the layer is present (its nearest fragment faces us)
   std::vector<float> block_far;   // per-layer pass: farthest nearest depth of each 8 x 8 block, per layer
   std::vector<uint32_t> counts;   // fragments per pixel
