@@ -60,7 +60,7 @@ std::vector<DecodedImage> srgb_images(const std::vector<LayerView>& layers) {
         bool known = false;
         for (const DecodedImage& d : out)
           known |= d.source == view->rgba && d.width == view->width && d.height == view->height;
-        if (!known) out.push_back(DecodedImage{view->rgba, view->width, view->height, nullptr});
+        if (!known) out.push_back(DecodedImage{view->rgba, view->width, view->height, {}});
       }
   return out;
 }

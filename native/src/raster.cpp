@@ -86,7 +86,7 @@ constexpr float corner_b1[3] = {0, 1, 0}, corner_b2[3] = {0, 0, 1};
 
 // one triangle in window coordinates -> a Setup, or nothing when it covers no pixel centre
 void emit_setup(const Scene& scene, const WindowVertex& v0, const WindowVertex& v1, const WindowVertex& v2,
-                const float* b1, const float* b2, uint32_t tri, uint16_t layer, std::vector<Setup>& out) {
+                const float* b1, const float* b2, uint32_t tri, uint16_t layer, Chunk::Setups& out) {
   const WindowVertex* v[3] = {&v0, &v1, &v2};
   Setup s;
   for (int i = 0; i < 3; ++i) {
@@ -157,8 +157,10 @@ void transform_vertices(const Scene& scene, std::size_t layer, std::size_t first
 }
 
 void build_chunk(const Scene& scene, std::size_t first, std::size_t count, Chunk& out) {
-  out.setups.clear();
-  out.setups.reserve(count);
+  out.setups.slice = scene.setup_arena.get() + first;  // this chunk's slots: no other chunk writes there
+  out.setups.capacity = count;
+  out.setups.count = 0;
+  out.setups.spilled.clear();
   std::size_t layer_begin = 0;
   for (std::size_t l = 0; l < scene.layers.size(); ++l) {
     const MeshView& mesh = scene.layers[l].view->mesh;
@@ -209,7 +211,7 @@ void build_chunk(const Scene& scene, std::size_t first, std::size_t count, Chunk
     for (unsigned ty = ty0; ty <= ty1; ++ty)
       for (unsigned tx = tx0; tx <= tx1; ++tx) f(2 * (ty * tiles_x + tx) + facing);
   };
-  for (const Setup& s : out.setups) for_each_bin(s, [&](int bin) { ++out.tile_start[bin + 1]; });
+  for (std::size_t i = 0; i < out.setups.size(); ++i) for_each_bin(out.setups[i], [&](int bin) { ++out.tile_start[bin + 1]; });
   for (int b = 0; b < 2 * tiles; ++b) out.tile_start[b + 1] += out.tile_start[b];
   out.tile_items.resize(out.tile_start[2 * tiles]);
   std::vector<uint32_t> fill(out.tile_start.begin(), out.tile_start.end() - 1);

@@ -231,7 +231,7 @@ Status render(const std::vector<LayerView>& layers, const RenderSettings& settin
   for (std::size_t i = 0; i < scene.decoded.size(); ++i) {
     DecodedImage& d = scene.decoded[i];
     const std::size_t texels = std::size_t(d.width) * std::size_t(d.height);
-    d.linear.reset(new float[texels * 4]);
+    d.linear.reset(texels * 4);
     for (std::size_t first = 0; first < texels; first += texel_run) texel_runs.emplace_back(i, first);
   }
   STRATA_TRY(parallel_for(threads, texel_runs.size(), progress, 0.0, 0.03, [&](std::size_t r, int) -> Status {
@@ -253,9 +253,9 @@ Status render(const std::vector<LayerView>& layers, const RenderSettings& settin
   scene.projected.resize(layers.size());
   for (std::size_t i = 0; i < layers.size(); ++i) {
     const std::size_t n = layers[i].mesh.vertex_count;
-    scene.projected[i].clip.reset(new float[n * 4]);
-    scene.projected[i].outcode.reset(new uint8_t[n]);
-    scene.projected[i].window.reset(new WindowVertex[n]);
+    scene.projected[i].clip.reset(n * 4);
+    scene.projected[i].outcode.reset(n);
+    scene.projected[i].window.reset(n);
     for (std::size_t first = 0; first < n; first += vertex_run) runs.emplace_back(i, first);
   }
   STRATA_TRY(parallel_for(threads, runs.size(), progress, 0.04, 0.05, [&](std::size_t r, int) -> Status {
@@ -269,6 +269,7 @@ Status render(const std::vector<LayerView>& layers, const RenderSettings& settin
   constexpr std::size_t chunk_triangles = 4096;  // a chunk's setups stay in the cache for binning
   const std::size_t triangles = total_triangles(scene);
   scene.chunks.resize((triangles + chunk_triangles - 1) / chunk_triangles);
+  scene.setup_arena.reset(triangles);
   STRATA_TRY(parallel_for(threads, scene.chunks.size(), progress, 0.05, 0.25, [&](std::size_t c, int) -> Status {
     build_chunk(scene, c * chunk_triangles, std::min(chunk_triangles, triangles - c * chunk_triangles),
                 scene.chunks[c]);

@@ -14,6 +14,7 @@
 #include <memory>
 #include <vector>
 
+#include "large_buffer.hpp"
 #include "strata/render.hpp"
 #include "strata/shading.hpp"
 
@@ -33,12 +34,10 @@ struct WindowVertex {
   float inv_w;   // 1 / clip w
 };
 
-// (arrays left uninitialised until the transform writes every element: zeroing them first
-// would cost a pass over memory per render)
 struct ProjectedLayer {
-  std::unique_ptr<float[]> clip;            // x, y, z, w per vertex
-  std::unique_ptr<uint8_t[]> outcode;       // bit p: outside frustum plane p; no_window: no window position
-  std::unique_ptr<WindowVertex[]> window;   // valid where outcode is 0
+  LargeBuffer<float> clip;            // x, y, z, w per vertex
+  LargeBuffer<uint8_t> outcode;       // bit p: outside frustum plane p; no_window: no window position
+  LargeBuffer<WindowVertex> window;   // valid where outcode is 0
 };
 constexpr uint8_t no_window = 1u << 6;  // inside the frustum, but at the eye point (or overflowing)
 
@@ -61,7 +60,24 @@ struct Setup {
 // indices): tile t's front-facing setups are tile_items[tile_start[2t] .. tile_start[2t + 1]),
 // its back-facing ones follow up to tile_start[2t + 2], each run ascending (= submission order)
 struct Chunk {
-  std::vector<Setup> setups;
+  // its setups: in the chunk's slice of the render's arena (one slot per source triangle) while
+  // they fit, else (clipping made more than one of a triangle) all of them in `spilled`
+  struct Setups {
+    Setup* slice = nullptr;
+    std::size_t capacity = 0, count = 0;
+    std::vector<Setup> spilled;
+    void push_back(const Setup& s) {
+      if (spilled.empty() && count < capacity) {
+        slice[count++] = s;
+        return;
+      }
+      if (spilled.empty()) spilled.assign(slice, slice + count);
+      spilled.push_back(s);
+      ++count;
+    }
+    std::size_t size() const { return count; }
+    const Setup& operator[](std::size_t i) const { return spilled.empty() ? slice[i] : spilled[i]; }
+  } setups;
   std::vector<uint32_t> tile_start;  // 2 tiles + 1
   std::vector<uint32_t> tile_items;
 };
@@ -79,7 +95,7 @@ struct Texture {
 struct DecodedImage {
   const float* source = nullptr;
   int width = 0, height = 0;
-  std::unique_ptr<float[]> linear;  // rgba, alpha kept (uninitialised until decode_texels)
+  LargeBuffer<float> linear;  // rgba, alpha kept (uninitialised until decode_texels)
 };
 
 struct PreparedMaterial {
@@ -107,6 +123,7 @@ struct Scene {
   std::vector<DecodedImage> decoded;  // sRGB images of all materials, decoded to linear
   std::vector<ProjectedLayer> projected;  // per layer, per vertex
   std::vector<Chunk> chunks;      // in submission order: layer 0 first, triangles ascending
+  LargeBuffer<Setup> setup_arena;  // the chunks' slices
 };
 
 // a layer's nearest fragment at one pixel (what the resolve needs to shade it)
