@@ -14,9 +14,11 @@ namespace {
 constexpr int block_size = 8;
 constexpr int blocks_per_side = tile_size / block_size;
 
-// a fragment's interpolated depth can fall below its corners' least by rounding (l2 = 1 - l0 -
-// l1 in floats); far more than that margin, but far less than any depth difference that counts
-constexpr float depth_rounding = 1e-6f;
+// a fragment's interpolated depth can fall below its corners' least by rounding: l2 = 1 - l0 -
+// l1 may come out a few 1e-7 below 0, and the sum of three products rounds by a few 1e-7 more
+// (depths are in [0, 1]), under 1e-6 in all. The margin is ten times that, and still far less
+// than the depth between a layer's front and back sheets
+constexpr float depth_rounding = 1e-5f;
 
 // nearest fragment of every layer at every pixel of the tile (layer-major arrays). The order of
 // the triangles does not matter: a fragment replaces the stored one when it is nearer, or as
