@@ -173,7 +173,10 @@ def save_image(result, filepath):
         raise RenderError(f"'{filepath}': the file name must end in .png or .exr")
     folder = os.path.dirname(path)
     if folder:
-        os.makedirs(folder, exist_ok=True)
+        try:
+            os.makedirs(folder, exist_ok=True)
+        except OSError as error:  # not writable, or a file in the way
+            raise RenderError(f"cannot make the folder '{folder}' for '{filepath}': {error.strerror}") from None
     _strata.write_render(path, result["pixels"], result["width"], result["height"])
     return path
 
@@ -255,7 +258,7 @@ class STRATA_OT_render_layer_view(jobs.NativeJobOperator, bpy.types.Operator):
         try:
             image = store_image(result, context=context)
             path = save_image(result, self.filepath) if self.filepath else None
-        except self.job_errors + (OSError,) as error:  # the file may not be writable
+        except self.job_errors as error:  # the file may not be writable
             return self.report_failure(error)
         return self._report_done(image, path)
 

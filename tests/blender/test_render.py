@@ -180,6 +180,16 @@ class RenderLayerViewTest(unittest.TestCase):
             bpy.ops.strata.render_layer_view(width=SIZE, height=SIZE, filepath=os.path.join(helpers.temp_dir("r"), "x.jpg"))
         self.assertIn(".png or .exr", str(caught.exception))
 
+    def test_a_folder_that_cannot_be_made_is_a_clear_error_not_a_traceback(self):
+        blocker = os.path.join(helpers.temp_dir("r"), "a file")
+        with open(blocker, "w") as f:
+            f.write("in the way")
+        with self.assertRaises(RuntimeError) as caught:
+            bpy.ops.strata.render_layer_view(width=SIZE, height=SIZE, filepath=os.path.join(blocker, "sub", "x.png"))
+        self.assertIn("cannot make the folder", str(caught.exception))
+        self.assertNotIn("Traceback", str(caught.exception))
+        self.assertIn("Strata Layer View", bpy.data.images)  # the render itself is kept
+
     def test_a_render_on_a_worker_thread_reports_progress_and_a_cancelled_one_raises(self):
         import threading
 
