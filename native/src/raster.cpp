@@ -180,7 +180,6 @@ void build_chunk(const Scene& scene, std::size_t first, std::size_t count, Chunk
                    corner_b1, corner_b2, tri, layer, out.setups);
         continue;
       }
-      if (crossing & no_window) continue;  // a corner at the eye point: no area to draw
       ClipVertex poly[12];
       for (int c = 0; c < 3; ++c) {
         const float* cp = projected.clip.get() + corner[c] * 4;
@@ -189,11 +188,13 @@ void build_chunk(const Scene& scene, std::size_t first, std::size_t count, Chunk
         poly[c].b2 = corner_b2[c];
       }
       const int n = clip_polygon(poly, 3, crossing);
+      // (a corner at the eye point, no_window, stays through clipping and has no position: the
+      // pieces of the fan that use it draw nothing, the others draw)
       WindowVertex window[12];
-      bool placed = n >= 3;
-      for (int i = 0; i < n && placed; ++i) placed = to_window(scene, poly[i].c, window[i]);
-      if (!placed) continue;
+      bool placed[12];
+      for (int i = 0; i < n; ++i) placed[i] = to_window(scene, poly[i].c, window[i]);
       for (int i = 1; i + 1 < n; ++i) {
+        if (!(placed[0] && placed[i] && placed[i + 1])) continue;
         const float b1[3] = {poly[0].b1, poly[i].b1, poly[i + 1].b1}, b2[3] = {poly[0].b2, poly[i].b2, poly[i + 1].b2};
         emit_setup(scene, window[0], window[i], window[i + 1], b1, b2, tri, layer, out.setups);
       }
