@@ -224,7 +224,7 @@ Status render(const std::vector<LayerView>& layers, const RenderSettings& settin
   }
 
   // phase 0: sRGB images decoded once (in runs of texels, so one large image keeps both threads
-  // busy), then materials and clip-space vertices per layer
+  // busy), then the materials per layer, then the vertices' clip and window positions
   scene.decoded = srgb_images(layers);
   constexpr std::size_t texel_run = 1 << 18;
   std::vector<std::pair<std::size_t, std::size_t>> texel_runs;  // (image, first texel)
