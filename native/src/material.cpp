@@ -237,12 +237,17 @@ inline __attribute__((always_inline)) void gather_geometry(const MeshView& mesh,
     v[1][i] = x.y;
     v[2][i] = x.z;
   };
+  Lanes w0;  // the first corner's weight
+  for (std::size_t i = 0; i < n; ++i) w0[i] = 1.0f - b1[i] - b2[i];
+  // a vector attribute of the three corners at the fragment
+  auto interpolate = [&](const Lanes (&corners)[3][3], std::size_t i) {
+    return at(corners[0], i) * w0[i] + at(corners[1], i) * b1[i] + at(corners[2], i) * b2[i];
+  };
   for (std::size_t i = 0; i < n; ++i) {
-    const float w0 = 1.0f - b1[i] - b2[i];
     const Vec3 p0 = at(position[0], i), p1 = at(position[1], i), p2 = at(position[2], i);
-    store(b.position, i, p0 * w0 + p1 * b1[i] + p2 * b2[i]);
+    store(b.position, i, interpolate(position, i));
     store(b.normal, i, shading::cross(p1 - p0, p2 - p0));  // the face's; not normalized: only signs need it
-    for (int k = 0; k < 2; ++k) b.uv[k][i] = uv[0][k][i] * w0 + uv[1][k][i] * b1[i] + uv[2][k][i] * b2[i];
+    for (int k = 0; k < 2; ++k) b.uv[k][i] = uv[0][k][i] * w0[i] + uv[1][k][i] * b1[i] + uv[2][k][i] * b2[i];
     store(b.tangent, i, Vec3{1, 0, 0});
   }
   if (derived_tangents)  // tangent = d position / d u of the triangle; sign from the uv winding
@@ -257,11 +262,9 @@ inline __attribute__((always_inline)) void gather_geometry(const MeshView& mesh,
       b.sign[i] = shading::dot(shading::cross(at(b.normal, i), t), bitangent) < 0 ? -1.0f : 1.0f;
     }
   if (loop_tangents)
-    for (std::size_t i = 0; i < n; ++i)
-      store(b.tangent, i, at(tangent[0], i) * (1.0f - b1[i] - b2[i]) + at(tangent[1], i) * b1[i] + at(tangent[2], i) * b2[i]);
+    for (std::size_t i = 0; i < n; ++i) store(b.tangent, i, interpolate(tangent, i));
   if (has_normals)  // after the tangents: those derived from the face use its normal
-    for (std::size_t i = 0; i < n; ++i)
-      store(b.normal, i, at(normal[0], i) * (1.0f - b1[i] - b2[i]) + at(normal[1], i) * b1[i] + at(normal[2], i) * b2[i]);
+    for (std::size_t i = 0; i < n; ++i) store(b.normal, i, interpolate(normal, i));
 }
 
 // material inputs and texels of lanes [0, n), all of one material
