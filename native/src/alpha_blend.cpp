@@ -2,6 +2,7 @@
 // layer, both facings, in submission order (layer 0 first, triangles in order), with each
 // layer's Rule weight as its opacity (or one opacity for all: RenderSettings::blend_opacity). No sorting, no selection: this is what the layer view
 // improves on, and it is shaded per fragment, so it costs more with depth complexity.
+#include "lanes.hpp"
 #include "render_internal.hpp"
 
 namespace strata::render_internal {
@@ -10,8 +11,10 @@ Status alpha_blend_tile(const Scene& scene, int tile, TileScratch& scratch, Rend
   const TileTarget r = tile_rect(scene, tile);
   const std::size_t n = std::size_t(r.w) * r.h;
   const int tx1 = r.x0 + r.w - 1, ty1 = r.y0 + r.h - 1;
-  scratch.accum.assign(n * 4, 0.0f);  // premultiplied linear rgb, alpha
-  float* accum = scratch.accum.data();
+  const std::size_t plane = n + group;  // write_tile reads whole groups of lanes
+  scratch.accum.assign(plane * 4, 0.0f);  // planes: premultiplied linear r, g, b, and alpha
+  float* const accum[4] = {scratch.accum.data(), scratch.accum.data() + plane, scratch.accum.data() + 2 * plane,
+                           scratch.accum.data() + 3 * plane};
   const float blend_opacity = scene.settings->blend_opacity;
   auto opacity_of = [&](std::size_t layer) { return blend_opacity >= 0.0f ? blend_opacity : scene.layers[layer].weight; };
   // fragments are collected in submission order (runs of one layer follow each other), shaded
@@ -32,12 +35,12 @@ Status alpha_blend_tile(const Scene& scene, int tile, TileScratch& scratch, Rend
     for (std::size_t i = 0; i < requests.size(); ++i) {
       const float a = opacity_of(layers[i]);
       const shading::Vec3 c = scratch.colors[i];
-      float* d = accum + std::size_t(requests[i].pixel) * 4;
+      const std::size_t p = requests[i].pixel;
       // "over": the later fragment on top
-      d[0] = c.x * a + d[0] * (1.0f - a);
-      d[1] = c.y * a + d[1] * (1.0f - a);
-      d[2] = c.z * a + d[2] * (1.0f - a);
-      d[3] = a + d[3] * (1.0f - a);
+      accum[0][p] = c.x * a + accum[0][p] * (1.0f - a);
+      accum[1][p] = c.y * a + accum[1][p] * (1.0f - a);
+      accum[2][p] = c.z * a + accum[2][p] * (1.0f - a);
+      accum[3][p] = a + accum[3][p] * (1.0f - a);
     }
     requests.clear();
     layers.clear();
@@ -54,18 +57,8 @@ Status alpha_blend_tile(const Scene& scene, int tile, TileScratch& scratch, Rend
     });
   });
   blend();
-  for (int y = 0; y < r.h; ++y)
-    for (int x = 0; x < r.w; ++x) {
-      const float* d = accum + (std::size_t(y) * r.w + x) * 4;
-      const std::size_t o = std::size_t(r.y0 + y) * scene.width + (r.x0 + x);
-      float* px = out.rgba.data() + o * 4;
-      if (d[3] <= 0.0f) {
-        px[0] = px[1] = px[2] = px[3] = 0.0f;
-        continue;
-      }
-      const float inv = 1.0f / d[3];  // straight alpha
-      write_pixel(shading::Vec3{d[0] * inv, d[1] * inv, d[2] * inv}, d[3], px);
-    }
+  const float* const rgb[3] = {accum[0], accum[1], accum[2]};
+  write_tile(scene, r, rgb, accum[3], true, out);  // straight alpha: the colour over the alpha
   if (scene.settings->diagnostics) nearest_diagnostics_tile(scene, tile, scratch, out);
   return {};
 }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "lanes.hpp"
 #include "render_internal.hpp"
 #include "rti_shade.hpp"
 
@@ -118,37 +119,22 @@ std::size_t material_index(const PreparedLayer& layer, const MeshView& mesh, std
   return std::min(m, layer.materials.size() - 1);
 }
 
-// 8 lanes as one value (GCC / Clang vector extensions: one AVX register in the AVX2 clone, two
-// SSE registers in the baseline one). These helpers are inline only, so GCC's note that passing
-// 32-byte vectors without AVX changes the calling convention concerns no call that exists.
-#pragma GCC diagnostic ignored "-Wpsabi"
-typedef float Float8 __attribute__((vector_size(32)));
-typedef int32_t Int8 __attribute__((vector_size(32)));
-constexpr std::size_t group = 8;
 static_assert(batch_size % group == 0, "a batch is whole groups of lanes");
 
-inline Float8 load8(const float* p) {
-  Float8 x;
-  std::memcpy(&x, p, sizeof x);
-  return x;
-}
-inline void store8(float* p, Float8 x) { std::memcpy(p, &x, sizeof x); }
-inline void store8(int32_t* p, Int8 x) { std::memcpy(p, &x, sizeof x); }
-inline Float8 to_float(Int8 i) { return __builtin_convertvector(i, Float8); }
-// floor per lane, |f| < 2^31 (a comparison is -1 where true)
-inline Int8 floor8(Float8 f) {
-  const Int8 i = __builtin_convertvector(f, Int8);  // towards zero
-  return i + (f < to_float(i));
+// the four channels of the 8 texels at float offsets `offset` (texel index x 4), one vector per
+// channel
+inline void texels_by_channel(const float* texels, const uint32_t* offset, Float8 (&channel)[4]) {
+  Float4 q[8];
+  for (std::size_t i = 0; i < group; ++i) std::memcpy(&q[i], texels + offset[i], sizeof q[i]);  // may be unaligned
+  quads_to_channels(q, channel);
 }
 
 // bilinear, repeat wrap, texel centres at (i + 0.5) / size, v = 0 at the bottom row: all four
-// channels of lanes [0, n) into `out` (channel-major). The addresses are computed 8 lanes at a
-// time, the blends one 4-channel step per lane. Lanes past n up to the group's end are computed
-// too (from whatever their uv holds: every index is in range whatever the input).
+// channels of lanes [0, n) into `out` (channel-major), 8 lanes at a time. Lanes past n up to
+// the group's end are computed too (from whatever their uv holds: every index is in range
+// whatever the input).
 inline __attribute__((always_inline)) void sample_lanes(const Texture& t, const Lanes& u, const Lanes& v, std::size_t n,
                                                         Lanes (&out)[4]) {
-  int32_t corner[4][batch_size];  // texel index of (x0, y0), (x1, y0), (x0, y1), (x1, y1)
-  Lanes ax, ay;
   const int32_t w = t.width, h = t.height;
   const Float8 fw = Float8{} + float(w), fh = Float8{} + float(h), zero = Float8{}, limit = zero + 1e6f;
   for (std::size_t g = 0; g < batch_size && g < n; g += group) {  // (the first bound for the compiler)
@@ -161,27 +147,25 @@ inline __attribute__((always_inline)) void sample_lanes(const Texture& t, const 
     fv -= to_float(floor8(fv));
     const Float8 fx = fu * fw - 0.5f, fy = fv * fh - 0.5f;  // in [-0.5, size - 0.5]
     const Int8 ix = floor8(fx), iy = floor8(fy);           // in [-1, size - 1]
-    store8(ax + g, fx - to_float(ix));
-    store8(ay + g, fy - to_float(iy));
+    const Float8 ax = fx - to_float(ix), ay = fy - to_float(iy);
     const Int8 x0 = ix < 0 ? ix + w : ix, x1 = ix + 1 >= w ? ix + 1 - w : ix + 1;
     const Int8 y0 = (iy < 0 ? iy + h : iy) * w, y1 = (iy + 1 >= h ? iy + 1 - h : iy + 1) * w;
-    store8(corner[0] + g, y0 + x0);
-    store8(corner[1] + g, y0 + x1);
-    store8(corner[2] + g, y1 + x0);
-    store8(corner[3] + g, y1 + x1);
-  }
-  typedef float Texel __attribute__((vector_size(16)));
-  auto load = [&](int32_t index) {
-    Texel x;
-    std::memcpy(&x, t.texels + std::size_t(index) * 4, sizeof x);  // the caller's pixels may be unaligned
-    return x;
-  };
-  for (std::size_t i = 0; i < n; ++i) {
-    const Texel p00 = load(corner[0][i]), p10 = load(corner[1][i]);
-    const Texel p01 = load(corner[2][i]), p11 = load(corner[3][i]);
-    const Texel bottom = p00 + ax[i] * (p10 - p00), top = p01 + ax[i] * (p11 - p01);
-    const Texel blend = bottom + ay[i] * (top - bottom);
-    for (int c = 0; c < 4; ++c) out[c][i] = blend[c];
+    // float offsets of (x0, y0), (x1, y0), (x0, y1), (x1, y1): below 2^31 (the largest image has
+    // 2^28 texels), and unsigned, so the loads need no sign extension
+    uint32_t offset[4][group];
+    store8(offset[0], (y0 + x0) * 4);
+    store8(offset[1], (y0 + x1) * 4);
+    store8(offset[2], (y1 + x0) * 4);
+    store8(offset[3], (y1 + x1) * 4);
+    Float8 p00[4], p10[4], p01[4], p11[4];
+    texels_by_channel(t.texels, offset[0], p00);
+    texels_by_channel(t.texels, offset[1], p10);
+    texels_by_channel(t.texels, offset[2], p01);
+    texels_by_channel(t.texels, offset[3], p11);
+    for (int c = 0; c < 4; ++c) {
+      const Float8 bottom = p00[c] + ax * (p10[c] - p00[c]), top = p01[c] + ax * (p11[c] - p01[c]);
+      store8(out[c] + g, bottom + ay * (top - bottom));
+    }
   }
 }
 
@@ -358,13 +342,9 @@ void gather_rti(const LayerView& view, ShadingMode mode, std::size_t n, Batch& b
   }
 }
 
-// one batch of fragments of one material: gather, then light. Compiled twice where the compiler
-// can: for AVX2 + FMA (8 lanes) and for the baseline (SSE2, 4 lanes); the loader picks the clone
-// the processor runs. The helpers are forced inline so that all of it is in the clone's ISA.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__)
-__attribute__((target_clones("arch=x86-64-v3", "default")))
-#endif
-void shade_batch(const Scene& scene, const LayerView& view, const PreparedMaterial& mat, const ShadeRequest* requests,
+// one batch of fragments of one material: gather, then light (compiled per instruction set; the
+// helpers are forced inline so that all of it is in the clone's)
+STRATA_CPU_CLONES __attribute__((flatten)) void shade_batch(const Scene& scene, const LayerView& view, const PreparedMaterial& mat, const ShadeRequest* requests,
                  std::size_t n, Vec3* colors) {
   const MeshView& mesh = view.mesh;
   const ShadingMode mode = scene.settings->shading;

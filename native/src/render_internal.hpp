@@ -25,6 +25,16 @@ constexpr int subpixel_bits = 8;    // fixed-point window coordinates: 1/256 pix
 constexpr int subpixel_one = 1 << subpixel_bits;
 constexpr uint32_t no_triangle = 0xffffffffu;
 
+// the hot loops are compiled three times where the compiler can: for AVX-512 (x86-64-v4), for
+// AVX2 + FMA (x86-64-v3) and for the baseline (SSE2); the loader picks the clone the processor
+// runs. What they call is inline, so all of it is in the clone's instruction set. (Not under
+// the sanitizers, whose runtime does not resolve the clones.)
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__)
+#define STRATA_CPU_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#else
+#define STRATA_CPU_CLONES
+#endif
+
 // a vertex after the transform: its clip-space position, which frustum planes it is outside,
 // and, when it is inside all of them, its window position (computed once per vertex, so every
 // triangle that shares it snaps it to the same point: the mesh stays watertight)
@@ -229,7 +239,7 @@ struct TileScratch {
   std::vector<uint32_t> counts;   // fragments per pixel
   std::vector<uint32_t> offsets;  // A-buffer prefix sums
   std::vector<Fragment> fragments;
-  std::vector<float> accum;       // resolve: weighted linear rgb; alpha blending: premultiplied rgb + alpha
+  std::vector<float> accum;       // resolve: weighted linear rgb; alpha blending: premultiplied rgb + alpha (planes)
   std::vector<float> weight_sum;  // resolve: weights of the present layers
   std::vector<ShadeRequest> requests;
   std::vector<uint16_t> request_layers;  // alpha blending: the layer of each request
@@ -241,8 +251,11 @@ struct TileScratch {
 // scratch.hits, layer-major): sRGB straight-alpha rgba into the result, (0, 0, 0, 0) where
 // uncovered. Shades layer by layer, so each batch reads one layer's textures.
 void resolve_tile(const Scene& scene, const TileTarget& r, TileScratch& scratch, RenderResult& out);
-// encodes a linear colour with coverage alpha into the output pixel
-void write_pixel(shading::Vec3 linear, float alpha, float* rgba);
+// encodes the tile's pixels into the result: colour rgb[c][p] / cover[p] in sRGB, alpha cover[p]
+// (cover_is_alpha) or 1; (0, 0, 0, 0) where cover is not above 0. The planes hold the tile's
+// pixels row by row, with 8 readable values past the last.
+void write_tile(const Scene& scene, const TileTarget& r, const float* const (&rgb)[3], const float* cover,
+                bool cover_is_alpha, RenderResult& out);
 
 // --- layer_pass.cpp, abuffer.cpp, alpha_blend.cpp: one tile each, into the result
 Status layer_pass_tile(const Scene& scene, int tile, TileScratch& scratch, RenderResult& out);

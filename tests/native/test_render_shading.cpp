@@ -1,8 +1,10 @@
 // The shading model of the layer view: analytic PBR values and the normal map convention.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
+#include "lanes.hpp"
 #include "strata/render.hpp"
 #include "strata/shading.hpp"
 #include "test_render_scenes.hpp"
@@ -201,6 +203,35 @@ TEST(RenderShading, SrgbTransferRoundTripsAndHitsTheStandardPoints) {
   EXPECT_FLOAT_EQ(linear_to_srgb(1.0f), 1.0f);
   EXPECT_NEAR(srgb_to_linear(0.5f), 0.21404f, 1e-5f);
   for (float v = 0; v <= 1.0f; v += 0.01f) EXPECT_NEAR(linear_to_srgb(srgb_to_linear(v)), v, 1e-5f);
+}
+
+TEST(RenderShading, TheRenderersVectorSrgbEncodeMatchesTheCurveEverywhere) {
+  using namespace strata::render_internal;
+  auto curve = [](double c) {  // IEC 61966-2-1, in double
+    c = std::min(std::max(c, 0.0), 1.0);
+    return c <= 0.0031308 ? c * 12.92 : 1.055 * std::pow(c, 1 / 2.4) - 0.055;
+  };
+  // one float in 61 from 1e-12 to 1.5 (about 17 million values, every exponent and mantissa pattern)
+  double worst = 0;
+  float lanes[group];
+  std::size_t filled = 0;
+  auto check = [&] {
+    const Float8 encoded = encode_srgb(load8(lanes));
+    for (std::size_t i = 0; i < filled; ++i) worst = std::max(worst, std::fabs(double(encoded[i]) - curve(lanes[i])));
+    filled = 0;
+  };
+  for (float c = 1e-12f; c < 1.5f;) {
+    lanes[filled++] = c;
+    if (filled == group) check();
+    for (int step = 0; step < 61; ++step) c = std::nextafter(c, 2.0f);
+  }
+  check();
+  EXPECT_LT(worst, 1e-6);  // the table it replaced was good to 2e-5; 8-bit output needs 2e-3
+  // no input gives NaN or leaves [0, 1]: zero, negatives and NaN are black, beyond 1 white
+  const float special[group] = {0.0f, -0.0f, -1.0f, std::nanf(""), 1.0f, INFINITY, -INFINITY, 1e30f};
+  const Float8 encoded = encode_srgb(load8(special));
+  const float expected[group] = {0, 0, 0, 0, 1, 1, 0, 1};
+  for (std::size_t i = 0; i < group; ++i) EXPECT_EQ(encoded[i], expected[i]) << "input " << special[i];
 }
 
 }  // namespace
