@@ -67,14 +67,12 @@ inline void channels_to_quads(const Float8 (&channel)[4], Float4 (&q)[8]) {
   q[7] = __builtin_shufflevector(d, d, 4, 5, 6, 7);
 }
 
-// linear -> sRGB per lane, without a table: c^(1/2.4) as exp2(log2(c) / 2.4), with series exact
-// to a few 1e-7 (far below the 1/255 of an 8-bit output). 0 for c <= 0 and for NaN (a bad texel
-// must not become a NaN pixel), 1 from 1 up.
-inline Float8 encode_srgb(Float8 c) {
-  const Float8 zero{};
-  // c = m 2^e with m in [sqrt(1/2), sqrt(2)), then log2(m) = 2 atanh(z) / ln 2, z = (m - 1) / (m + 1)
+// log2 per lane of positive normal floats: x = m 2^e with m in [sqrt(1/2), sqrt(2)), then
+// log2(m) = 2 atanh(z) / ln 2 with z = (m - 1) / (m + 1), |z| < 0.172, by its series to z^9
+// (truncation below 1e-9)
+inline Float8 log2_lanes(Float8 x) {
   Int8 bits;
-  std::memcpy(&bits, &c, sizeof bits);
+  std::memcpy(&bits, &x, sizeof bits);
   Int8 e = ((bits >> 23) & 0xff) - 127;
   const Int8 mantissa_bits = (bits & 0x7fffff) | 0x3f800000;
   Float8 m;
@@ -83,20 +81,41 @@ inline Float8 encode_srgb(Float8 c) {
   m = halve ? m * 0.5f : m;
   e -= halve;
   const Float8 z = (m - 1.0f) / (m + 1.0f), z2 = z * z;
-  const Float8 log2_m = z * 2.88539008f * (1.0f + z2 * (1.0f / 3 + z2 * (1.0f / 5 + z2 * (1.0f / 7 + z2 * (1.0f / 9)))));
-  // 2^t = 2^i 2^f, i = round(t), f in [-1/2, 1/2]: exp(f ln 2) by its series to the 7th power
-  const Float8 t = (to_float(e) + log2_m) * (1.0f / 2.4f);
+  return to_float(e) + z * 2.88539008f * (1.0f + z2 * (1.0f / 3 + z2 * (1.0f / 5 + z2 * (1.0f / 7 + z2 * (1.0f / 9)))));
+}
+
+// 2^t per lane for t in [-126, 127]: 2^i 2^f with i = round(t), f in [-1/2, 1/2], exp(f ln 2)
+// by its series to the 7th power (truncation about 1e-9)
+inline Float8 exp2_lanes(Float8 t) {
   const Int8 i = floor8(t + 0.5f);
   const Float8 x = (t - to_float(i)) * 0.693147181f;
   const Float8 exp_x =
       1.0f + x * (1.0f + x * (0.5f + x * (1.0f / 6 + x * (1.0f / 24 + x * (1.0f / 120 + x * (1.0f / 720 + x * (1.0f / 5040)))))));
-  const Int8 scale_bits = (i + 127) << 23;  // t >= -3.5 where it is used: a normal float
+  const Int8 scale_bits = (i + 127) << 23;
   Float8 scale;
   std::memcpy(&scale, &scale_bits, sizeof scale);
-  const Float8 curve = 1.055f * (exp_x * scale) - 0.055f;
+  return exp_x * scale;
+}
+
+// linear -> sRGB per lane (IEC 61966-2-1) without a table, exact to about 1e-7 (far below the
+// 1/255 of an 8-bit output): 0 for c <= 0 and for NaN (a bad texel must not become a NaN
+// pixel), 1 from 1 up
+inline Float8 encode_srgb(Float8 c) {
+  const Float8 zero{};
+  const Float8 curve = 1.055f * exp2_lanes(log2_lanes(c) * (1.0f / 2.4f)) - 0.055f;  // (garbage where unused)
   Float8 out = c <= 0.0031308f ? c * 12.92f : curve;
   out = c > 0.0f ? out : zero;  // also NaN
   return c >= 1.0f ? zero + 1.0f : out;
+}
+
+// sRGB -> linear per lane, exact to about 1e-7 relative: 0 for c <= 0 and for NaN, the curve
+// continued above 1 (to infinity where the float range ends)
+inline Float8 decode_srgb(Float8 c) {
+  const Float8 zero{};
+  const Float8 t = log2_lanes((c + 0.055f) * (1.0f / 1.055f)) * 2.4f;
+  const Float8 curve = t < 127.0f ? exp2_lanes(t) : zero + __builtin_inff();
+  Float8 out = c <= 0.04045f ? c * (1.0f / 12.92f) : curve;
+  return c > 0.0f ? out : zero;  // also NaN
 }
 
 }  // namespace strata::render_internal

@@ -13,29 +13,6 @@ namespace {
 
 using shading::Vec3;
 
-// decodes sRGB through a table: the image values are mostly bytes / 255, so a fine table with
-// linear interpolation is exact to far below 1/255 and much cheaper than pow per texel
-struct SrgbTable {
-  static constexpr int size = 4096;
-  float values[size + 1];
-  SrgbTable() {
-    for (int i = 0; i <= size; ++i) values[i] = shading::srgb_to_linear(float(i) / size);
-  }
-  float operator()(float c) const {
-    if (!(c > 0.0f)) return 0.0f;
-    if (c >= 1.0f) return shading::srgb_to_linear(c);
-    const float f = c * size;
-    const int i = static_cast<int>(f);
-    const float t = f - float(i);
-    return values[i] + t * (values[i + 1] - values[i]);
-  }
-};
-
-const SrgbTable& srgb_table() {
-  static const SrgbTable table;
-  return table;
-}
-
 Texture texture_of(const ImageView& view, int channel, const std::vector<DecodedImage>& decoded) {
   Texture t;
   if (view.empty()) return t;
@@ -66,14 +43,29 @@ std::vector<DecodedImage> srgb_images(const std::vector<LayerView>& layers) {
   return out;
 }
 
-void decode_texels(DecodedImage& image, std::size_t first, std::size_t count) {
-  const SrgbTable& table = srgb_table();
+STRATA_CPU_CLONES void decode_texels(DecodedImage& image, std::size_t first, std::size_t count) {
+  // 8 texels at a time: rgba quads to channel vectors, rgb decoded, alpha kept (it is linear)
+  auto decode_group = [](Float4 (&q)[group]) {
+    Float8 channel[4];
+    quads_to_channels(q, channel);
+    for (int c = 0; c < 3; ++c) channel[c] = decode_srgb(channel[c]);
+    channels_to_quads(channel, q);
+  };
   const float* in = image.source + first * 4;
   float* out = image.linear.get() + first * 4;
-  for (std::size_t i = 0; i < count; ++i, in += 4, out += 4) {
-    for (int c = 0; c < 3; ++c) out[c] = table(in[c]);
-    out[3] = in[3];  // alpha is linear
+  Float4 q[group];
+  std::size_t i = 0;
+  for (; i + group <= count; i += group) {
+    std::memcpy(q, in + i * 4, sizeof q);
+    decode_group(q);
+    std::memcpy(out + i * 4, q, sizeof q);
   }
+  if (i == count) return;
+  const std::size_t rest = (count - i) * sizeof q[0];  // the last texels, padded
+  std::memset(q, 0, sizeof q);
+  std::memcpy(q, in + i * 4, rest);
+  decode_group(q);
+  std::memcpy(out + i * 4, q, rest);
 }
 
 void prepare_material(const MaterialView& view, const std::vector<DecodedImage>& decoded, PreparedMaterial& out) {

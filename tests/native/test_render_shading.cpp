@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 
 #include "lanes.hpp"
 #include "strata/render.hpp"
@@ -205,33 +207,59 @@ TEST(RenderShading, SrgbTransferRoundTripsAndHitsTheStandardPoints) {
   for (float v = 0; v <= 1.0f; v += 0.01f) EXPECT_NEAR(linear_to_srgb(srgb_to_linear(v)), v, 1e-5f);
 }
 
+// the largest error of a lanes function against `exact` over one float in 61 of [from, to)
+// (millions of values: every exponent, mantissa patterns throughout), relative where `relative`
+template <class Lanes, class Exact>
+double worst_error(Lanes&& lanes_function, Exact&& exact, float from, float to, bool relative) {  // from > 0
+  using namespace strata::render_internal;
+  double worst = 0;
+  float lanes[group];
+  std::size_t filled = 0;
+  auto check = [&] {
+    const Float8 result = lanes_function(load8(lanes));
+    for (std::size_t i = 0; i < filled; ++i) {
+      const double e = exact(lanes[i]), error = std::fabs(double(result[i]) - e);
+      worst = std::max(worst, relative ? error / std::max(std::fabs(e), 1e-30) : error);
+    }
+    filled = 0;
+  };
+  for (float c = from; c < to;) {
+    lanes[filled++] = c;
+    if (filled == group) check();
+    uint32_t bits;  // positive floats are ordered as their bits: the 61st next float
+    std::memcpy(&bits, &c, sizeof bits);
+    bits += 61;
+    std::memcpy(&c, &bits, sizeof c);
+  }
+  check();
+  return worst;
+}
+
 TEST(RenderShading, TheRenderersVectorSrgbEncodeMatchesTheCurveEverywhere) {
   using namespace strata::render_internal;
   auto curve = [](double c) {  // IEC 61966-2-1, in double
     c = std::min(std::max(c, 0.0), 1.0);
     return c <= 0.0031308 ? c * 12.92 : 1.055 * std::pow(c, 1 / 2.4) - 0.055;
   };
-  // one float in 61 from 1e-12 to 1.5 (about 17 million values, every exponent and mantissa pattern)
-  double worst = 0;
-  float lanes[group];
-  std::size_t filled = 0;
-  auto check = [&] {
-    const Float8 encoded = encode_srgb(load8(lanes));
-    for (std::size_t i = 0; i < filled; ++i) worst = std::max(worst, std::fabs(double(encoded[i]) - curve(lanes[i])));
-    filled = 0;
-  };
-  for (float c = 1e-12f; c < 1.5f;) {
-    lanes[filled++] = c;
-    if (filled == group) check();
-    for (int step = 0; step < 61; ++step) c = std::nextafter(c, 2.0f);
-  }
-  check();
-  EXPECT_LT(worst, 1e-6);  // the table it replaced was good to 2e-5; 8-bit output needs 2e-3
+  // the table it replaced was good to 2e-5; 8-bit output needs 2e-3
+  EXPECT_LT(worst_error([](Float8 c) { return encode_srgb(c); }, curve, 1e-12f, 1.5f, false), 1e-6);
   // no input gives NaN or leaves [0, 1]: zero, negatives and NaN are black, beyond 1 white
   const float special[group] = {0.0f, -0.0f, -1.0f, std::nanf(""), 1.0f, INFINITY, -INFINITY, 1e30f};
   const Float8 encoded = encode_srgb(load8(special));
   const float expected[group] = {0, 0, 0, 0, 1, 1, 0, 1};
   for (std::size_t i = 0; i < group; ++i) EXPECT_EQ(encoded[i], expected[i]) << "input " << special[i];
+}
+
+TEST(RenderShading, TheRenderersVectorSrgbDecodeMatchesTheCurveEverywhere) {
+  using namespace strata::render_internal;
+  auto curve = [](double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); };
+  // relative error, also above 1 (the curve continues: values over 1 are kept, not clipped); the
+  // bound is the float rounding of log2 near 40, the table it replaced was good to about 1e-5
+  EXPECT_LT(worst_error([](Float8 c) { return decode_srgb(c); }, curve, 1e-12f, 40.0f, true), 2e-6);
+  const float special[group] = {0.0f, -0.0f, -1.0f, std::nanf(""), 1.0f, INFINITY, -INFINITY, 1e30f};
+  const Float8 decoded = decode_srgb(load8(special));
+  const float expected[group] = {0, 0, 0, 0, 1, INFINITY, 0, INFINITY};
+  for (std::size_t i = 0; i < group; ++i) EXPECT_FLOAT_EQ(decoded[i], expected[i]) << "input " << special[i];
 }
 
 }  // namespace
