@@ -1,8 +1,8 @@
-// Large per-call work buffers of the renderer (setups, decoded textures, projected vertices):
+// Large per-call work buffers of the renderer (decoded textures, projected vertices):
 // left uninitialised (the caller writes every element it reads), and on Linux backed by
-// transparent huge pages where the system allows them. A render touches about 100 MB of such
-// memory for a 750k-triangle scene; in 4 KiB pages that is 30,000 page faults per render, a
-// tenth of its time, and 2 MiB pages make it a few dozen.
+// transparent huge pages where the system allows them. A render touches about 30 MB of such
+// memory for a 750k-triangle scene (100 MB while the triangle setups were stored); in 4 KiB
+// pages each MB is 256 page faults, and 2 MiB pages make the whole a few dozen.
 #pragma once
 
 #include <cstddef>

@@ -81,46 +81,53 @@ inline bool to_window(const Scene& scene, const float* c, WindowVertex& out) {
   return true;
 }
 
-// the corners' positions in their source triangle when it is not clipped
-constexpr float corner_b1[3] = {0, 1, 0}, corner_b2[3] = {0, 0, 1};
-
-// one triangle in window coordinates -> a Setup, or nothing when it covers no pixel centre
-void emit_setup(const Scene& scene, const WindowVertex& v0, const WindowVertex& v1, const WindowVertex& v2,
-                const float* b1, const float* b2, uint32_t tri, uint16_t layer, Chunk::Setups& out) {
-  const WindowVertex* v[3] = {&v0, &v1, &v2};
-  Setup s;
-  for (int i = 0; i < 3; ++i) {
-    s.x[i] = v[i]->x;
-    s.y[i] = v[i]->y;
-    s.z[i] = v[i]->z;
-    s.inv_w[i] = v[i]->inv_w;
-    s.b1[i] = b1[i];
-    s.b2[i] = b2[i];
-  }
-  int64_t area = (int64_t(s.x[1]) - s.x[0]) * (int64_t(s.y[2]) - s.y[0]) -
-                 (int64_t(s.x[2]) - s.x[0]) * (int64_t(s.y[1]) - s.y[0]);
-  if (area == 0) return;  // degenerate after snapping: no fragments
-  s.front = area > 0 ? 1 : 0;
-  if (area < 0) {  // make it counter-clockwise; the facing is kept in `front`
-    std::swap(s.x[1], s.x[2]);
-    std::swap(s.y[1], s.y[2]);
-    std::swap(s.z[1], s.z[2]);
-    std::swap(s.inv_w[1], s.inv_w[2]);
-    std::swap(s.b1[1], s.b1[2]);
-    std::swap(s.b2[1], s.b2[2]);
-    area = -area;
-  }
+// what binning needs of a triangle in window coordinates: twice its signed fixed-point area
+// (positive: counter-clockwise, front facing) and its pixel-centre bounding box inside the image;
+// false when it covers no pixel centre (degenerate after snapping, or between centres)
+struct Bounds {
+  int64_t area;
+  int32_t px0, py0, px1, py1;  // inclusive
+};
+inline bool triangle_bounds(const Scene& scene, const WindowVertex& v0, const WindowVertex& v1, const WindowVertex& v2,
+                            Bounds& b) {
+  b.area = (int64_t(v1.x) - v0.x) * (int64_t(v2.y) - v0.y) - (int64_t(v2.x) - v0.x) * (int64_t(v1.y) - v0.y);
+  if (b.area == 0) return false;
   // pixel centres at (i + 1/2) in fixed point: the first centre at or right of the minimum, the
   // last at or left of the maximum (the numerators are positive, so integer division floors)
   constexpr int32_t half = subpixel_one / 2;
-  const int32_t min_x = std::min({s.x[0], s.x[1], s.x[2]}), max_x = std::max({s.x[0], s.x[1], s.x[2]});
-  const int32_t min_y = std::min({s.y[0], s.y[1], s.y[2]}), max_y = std::max({s.y[0], s.y[1], s.y[2]});
-  s.px0 = std::max(0, (min_x - half + subpixel_one - 1) / subpixel_one);
-  s.px1 = std::min(scene.width - 1, (max_x - half + subpixel_one) / subpixel_one - 1);
-  s.py0 = std::max(0, (min_y - half + subpixel_one - 1) / subpixel_one);
-  s.py1 = std::min(scene.height - 1, (max_y - half + subpixel_one) / subpixel_one - 1);
-  if (s.px0 > s.px1 || s.py0 > s.py1) return;  // between pixel centres
-  s.inv_area = float(1.0 / double(area));
+  const int32_t min_x = std::min({v0.x, v1.x, v2.x}), max_x = std::max({v0.x, v1.x, v2.x});
+  const int32_t min_y = std::min({v0.y, v1.y, v2.y}), max_y = std::max({v0.y, v1.y, v2.y});
+  b.px0 = std::max(0, (min_x - half + subpixel_one - 1) / subpixel_one);
+  b.px1 = std::min(scene.width - 1, (max_x - half + subpixel_one) / subpixel_one - 1);
+  b.py0 = std::max(0, (min_y - half + subpixel_one - 1) / subpixel_one);
+  b.py1 = std::min(scene.height - 1, (max_y - half + subpixel_one) / subpixel_one - 1);
+  return b.px0 <= b.px1 && b.py0 <= b.py1;
+}
+
+}  // namespace
+
+bool make_setup(const Scene& scene, const WindowVertex& v0, const WindowVertex& v1, const WindowVertex& v2,
+                const float* b1, const float* b2, uint32_t tri, uint16_t layer, Setup& s) {
+  Bounds bounds;
+  if (!triangle_bounds(scene, v0, v1, v2, bounds)) return false;
+  const WindowVertex* v[3] = {&v0, &v1, &v2};
+  int order[3] = {0, 1, 2};
+  if (bounds.area < 0) std::swap(order[1], order[2]);  // counter-clockwise; the facing is kept in `front`
+  for (int i = 0; i < 3; ++i) {
+    const WindowVertex& w = *v[order[i]];
+    s.x[i] = w.x;
+    s.y[i] = w.y;
+    s.z[i] = w.z;
+    s.inv_w[i] = w.inv_w;
+    s.b1[i] = b1[order[i]];
+    s.b2[i] = b2[order[i]];
+  }
+  s.front = bounds.area > 0 ? 1 : 0;
+  s.px0 = bounds.px0;
+  s.px1 = bounds.px1;
+  s.py0 = bounds.py0;
+  s.py1 = bounds.py1;
+  s.inv_area = float(1.0 / double(bounds.area < 0 ? -bounds.area : bounds.area));
   for (int e = 0; e < 3; ++e) {
     const int i = (e + 1) % 3, j = (e + 2) % 3;
     const int64_t dx = int64_t(s.x[j]) - s.x[i], dy = int64_t(s.y[j]) - s.y[i];
@@ -131,10 +138,8 @@ void emit_setup(const Scene& scene, const WindowVertex& v0, const WindowVertex& 
   s.z_min = std::min({s.z[0], s.z[1], s.z[2]});
   s.tri = tri;
   s.layer = layer;
-  out.push_back(s);
+  return true;
 }
-
-}  // namespace
 
 std::size_t total_triangles(const Scene& scene) {
   std::size_t n = 0;
@@ -157,27 +162,41 @@ void transform_vertices(const Scene& scene, std::size_t layer, std::size_t first
 }
 
 void build_chunk(const Scene& scene, std::size_t first, std::size_t count, Chunk& out) {
-  out.setups.slice = scene.setup_arena.get() + first;  // this chunk's slots: no other chunk writes there
-  out.setups.capacity = count;
-  out.setups.count = 0;
-  out.setups.spilled.clear();
+  out.first = first;
+  out.clipped.clear();
+  // each item with its tiles and facing, for the two passes of the counting sort below
+  struct Binned {
+    uint32_t item;
+    uint16_t tx0, ty0, tx1, ty1;  // tiles, inclusive
+    uint8_t back;
+  };
+  thread_local std::vector<Binned> binned;
+  binned.clear();
+  auto bin = [&](uint32_t item, int32_t px0, int32_t py0, int32_t px1, int32_t py1, bool front) {
+    // pixel coordinates are >= 0: unsigned division is a shift
+    binned.push_back(Binned{item, uint16_t(unsigned(px0) / tile_size), uint16_t(unsigned(py0) / tile_size),
+                            uint16_t(unsigned(px1) / tile_size), uint16_t(unsigned(py1) / tile_size),
+                            uint8_t(front ? 0 : 1)});
+  };
   std::size_t layer_begin = 0;
+  out.first_layer = scene.layers.size();
   for (std::size_t l = 0; l < scene.layers.size(); ++l) {
     const MeshView& mesh = scene.layers[l].view->mesh;
     const ProjectedLayer& projected = scene.projected[l];
     const std::size_t layer_end = layer_begin + mesh.triangle_count;
     const std::size_t lo = std::max(first, layer_begin), hi = std::min(first + count, layer_end);
+    if (lo < hi && out.first_layer == scene.layers.size()) out.first_layer = l;
     for (std::size_t g = lo; g < hi; ++g) {
       const std::size_t t = g - layer_begin;
+      const uint32_t item = uint32_t(g - first) << item_triangle_shift;
       const std::size_t corner[3] = {mesh.vertex(t, 0), mesh.vertex(t, 1), mesh.vertex(t, 2)};
       const unsigned codes[3] = {projected.outcode[corner[0]], projected.outcode[corner[1]], projected.outcode[corner[2]]};
       if (codes[0] & codes[1] & codes[2] & ~unsigned(no_window)) continue;  // outside one plane: not visible
-      const uint32_t tri = static_cast<uint32_t>(t);
-      const uint16_t layer = static_cast<uint16_t>(l);
       const unsigned crossing = codes[0] | codes[1] | codes[2];
-      if (!crossing) {  // inside the frustum: the vertices' window positions as they are
-        emit_setup(scene, projected.window[corner[0]], projected.window[corner[1]], projected.window[corner[2]],
-                   corner_b1, corner_b2, tri, layer, out.setups);
+      if (!crossing) {  // inside the frustum: the tiles make its setup from the window positions
+        Bounds b;
+        if (triangle_bounds(scene, projected.window[corner[0]], projected.window[corner[1]], projected.window[corner[2]], b))
+          bin(item, b.px0, b.py0, b.px1, b.py1, b.area > 0);
         continue;
       }
       ClipVertex poly[12];
@@ -196,28 +215,27 @@ void build_chunk(const Scene& scene, std::size_t first, std::size_t count, Chunk
       for (int i = 1; i + 1 < n; ++i) {
         if (!(placed[0] && placed[i] && placed[i + 1])) continue;
         const float b1[3] = {poly[0].b1, poly[i].b1, poly[i + 1].b1}, b2[3] = {poly[0].b2, poly[i].b2, poly[i + 1].b2};
-        emit_setup(scene, window[0], window[i], window[i + 1], b1, b2, tri, layer, out.setups);
+        Setup s;
+        if (!make_setup(scene, window[0], window[i], window[i + 1], b1, b2, uint32_t(t), uint16_t(l), s)) continue;
+        out.clipped.push_back(s);
+        bin(item | uint32_t(out.clipped.size()), s.px0, s.py0, s.px1, s.py1, s.front);
       }
     }
     layer_begin = layer_end;
   }
-  // bins: counting sort of the setups by (tile, facing), ascending setup index within a bin
+  // bins: counting sort of the items by (tile, facing), ascending within a bin
   const int tiles = scene.tiles_x * scene.tiles_y;
-  out.tile_start.assign(2 * std::size_t(tiles) + 1, 0);
-  auto for_each_bin = [&](const Setup& s, auto&& f) {
-    // pixel coordinates are >= 0: unsigned division is a shift
-    const unsigned tx0 = unsigned(s.px0) / tile_size, tx1 = unsigned(s.px1) / tile_size;
-    const unsigned ty0 = unsigned(s.py0) / tile_size, ty1 = unsigned(s.py1) / tile_size;
-    const unsigned facing = s.front ? 0 : 1, tiles_x = unsigned(scene.tiles_x);
-    for (unsigned ty = ty0; ty <= ty1; ++ty)
-      for (unsigned tx = tx0; tx <= tx1; ++tx) f(2 * (ty * tiles_x + tx) + facing);
+  const unsigned tiles_x = unsigned(scene.tiles_x);
+  auto for_each_bin = [&](const Binned& b, auto&& f) {
+    for (unsigned ty = b.ty0; ty <= b.ty1; ++ty)
+      for (unsigned tx = b.tx0; tx <= b.tx1; ++tx) f(2 * (ty * tiles_x + tx) + b.back);
   };
-  for (std::size_t i = 0; i < out.setups.size(); ++i) for_each_bin(out.setups[i], [&](int bin) { ++out.tile_start[bin + 1]; });
+  out.tile_start.assign(2 * std::size_t(tiles) + 1, 0);
+  for (const Binned& b : binned) for_each_bin(b, [&](unsigned slot) { ++out.tile_start[slot + 1]; });
   for (int b = 0; b < 2 * tiles; ++b) out.tile_start[b + 1] += out.tile_start[b];
   out.tile_items.resize(out.tile_start[2 * tiles]);
   std::vector<uint32_t> fill(out.tile_start.begin(), out.tile_start.end() - 1);
-  for (std::size_t i = 0; i < out.setups.size(); ++i)
-    for_each_bin(out.setups[i], [&](int bin) { out.tile_items[fill[bin]++] = static_cast<uint32_t>(i); });
+  for (const Binned& b : binned) for_each_bin(b, [&](unsigned slot) { out.tile_items[fill[slot]++] = b.item; });
 }
 
 }  // namespace strata::render_internal

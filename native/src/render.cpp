@@ -266,10 +266,13 @@ Status render(const std::vector<LayerView>& layers, const RenderSettings& settin
   }));
 
   // phase 1: clipping, setup and binning in chunks of source triangles (submission order)
-  constexpr std::size_t chunk_triangles = 4096;  // a chunk's setups stay in the cache for binning
+  constexpr std::size_t chunk_triangles = 4096;  // a chunk's work stays in the cache for binning
+  static_assert((chunk_triangles << item_triangle_shift) <= (std::size_t(1) << 32) &&
+                    chunk_triangles * 7 < (std::size_t(1) << item_triangle_shift),
+                "a chunk's items hold its triangle and piece numbers");
   const std::size_t triangles = total_triangles(scene);
   scene.chunks.resize((triangles + chunk_triangles - 1) / chunk_triangles);
-  scene.setup_arena.reset(triangles);
+  for (std::size_t l = 0, end = 0; l < layers.size(); ++l) scene.layer_end.push_back(end += layers[l].mesh.triangle_count);
   STRATA_TRY(parallel_for(threads, scene.chunks.size(), progress, 0.05, 0.25, [&](std::size_t c, int) -> Status {
     build_chunk(scene, c * chunk_triangles, std::min(chunk_triangles, triangles - c * chunk_triangles),
                 scene.chunks[c]);

@@ -66,31 +66,21 @@ struct Setup {
   int8_t bias[3];           // top-left fill rule: 0 for an edge that owns its pixels, -1 otherwise
 };
 
-// the setups of a run of source triangles, with their bins (CSR: tile and facing -> setup
-// indices): tile t's front-facing setups are tile_items[tile_start[2t] .. tile_start[2t + 1]),
-// its back-facing ones follow up to tile_start[2t + 2], each run ascending (= submission order)
+// the bins of a run of source triangles (CSR: tile and facing -> items): tile t's front-facing
+// items are tile_items[tile_start[2t] .. tile_start[2t + 1]), its back-facing ones follow up to
+// tile_start[2t + 2], each run ascending (= submission order). The setups themselves are not
+// kept: a tile builds each one from the shared window positions when it draws it (a setup is
+// 108 bytes, its triangle's item 4, and the tiles then read vertices that neighbouring
+// triangles share). Only triangles that cross the frustum keep theirs, made by clipping.
 struct Chunk {
-  // its setups: in the chunk's slice of the render's arena (one slot per source triangle) while
-  // they fit, else (clipping made more than one of a triangle) all of them in `spilled`
-  struct Setups {
-    Setup* slice = nullptr;
-    std::size_t capacity = 0, count = 0;
-    std::vector<Setup> spilled;
-    void push_back(const Setup& s) {
-      if (spilled.empty() && count < capacity) {
-        slice[count++] = s;
-        return;
-      }
-      if (spilled.empty()) spilled.assign(slice, slice + count);
-      spilled.push_back(s);
-      ++count;
-    }
-    std::size_t size() const { return count; }
-    const Setup& operator[](std::size_t i) const { return spilled.empty() ? slice[i] : spilled[i]; }
-  } setups;
-  std::vector<uint32_t> tile_start;  // 2 tiles + 1
-  std::vector<uint32_t> tile_items;
+  std::size_t first = 0;              // submission number of its first source triangle
+  std::size_t first_layer = 0;        // that triangle's layer
+  std::vector<Setup> clipped;         // the pieces of its triangles that clipping made
+  std::vector<uint32_t> tile_start;   // 2 tiles + 1
+  std::vector<uint32_t> tile_items;   // (triangle - first) << 16 | (0, or 1 + its piece's index in `clipped`)
 };
+constexpr int item_triangle_shift = 16;  // a chunk holds at most 4096 triangles, clipped into at most 7 pieces each
+constexpr uint32_t item_piece_mask = (1u << item_triangle_shift) - 1;
 
 // an RGBA float image in linear values: the caller's pixels when they are linear already,
 // else a decoded copy shared by every material that uses the same image
@@ -133,7 +123,7 @@ struct Scene {
   std::vector<DecodedImage> decoded;  // sRGB images of all materials, decoded to linear
   std::vector<ProjectedLayer> projected;  // per layer, per vertex
   std::vector<Chunk> chunks;      // in submission order: layer 0 first, triangles ascending
-  LargeBuffer<Setup> setup_arena;  // the chunks' slices
+  std::vector<std::size_t> layer_end;  // submission number one past each layer's last triangle
 };
 
 // a layer's nearest fragment at one pixel (what the resolve needs to shade it)
@@ -160,8 +150,28 @@ struct TileTarget {
 // clip-space and window positions of layer vertices [first, first + count) into scene.projected
 void transform_vertices(const Scene& scene, std::size_t layer, std::size_t first, std::size_t count,
                         ProjectedLayer& out);
-// builds a chunk from source triangles [first, first + count) numbered over the layers in order
+// the chunk of source triangles [first, first + count) numbered over the layers in order: their
+// bins, and the setups of those that cross the frustum
 void build_chunk(const Scene& scene, std::size_t first, std::size_t count, Chunk& out);
+// the corners' positions in their source triangle when it is not clipped
+inline constexpr float corner_b1[3] = {0, 1, 0}, corner_b2[3] = {0, 0, 1};
+// the setup of the triangle v0 v1 v2 (window positions; b1, b2: the corners' positions in the
+// source triangle); false when it covers no pixel centre of the image
+bool make_setup(const Scene& scene, const WindowVertex& v0, const WindowVertex& v1, const WindowVertex& v2,
+                const float* b1, const float* b2, uint32_t tri, uint16_t layer, Setup& s);
+// the setup of a chunk's item (true: every binned item covers a pixel centre)
+inline const Setup& item_setup(const Scene& scene, const Chunk& c, uint32_t item, Setup& scratch) {
+  if (item & item_piece_mask) return c.clipped[(item & item_piece_mask) - 1];
+  const std::size_t g = c.first + (item >> item_triangle_shift);
+  std::size_t layer = c.first_layer;
+  while (g >= scene.layer_end[layer]) ++layer;
+  const std::size_t t = g - (layer ? scene.layer_end[layer - 1] : 0);
+  const MeshView& mesh = scene.layers[layer].view->mesh;
+  const WindowVertex* window = scene.projected[layer].window.get();
+  make_setup(scene, window[mesh.vertex(t, 0)], window[mesh.vertex(t, 1)], window[mesh.vertex(t, 2)], corner_b1,
+             corner_b2, uint32_t(t), uint16_t(layer), scratch);
+  return scratch;
+}
 // the triangles of all layers, numbered in submission order
 std::size_t total_triangles(const Scene& scene);
 
@@ -287,9 +297,10 @@ inline void for_each_in_tile(const Scene& scene, int tile, F&& f) {
     const uint32_t* back = c.tile_items.data() + c.tile_start[2 * tile + 1];
     const uint32_t* const front_end = back;
     const uint32_t* const back_end = c.tile_items.data() + c.tile_start[2 * tile + 2];
+    Setup scratch;
     while (front < front_end || back < back_end) {
       const bool take_front = back == back_end || (front < front_end && *front < *back);
-      f(c.setups[take_front ? *front++ : *back++]);
+      f(item_setup(scene, c, take_front ? *front++ : *back++, scratch));
     }
   }
 }
@@ -300,7 +311,8 @@ inline void for_each_in_tile_facing(const Scene& scene, int tile, bool front, F&
   const int run = 2 * tile + (front ? 0 : 1);
   for (const Chunk& c : scene.chunks) {
     if (c.tile_start.empty()) continue;
-    for (uint32_t i = c.tile_start[run]; i < c.tile_start[run + 1]; ++i) f(c.setups[c.tile_items[i]]);
+    Setup scratch;
+    for (uint32_t i = c.tile_start[run]; i < c.tile_start[run + 1]; ++i) f(item_setup(scene, c, c.tile_items[i], scratch));
   }
 }
 
