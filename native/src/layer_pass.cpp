@@ -66,18 +66,17 @@ void nearest_fragments(const Scene& scene, int tile, const TileTarget& r, bool c
       float* far = block_far.data() + (l * blocks_per_side + std::size_t(y / block_size)) * blocks_per_side;
       for (int x = 0; x < r.w; ++x) far[x / block_size] = std::max(far[x / block_size], row[x]);
     }
-  for_each_in_tile_facing(scene, tile, false, [&](const Setup& s) {
-    const int bx0 = (std::max(s.px0, r.x0) - r.x0) / block_size, bx1 = (std::min(s.px1, tx1) - r.x0) / block_size;
-    const int by0 = (std::max(s.py0, r.y0) - r.y0) / block_size, by1 = (std::min(s.py1, ty1) - r.y0) / block_size;
-    const float nearest = s.z_min - depth_rounding;
-    const float* far = block_far.data() + std::size_t(s.layer) * blocks_per_side * blocks_per_side;
+  auto maybe_visible = [&](std::size_t layer, int px0, int py0, int px1, int py1, float z_min) {
+    const int bx0 = (std::max(px0, r.x0) - r.x0) / block_size, bx1 = (std::min(px1, tx1) - r.x0) / block_size;
+    const int by0 = (std::max(py0, r.y0) - r.y0) / block_size, by1 = (std::min(py1, ty1) - r.y0) / block_size;
+    const float nearest = z_min - depth_rounding;
+    const float* far = block_far.data() + layer * blocks_per_side * blocks_per_side;
     for (int by = by0; by <= by1; ++by)
       for (int bx = bx0; bx <= bx1; ++bx)
-        if (!(nearest > far[by * blocks_per_side + bx])) {
-          draw(s);
-          return;
-        }
-  });
+        if (!(nearest > far[by * blocks_per_side + bx])) return true;
+    return false;
+  };
+  for_each_in_tile_facing(scene, tile, false, maybe_visible, draw);
 }
 
 }  // namespace

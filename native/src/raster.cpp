@@ -81,29 +81,6 @@ inline bool to_window(const Scene& scene, const float* c, WindowVertex& out) {
   return true;
 }
 
-// what binning needs of a triangle in window coordinates: twice its signed fixed-point area
-// (positive: counter-clockwise, front facing) and its pixel-centre bounding box inside the image;
-// false when it covers no pixel centre (degenerate after snapping, or between centres)
-struct Bounds {
-  int64_t area;
-  int32_t px0, py0, px1, py1;  // inclusive
-};
-inline bool triangle_bounds(const Scene& scene, const WindowVertex& v0, const WindowVertex& v1, const WindowVertex& v2,
-                            Bounds& b) {
-  b.area = (int64_t(v1.x) - v0.x) * (int64_t(v2.y) - v0.y) - (int64_t(v2.x) - v0.x) * (int64_t(v1.y) - v0.y);
-  if (b.area == 0) return false;
-  // pixel centres at (i + 1/2) in fixed point: the first centre at or right of the minimum, the
-  // last at or left of the maximum (the numerators are positive, so integer division floors)
-  constexpr int32_t half = subpixel_one / 2;
-  const int32_t min_x = std::min({v0.x, v1.x, v2.x}), max_x = std::max({v0.x, v1.x, v2.x});
-  const int32_t min_y = std::min({v0.y, v1.y, v2.y}), max_y = std::max({v0.y, v1.y, v2.y});
-  b.px0 = std::max(0, (min_x - half + subpixel_one - 1) / subpixel_one);
-  b.px1 = std::min(scene.width - 1, (max_x - half + subpixel_one) / subpixel_one - 1);
-  b.py0 = std::max(0, (min_y - half + subpixel_one - 1) / subpixel_one);
-  b.py1 = std::min(scene.height - 1, (max_y - half + subpixel_one) / subpixel_one - 1);
-  return b.px0 <= b.px1 && b.py0 <= b.py1;
-}
-
 }  // namespace
 
 bool make_setup(const Scene& scene, const WindowVertex& v0, const WindowVertex& v1, const WindowVertex& v2,

@@ -9,6 +9,7 @@
 //   render.cpp      input checks, threads over tiles, progress, results
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -153,23 +154,60 @@ void transform_vertices(const Scene& scene, std::size_t layer, std::size_t first
 // the chunk of source triangles [first, first + count) numbered over the layers in order: their
 // bins, and the setups of those that cross the frustum
 void build_chunk(const Scene& scene, std::size_t first, std::size_t count, Chunk& out);
+// what binning needs of a triangle in window coordinates: twice its signed fixed-point area
+// (positive: counter-clockwise, front facing) and its pixel-centre bounding box inside the image;
+// false when it covers no pixel centre (degenerate after snapping, or between centres)
+struct Bounds {
+  int64_t area;
+  int32_t px0, py0, px1, py1;  // inclusive
+};
+inline bool triangle_bounds(const Scene& scene, const WindowVertex& v0, const WindowVertex& v1, const WindowVertex& v2,
+                            Bounds& b) {
+  b.area = (int64_t(v1.x) - v0.x) * (int64_t(v2.y) - v0.y) - (int64_t(v2.x) - v0.x) * (int64_t(v1.y) - v0.y);
+  if (b.area == 0) return false;
+  // pixel centres at (i + 1/2) in fixed point: the first centre at or right of the minimum, the
+  // last at or left of the maximum (the numerators are positive, so integer division floors)
+  constexpr int32_t half = subpixel_one / 2;
+  const int32_t min_x = std::min({v0.x, v1.x, v2.x}), max_x = std::max({v0.x, v1.x, v2.x});
+  const int32_t min_y = std::min({v0.y, v1.y, v2.y}), max_y = std::max({v0.y, v1.y, v2.y});
+  b.px0 = std::max(0, (min_x - half + subpixel_one - 1) / subpixel_one);
+  b.px1 = std::min(scene.width - 1, (max_x - half + subpixel_one) / subpixel_one - 1);
+  b.py0 = std::max(0, (min_y - half + subpixel_one - 1) / subpixel_one);
+  b.py1 = std::min(scene.height - 1, (max_y - half + subpixel_one) / subpixel_one - 1);
+  return b.px0 <= b.px1 && b.py0 <= b.py1;
+}
 // the corners' positions in their source triangle when it is not clipped
 inline constexpr float corner_b1[3] = {0, 1, 0}, corner_b2[3] = {0, 0, 1};
 // the setup of the triangle v0 v1 v2 (window positions; b1, b2: the corners' positions in the
 // source triangle); false when it covers no pixel centre of the image
 bool make_setup(const Scene& scene, const WindowVertex& v0, const WindowVertex& v1, const WindowVertex& v2,
                 const float* b1, const float* b2, uint32_t tri, uint16_t layer, Setup& s);
-// the setup of a chunk's item (true: every binned item covers a pixel centre)
+// a chunk's item that is a whole source triangle (not a piece made by clipping): its layer,
+// its index there and its corners' window positions
+struct ItemTriangle {
+  std::size_t layer, tri;
+  const WindowVertex* corner[3];
+};
+inline ItemTriangle item_triangle(const Scene& scene, const Chunk& c, uint32_t item) {
+  const std::size_t g = c.first + (item >> item_triangle_shift);
+  ItemTriangle it;
+  it.layer = c.first_layer;
+  while (g >= scene.layer_end[it.layer]) ++it.layer;
+  it.tri = g - (it.layer ? scene.layer_end[it.layer - 1] : 0);
+  const MeshView& mesh = scene.layers[it.layer].view->mesh;
+  const WindowVertex* window = scene.projected[it.layer].window.get();
+  for (int k = 0; k < 3; ++k) it.corner[k] = &window[mesh.vertex(it.tri, k)];
+  return it;
+}
+inline void make_item_setup(const Scene& scene, const ItemTriangle& it, Setup& s) {
+  // (true: binning kept only triangles that cover a pixel centre)
+  make_setup(scene, *it.corner[0], *it.corner[1], *it.corner[2], corner_b1, corner_b2, uint32_t(it.tri),
+             uint16_t(it.layer), s);
+}
+// the setup of a chunk's item: a stored piece, or made in `scratch`
 inline const Setup& item_setup(const Scene& scene, const Chunk& c, uint32_t item, Setup& scratch) {
   if (item & item_piece_mask) return c.clipped[(item & item_piece_mask) - 1];
-  const std::size_t g = c.first + (item >> item_triangle_shift);
-  std::size_t layer = c.first_layer;
-  while (g >= scene.layer_end[layer]) ++layer;
-  const std::size_t t = g - (layer ? scene.layer_end[layer - 1] : 0);
-  const MeshView& mesh = scene.layers[layer].view->mesh;
-  const WindowVertex* window = scene.projected[layer].window.get();
-  make_setup(scene, window[mesh.vertex(t, 0)], window[mesh.vertex(t, 1)], window[mesh.vertex(t, 2)], corner_b1,
-             corner_b2, uint32_t(t), uint16_t(layer), scratch);
+  make_item_setup(scene, item_triangle(scene, c, item), scratch);
   return scratch;
 }
 // the triangles of all layers, numbered in submission order
@@ -313,6 +351,32 @@ inline void for_each_in_tile_facing(const Scene& scene, int tile, bool front, F&
     if (c.tile_start.empty()) continue;
     Setup scratch;
     for (uint32_t i = c.tile_start[run]; i < c.tile_start[run + 1]; ++i) f(item_setup(scene, c, c.tile_items[i], scratch));
+  }
+}
+
+// the same for the setups that keep(layer, px0, py0, px1, py1, z_min) accepts (their layer,
+// pixel-centre bounding box and nearest corner's depth), asked before a setup is made
+template <class Keep, class F>
+inline void for_each_in_tile_facing(const Scene& scene, int tile, bool front, Keep&& keep, F&& f) {
+  const int run = 2 * tile + (front ? 0 : 1);
+  for (const Chunk& c : scene.chunks) {
+    if (c.tile_start.empty()) continue;
+    Setup scratch;
+    for (uint32_t i = c.tile_start[run]; i < c.tile_start[run + 1]; ++i) {
+      const uint32_t item = c.tile_items[i];
+      if (item & item_piece_mask) {
+        const Setup& s = c.clipped[(item & item_piece_mask) - 1];
+        if (keep(std::size_t(s.layer), s.px0, s.py0, s.px1, s.py1, s.z_min)) f(s);
+        continue;
+      }
+      const ItemTriangle it = item_triangle(scene, c, item);
+      Bounds b{};  // (binned items always have bounds)
+      triangle_bounds(scene, *it.corner[0], *it.corner[1], *it.corner[2], b);
+      if (!keep(it.layer, b.px0, b.py0, b.px1, b.py1, std::min({it.corner[0]->z, it.corner[1]->z, it.corner[2]->z})))
+        continue;
+      make_item_setup(scene, it, scratch);
+      f(scratch);
+    }
   }
 }
 
