@@ -64,7 +64,13 @@ void nearest_fragments(const Scene& scene, int tile, const TileTarget& r, bool c
     for (int y = 0; y < r.h; ++y) {
       const float* row = depth + l * n + std::size_t(y) * r.w;
       float* far = block_far.data() + (l * blocks_per_side + std::size_t(y / block_size)) * blocks_per_side;
-      for (int x = 0; x < r.w; ++x) far[x / block_size] = std::max(far[x / block_size], row[x]);
+      int x = 0;
+      for (; x + block_size <= r.w; x += block_size) {  // whole blocks: a loop the compiler vectorises
+        float m = far[x / block_size];
+        for (int i = 0; i < block_size; ++i) m = m > row[x + i] ? m : row[x + i];
+        far[x / block_size] = m;
+      }
+      for (; x < r.w; ++x) far[x / block_size] = std::max(far[x / block_size], row[x]);
     }
   auto maybe_visible = [&](std::size_t layer, int px0, int py0, int px1, int py1, float z_min) {
     const int bx0 = (std::max(px0, r.x0) - r.x0) / block_size, bx1 = (std::min(px1, tx1) - r.x0) / block_size;

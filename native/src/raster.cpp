@@ -115,6 +115,7 @@ bool make_setup(const Scene& scene, const WindowVertex& v0, const WindowVertex& 
   s.z_min = std::min({s.z[0], s.z[1], s.z[2]});
   s.tri = tri;
   s.layer = layer;
+  s.clipped = !(b1 == corner_b1 && b2 == corner_b2);
   return true;
 }
 

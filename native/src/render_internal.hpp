@@ -65,6 +65,7 @@ struct Setup {
   uint16_t layer;
   uint8_t front;            // 1 when the source triangle faces the camera
   int8_t bias[3];           // top-left fill rule: 0 for an edge that owns its pixels, -1 otherwise
+  uint8_t clipped;          // 0 when b1, b2 are the source triangle's own corners (corner_b1, corner_b2)
 };
 
 // the bins of a run of source triangles (CSR: tile and facing -> items): tile t's front-facing
@@ -166,20 +167,22 @@ inline bool triangle_bounds(const Scene& scene, const WindowVertex& v0, const Wi
   b.area = (int64_t(v1.x) - v0.x) * (int64_t(v2.y) - v0.y) - (int64_t(v2.x) - v0.x) * (int64_t(v1.y) - v0.y);
   if (b.area == 0) return false;
   // pixel centres at (i + 1/2) in fixed point: the first centre at or right of the minimum, the
-  // last at or left of the maximum (the numerators are positive, so integer division floors)
+  // last at or left of the maximum
   constexpr int32_t half = subpixel_one / 2;
   const int32_t min_x = std::min({v0.x, v1.x, v2.x}), max_x = std::max({v0.x, v1.x, v2.x});
   const int32_t min_y = std::min({v0.y, v1.y, v2.y}), max_y = std::max({v0.y, v1.y, v2.y});
-  b.px0 = std::max(0, (min_x - half + subpixel_one - 1) / subpixel_one);
-  b.px1 = std::min(scene.width - 1, (max_x - half + subpixel_one) / subpixel_one - 1);
-  b.py0 = std::max(0, (min_y - half + subpixel_one - 1) / subpixel_one);
-  b.py1 = std::min(scene.height - 1, (max_y - half + subpixel_one) / subpixel_one - 1);
+  // (window positions are >= 0, so every numerator is positive and a shift is the division)
+  b.px0 = std::max(0, (min_x - half + subpixel_one - 1) >> subpixel_bits);
+  b.px1 = std::min(scene.width - 1, ((max_x - half + subpixel_one) >> subpixel_bits) - 1);
+  b.py0 = std::max(0, (min_y - half + subpixel_one - 1) >> subpixel_bits);
+  b.py1 = std::min(scene.height - 1, ((max_y - half + subpixel_one) >> subpixel_bits) - 1);
   return b.px0 <= b.px1 && b.py0 <= b.py1;
 }
 // the corners' positions in their source triangle when it is not clipped
 inline constexpr float corner_b1[3] = {0, 1, 0}, corner_b2[3] = {0, 0, 1};
 // the setup of the triangle v0 v1 v2 (window positions; b1, b2: the corners' positions in the
-// source triangle); false when it covers no pixel centre of the image
+// source triangle: corner_b1, corner_b2 themselves when it is not clipped); false when it
+// covers no pixel centre of the image
 bool make_setup(const Scene& scene, const WindowVertex& v0, const WindowVertex& v1, const WindowVertex& v2,
                 const float* b1, const float* b2, uint32_t tri, uint16_t layer, Setup& s);
 // a chunk's item that is a whole source triangle (not a piece made by clipping): its layer,
@@ -254,6 +257,11 @@ inline void rasterize(const Setup& s, int tx0, int ty0, int tx1, int ty1, Emit&&
 inline void source_barycentrics(const Setup& s, float l0, float l1, float l2, float& b1, float& b2) {
   const float q0 = l0 * s.inv_w[0], q1 = l1 * s.inv_w[1], q2 = l2 * s.inv_w[2];
   const float inv = 1.0f / (q0 + q1 + q2);
+  if (!s.clipped) {  // the corners are (0, 0), (1, 0), (0, 1) (or the last two swapped): exactly the sums below
+    b1 = (s.b1[1] != 0.0f ? q1 : q2) * inv;
+    b2 = (s.b1[1] != 0.0f ? q2 : q1) * inv;
+    return;
+  }
   b1 = (q0 * s.b1[0] + q1 * s.b1[1] + q2 * s.b1[2]) * inv;
   b2 = (q0 * s.b2[0] + q1 * s.b2[1] + q2 * s.b2[2]) * inv;
 }
