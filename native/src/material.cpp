@@ -361,10 +361,11 @@ void shade_fragments(const Scene& scene, std::size_t layer_index, const ShadeReq
                      Vec3* colors) {
   const PreparedLayer& layer = scene.layers[layer_index];
   const MeshView& mesh = layer.view->mesh;
-  // batches of consecutive fragments of one material (most layers have one)
+  // batches of consecutive fragments of one material (most layers have one: then any run is)
+  const bool one_material = layer.materials.size() == 1;
   for (std::size_t first = 0; first < count;) {
-    const std::size_t m = material_index(layer, mesh, requests[first].tri);
-    std::size_t n = 1;
+    const std::size_t m = one_material ? 0 : material_index(layer, mesh, requests[first].tri);
+    std::size_t n = one_material ? std::min(batch_size, count - first) : 1;
     while (n < batch_size && first + n < count && material_index(layer, mesh, requests[first + n].tri) == m) ++n;
     shade_batch(scene, *layer.view, layer.materials[m], requests + first, n, colors + first);
     first += n;
