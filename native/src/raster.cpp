@@ -205,6 +205,10 @@ void build_chunk(const Scene& scene, std::size_t first, std::size_t count, Chunk
   const int tiles = scene.tiles_x * scene.tiles_y;
   const unsigned tiles_x = unsigned(scene.tiles_x);
   auto for_each_bin = [&](const Binned& b, auto&& f) {
+    if (b.tx0 == b.tx1 && b.ty0 == b.ty1) {  // most triangles lie in one tile
+      f(2 * (unsigned(b.ty0) * tiles_x + b.tx0) + b.back);
+      return;
+    }
     for (unsigned ty = b.ty0; ty <= b.ty1; ++ty)
       for (unsigned tx = b.tx0; tx <= b.tx1; ++tx) f(2 * (ty * tiles_x + tx) + b.back);
   };
