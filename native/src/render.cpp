@@ -178,11 +178,9 @@ Status parallel_for(int threads, std::size_t count, Progress* progress, double f
   return result;
 }
 
-}  // namespace
-
-Status render(const std::vector<LayerView>& layers, const RenderSettings& settings, RenderResult& out,
-              Progress* progress) {
-  out = RenderResult{};
+// the render itself, into `out`, whose pixel buffer has the caller's previous size (or none)
+Status render_into(const std::vector<LayerView>& layers, const RenderSettings& settings, RenderResult& out,
+                   Progress* progress) {
   STRATA_TRY(check_settings(settings, layers.size()));
   const int threads = settings.threads > 0 ? settings.threads : std::max(1u, std::thread::hardware_concurrency());
   // every value of every mesh is read: layers in parallel (the first failing layer's message wins)
@@ -216,7 +214,7 @@ Status render(const std::vector<LayerView>& layers, const RenderSettings& settin
   const std::size_t pixels = std::size_t(settings.width) * settings.height;
   out.width = settings.width;
   out.height = settings.height;
-  out.rgba.assign(pixels * 4, 0.0f);
+  out.rgba.resize(pixels * 4);  // not cleared: the tiles write every pixel
   if (settings.diagnostics) {
     out.fragment_count.assign(pixels, 0);
     out.front_layer.assign(pixels, -1);
@@ -291,6 +289,20 @@ Status render(const std::vector<LayerView>& layers, const RenderSettings& settin
   if (settings.diagnostics)
     for (uint32_t c : out.fragment_count) out.fragments += c;
   return {};
+}
+
+}  // namespace
+
+Status render(const std::vector<LayerView>& layers, const RenderSettings& settings, RenderResult& out,
+              Progress* progress) {
+  // a caller that renders again into the same result (a viewport, an animation, the benchmark)
+  // keeps its pixel buffer, so a repeated render at one size touches no fresh memory for it
+  std::vector<float> rgba = std::move(out.rgba);
+  out = RenderResult{};
+  out.rgba = std::move(rgba);
+  const Status status = render_into(layers, settings, out, progress);
+  if (!status.ok()) out = RenderResult{};  // nothing partial
+  return status;
 }
 
 Status write_render_image(const std::string& path, const float* rgba, int width, int height) {

@@ -253,6 +253,35 @@ TEST(RenderInput, NaNVertexIsRefusedBeforeRenderingWithTheLayerNamed) {
   EXPECT_TRUE(r.rgba.empty());
 }
 
+TEST(RenderInput, ARenderIntoAUsedResultEqualsOneIntoAFreshResultAndAFailureLeavesItEmpty) {
+  // render() keeps the result's pixel buffer without clearing it: nothing of the previous image
+  // may show, whatever the paths, modes and sizes, and a refused render leaves nothing behind
+  NestedCubes scene;
+  strata::RenderSettings full = ortho_settings();
+  strata::RenderResult reused;
+  ASSERT_TRUE(strata::render(scene.layers(), full, reused).ok());
+  std::vector<strata::LayerView> one_layer = scene.layers();
+  one_layer.resize(1);  // a smaller image of fewer layers: other colours, uncovered pixels
+  for (strata::RenderPath path : {strata::RenderPath::per_layer, strata::RenderPath::abuffer})
+    for (strata::ViewMode mode : {strata::ViewMode::layers, strata::ViewMode::alpha_blend})
+      for (int side : {full.width, full.width / 2 + 3}) {
+        strata::RenderSettings s = full;
+        s.path = path;
+        s.mode = mode;
+        s.width = side;
+        s.height = side - 1;
+        const strata::RenderResult fresh = render_ok(one_layer, s);
+        ASSERT_TRUE(strata::render(one_layer, s, reused).ok());
+        EXPECT_EQ(reused.rgba, fresh.rgba) << side;
+        ASSERT_TRUE(strata::render(scene.layers(), full, reused).ok());  // fill it with the other image again
+      }
+  strata::RenderSettings bad = full;
+  bad.v_alpha = 2.0f;
+  EXPECT_FALSE(strata::render(scene.layers(), bad, reused).ok());
+  EXPECT_TRUE(reused.rgba.empty());
+  EXPECT_EQ(reused.width, 0);
+}
+
 TEST(RenderInput, BadSettingsAreRefusedWithTheArgumentNamed) {
   NestedCubes scene;
   strata::RenderResult r;

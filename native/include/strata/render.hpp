@@ -125,7 +125,9 @@ float layer_weight(bool highlighted, std::size_t highlighted_count, std::size_t 
 
 // renders the layers. Refuses (before any work) non-finite vertices, matrices or factors,
 // bad sizes, bad images, more than max_render_layers layers, with messages naming the layer,
-// material and argument. Returns Status::cancelled() when progress->cancel is set.
+// material and argument. Returns Status::cancelled() when progress->cancel is set. `out` is
+// replaced; its pixel buffer is reused (a caller rendering again into the same result, as a
+// viewport does, allocates nothing new for it), and it is left empty when the render fails.
 Status render(const std::vector<LayerView>& layers, const RenderSettings& settings, RenderResult& out,
               Progress* progress = nullptr);
 
