@@ -1,6 +1,7 @@
 // The multi-layer renderer's entry point: checks every input before any work, prepares the
-// scene (matrices, camera, weights, decoded textures), then runs three parallel phases on
-// std::threads: vertex transform, triangle setup + binning, and the tiles of the chosen path.
+// scene (matrices, camera, weights, materials), then runs three parallel phases on
+// std::threads: vertex transform, binning beside the sRGB textures' decode, and the tiles of the
+// chosen path.
 // Each phase writes disjoint results, so the image does not depend on the thread count.
 #include <algorithm>
 #include <atomic>
@@ -221,31 +222,18 @@ Status render_into(const std::vector<LayerView>& layers, const RenderSettings& s
     out.layer_depth.assign(pixels * layers.size(), 1.0f);
   }
 
-  // phase 0: sRGB images decoded once (in runs of texels, so one large image keeps both threads
-  // busy), then the materials per layer, then the vertices' clip and window positions
+  // the materials, pointing at the linear copies of their sRGB images (decoded in phase 1)
   scene.decoded = srgb_images(layers);
-  constexpr std::size_t texel_run = 1 << 18;
-  std::vector<std::pair<std::size_t, std::size_t>> texel_runs;  // (image, first texel)
-  for (std::size_t i = 0; i < scene.decoded.size(); ++i) {
-    DecodedImage& d = scene.decoded[i];
-    const std::size_t texels = std::size_t(d.width) * std::size_t(d.height);
-    d.linear.reset(texels * 4);
-    for (std::size_t first = 0; first < texels; first += texel_run) texel_runs.emplace_back(i, first);
-  }
-  STRATA_TRY(parallel_for(threads, texel_runs.size(), progress, 0.0, 0.03, [&](std::size_t r, int) -> Status {
-    const auto [image, first] = texel_runs[r];
-    DecodedImage& d = scene.decoded[image];
-    decode_texels(d, first, std::min(texel_run, std::size_t(d.width) * std::size_t(d.height) - first));
-    return {};
-  }));
-  STRATA_TRY(parallel_for(threads, layers.size(), progress, 0.03, 0.04, [&](std::size_t i, int) -> Status {
+  for (DecodedImage& d : scene.decoded) d.linear.reset(std::size_t(d.width) * std::size_t(d.height) * 4);
+  for (std::size_t i = 0; i < layers.size(); ++i) {
     PreparedLayer& p = scene.layers[i];
     const std::vector<MaterialView>& views = layers[i].materials;
     p.materials.resize(std::max<std::size_t>(views.size(), 1));
     for (std::size_t m = 0; m < views.size(); ++m) prepare_material(views[m], scene.decoded, p.materials[m]);
-    return {};
-  }));
-  // the vertices in runs over all layers, so both threads get work
+  }
+
+  // phase 0: the vertices' clip and window positions, in runs over all layers so both threads
+  // get work
   constexpr std::size_t vertex_run = 65536;
   std::vector<std::pair<std::size_t, std::size_t>> runs;  // (layer, first vertex)
   scene.projected.resize(layers.size());
@@ -256,14 +244,16 @@ Status render_into(const std::vector<LayerView>& layers, const RenderSettings& s
     scene.projected[i].window.reset(n);
     for (std::size_t first = 0; first < n; first += vertex_run) runs.emplace_back(i, first);
   }
-  STRATA_TRY(parallel_for(threads, runs.size(), progress, 0.04, 0.05, [&](std::size_t r, int) -> Status {
+  STRATA_TRY(parallel_for(threads, runs.size(), progress, 0.0, 0.05, [&](std::size_t r, int) -> Status {
     const auto [layer, first] = runs[r];
     transform_vertices(scene, layer, first, std::min(vertex_run, layers[layer].mesh.vertex_count - first),
                        scene.projected[layer]);
     return {};
   }));
 
-  // phase 1: clipping, setup and binning in chunks of source triangles (submission order)
+  // phase 1: clipping and binning in chunks of source triangles (submission order), and beside
+  // them the sRGB images' decode in runs of texels (independent work in one phase: neither
+  // waits for the other, and one large image keeps both threads busy)
   constexpr std::size_t chunk_triangles = 4096;  // a chunk's work stays in the cache for binning
   static_assert((chunk_triangles << item_triangle_shift) <= (std::size_t(1) << 32) &&
                     chunk_triangles * 7 < (std::size_t(1) << item_triangle_shift),
@@ -271,11 +261,25 @@ Status render_into(const std::vector<LayerView>& layers, const RenderSettings& s
   const std::size_t triangles = total_triangles(scene);
   scene.chunks.resize((triangles + chunk_triangles - 1) / chunk_triangles);
   for (std::size_t l = 0, end = 0; l < layers.size(); ++l) scene.layer_end.push_back(end += layers[l].mesh.triangle_count);
-  STRATA_TRY(parallel_for(threads, scene.chunks.size(), progress, 0.05, 0.25, [&](std::size_t c, int) -> Status {
-    build_chunk(scene, c * chunk_triangles, std::min(chunk_triangles, triangles - c * chunk_triangles),
-                scene.chunks[c]);
-    return {};
-  }));
+  constexpr std::size_t texel_run = 1 << 18;
+  std::vector<std::pair<std::size_t, std::size_t>> texel_runs;  // (image, first texel)
+  for (std::size_t i = 0; i < scene.decoded.size(); ++i)
+    for (std::size_t first = 0; first < std::size_t(scene.decoded[i].width) * std::size_t(scene.decoded[i].height);
+         first += texel_run)
+      texel_runs.emplace_back(i, first);
+  STRATA_TRY(parallel_for(threads, texel_runs.size() + scene.chunks.size(), progress, 0.05, 0.25,
+                          [&](std::size_t item, int) -> Status {
+                            if (item < texel_runs.size()) {  // the decode first: its runs are the longest
+                              const auto [image, first] = texel_runs[item];
+                              DecodedImage& d = scene.decoded[image];
+                              decode_texels(d, first, std::min(texel_run, std::size_t(d.width) * std::size_t(d.height) - first));
+                              return {};
+                            }
+                            const std::size_t c = item - texel_runs.size();
+                            build_chunk(scene, c * chunk_triangles, std::min(chunk_triangles, triangles - c * chunk_triangles),
+                                        scene.chunks[c]);
+                            return {};
+                          }));
 
   // phase 2: tiles
   const int tiles = scene.tiles_x * scene.tiles_y;
