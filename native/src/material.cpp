@@ -189,13 +189,14 @@ inline __attribute__((always_inline)) void gather_geometry(const MeshView& mesh,
       for (std::size_t i = 0; i < n; ++i)
         for (int c = 0; c < 3; ++c) loops[c][i] = std::size_t(requests[i].tri) * 3 + c;
   }
-  for (int c = 0; c < 3; ++c)
-    for (int k = 0; k < 2; ++k)
-      for (std::size_t i = 0; i < n; ++i) uv[c][k][i] = 0.0f;
   if (has_uvs)
     for (std::size_t i = 0; i < n; ++i)
       for (int c = 0; c < 3; ++c)
         for (int k = 0; k < 2; ++k) uv[c][k][i] = mesh.loop_uvs[loops[c][i] * 2 + k];
+  else
+    for (int c = 0; c < 3; ++c)
+      for (int k = 0; k < 2; ++k)
+        for (std::size_t i = 0; i < n; ++i) uv[c][k][i] = 0.0f;
   if (has_normals)
     for (std::size_t i = 0; i < n; ++i)
       for (int c = 0; c < 3; ++c)
