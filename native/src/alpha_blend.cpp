@@ -2,7 +2,6 @@
 // layer, both facings, in submission order (layer 0 first, triangles in order), with each
 // layer's Rule weight as its opacity (or one opacity for all: RenderSettings::blend_opacity). No sorting, no selection: this is what the layer view
 // improves on, and it is shaded per fragment, so it costs more with depth complexity.
-#include "lanes.hpp"
 #include "render_internal.hpp"
 
 namespace strata::render_internal {
@@ -11,10 +10,7 @@ Status alpha_blend_tile(const Scene& scene, int tile, TileScratch& scratch, Rend
   const TileTarget r = tile_rect(scene, tile);
   const std::size_t n = std::size_t(r.w) * r.h;
   const int tx1 = r.x0 + r.w - 1, ty1 = r.y0 + r.h - 1;
-  const std::size_t plane = n + group;  // write_tile reads whole groups of lanes
-  scratch.accum.assign(plane * 4, 0.0f);  // planes: premultiplied linear r, g, b, and alpha
-  float* const accum[4] = {scratch.accum.data(), scratch.accum.data() + plane, scratch.accum.data() + 2 * plane,
-                           scratch.accum.data() + 3 * plane};
+  const TilePlanes accum = tile_planes(scratch.accum, n);  // premultiplied linear r, g, b, and alpha
   const float blend_opacity = scene.settings->blend_opacity;
   auto opacity_of = [&](std::size_t layer) { return blend_opacity >= 0.0f ? blend_opacity : scene.layers[layer].weight; };
   // fragments are collected in submission order (runs of one layer follow each other), shaded
@@ -57,8 +53,7 @@ Status alpha_blend_tile(const Scene& scene, int tile, TileScratch& scratch, Rend
     });
   });
   blend();
-  const float* const rgb[3] = {accum[0], accum[1], accum[2]};
-  write_tile(scene, r, rgb, accum[3], true, out);  // straight alpha: the colour over the alpha
+  write_tile(scene, r, accum, true, out);  // straight alpha: the colour over the alpha
   if (scene.settings->diagnostics) nearest_diagnostics_tile(scene, tile, scratch, out);
   return {};
 }

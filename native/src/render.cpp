@@ -224,7 +224,7 @@ Status render_into(const std::vector<LayerView>& layers, const RenderSettings& s
 
   // the materials, pointing at the linear copies of their sRGB images (decoded in phase 1)
   scene.decoded = srgb_images(layers);
-  for (DecodedImage& d : scene.decoded) d.linear.reset(std::size_t(d.width) * std::size_t(d.height) * 4);
+  for (DecodedImage& d : scene.decoded) d.linear.reset(d.texel_count() * 4);
   for (std::size_t i = 0; i < layers.size(); ++i) {
     PreparedLayer& p = scene.layers[i];
     const std::vector<MaterialView>& views = layers[i].materials;
@@ -264,15 +264,13 @@ Status render_into(const std::vector<LayerView>& layers, const RenderSettings& s
   constexpr std::size_t texel_run = 1 << 18;
   std::vector<std::pair<std::size_t, std::size_t>> texel_runs;  // (image, first texel)
   for (std::size_t i = 0; i < scene.decoded.size(); ++i)
-    for (std::size_t first = 0; first < std::size_t(scene.decoded[i].width) * std::size_t(scene.decoded[i].height);
-         first += texel_run)
-      texel_runs.emplace_back(i, first);
+    for (std::size_t first = 0; first < scene.decoded[i].texel_count(); first += texel_run) texel_runs.emplace_back(i, first);
   STRATA_TRY(parallel_for(threads, texel_runs.size() + scene.chunks.size(), progress, 0.05, 0.25,
                           [&](std::size_t item, int) -> Status {
                             if (item < texel_runs.size()) {  // the decode first: its runs are the longest
                               const auto [image, first] = texel_runs[item];
                               DecodedImage& d = scene.decoded[image];
-                              decode_texels(d, first, std::min(texel_run, std::size_t(d.width) * std::size_t(d.height) - first));
+                              decode_texels(d, first, std::min(texel_run, d.texel_count() - first));
                               return {};
                             }
                             const std::size_t c = item - texel_runs.size();

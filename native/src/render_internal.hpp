@@ -10,6 +10,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -98,6 +99,7 @@ struct DecodedImage {
   const float* source = nullptr;
   int width = 0, height = 0;
   LargeBuffer<float> linear;  // rgba, alpha kept (uninitialised until decode_texels)
+  std::size_t texel_count() const { return std::size_t(width) * std::size_t(height); }
 };
 
 struct PreparedMaterial {
@@ -295,8 +297,8 @@ struct TileScratch {
   std::vector<uint32_t> counts;   // fragments per pixel
   std::vector<uint32_t> offsets;  // A-buffer prefix sums
   std::vector<Fragment> fragments;
-  std::vector<float> accum;       // resolve: weighted linear rgb; alpha blending: premultiplied rgb + alpha (planes)
-  std::vector<float> weight_sum;  // resolve: weights of the present layers
+  std::vector<float> accum;       // the tile's planes (tile_planes): resolve: weighted linear rgb and the
+                                  // weights' sum; alpha blending: premultiplied rgb and alpha
   std::vector<ShadeRequest> requests;
   std::vector<uint16_t> request_layers;  // alpha blending: the layer of each request
   std::vector<shading::Vec3> colors;
@@ -307,11 +309,15 @@ struct TileScratch {
 // scratch.hits, layer-major): sRGB straight-alpha rgba into the result, (0, 0, 0, 0) where
 // uncovered. Shades layer by layer, so each batch reads one layer's textures.
 void resolve_tile(const Scene& scene, const TileTarget& r, TileScratch& scratch, RenderResult& out);
-// encodes the tile's pixels into the result: colour rgb[c][p] / cover[p] in sRGB, alpha cover[p]
-// (cover_is_alpha) or 1; (0, 0, 0, 0) where cover is not above 0. The planes hold the tile's
-// pixels row by row, with 8 readable values past the last.
-void write_tile(const Scene& scene, const TileTarget& r, const float* const (&rgb)[3], const float* cover,
-                bool cover_is_alpha, RenderResult& out);
+// four zeroed planes of `pixels` values in `storage` (r, g, b and the cover), row by row as the
+// tile's pixels, each with the readable values past its end that write_tile's whole groups of
+// lanes need
+using TilePlanes = std::array<float*, 4>;
+TilePlanes tile_planes(std::vector<float>& storage, std::size_t pixels);
+// encodes the tile's pixels into the result: colour planes[c][p] / planes[3][p] (the cover) in
+// sRGB, alpha the cover (cover_is_alpha) or 1; (0, 0, 0, 0) where the cover is not above 0
+void write_tile(const Scene& scene, const TileTarget& r, const TilePlanes& planes, bool cover_is_alpha,
+                RenderResult& out);
 
 // --- layer_pass.cpp, abuffer.cpp, alpha_blend.cpp: one tile each, into the result
 Status layer_pass_tile(const Scene& scene, int tile, TileScratch& scratch, RenderResult& out);

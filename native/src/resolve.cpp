@@ -18,18 +18,25 @@ float layer_weight(bool highlighted, std::size_t d, std::size_t k, float v_alpha
 
 namespace render_internal {
 
-STRATA_CPU_CLONES void write_tile(const Scene& scene, const TileTarget& r, const float* const (&rgb)[3], const float* cover,
-                bool cover_is_alpha, RenderResult& out) {
+TilePlanes tile_planes(std::vector<float>& storage, std::size_t pixels) {
+  const std::size_t plane = pixels + group;  // a row's last group of lanes may read past the tile
+  storage.resize(plane * 4);
+  std::fill(storage.begin(), storage.end(), 0.0f);  // (with the value in sight: a memset)
+  return {storage.data(), storage.data() + plane, storage.data() + 2 * plane, storage.data() + 3 * plane};
+}
+
+STRATA_CPU_CLONES void write_tile(const Scene& scene, const TileTarget& r, const TilePlanes& planes, bool cover_is_alpha,
+                                  RenderResult& out) {
   const Float8 zero{}, one = zero + 1.0f;
   for (int y = 0; y < r.h; ++y) {
     float* row = out.rgba.data() + (std::size_t(r.y0 + y) * scene.width + r.x0) * 4;
     for (int x = 0; x < r.w; x += int(group)) {
       const std::size_t p = std::size_t(y) * r.w + std::size_t(x);
-      const Float8 weight = load8(cover + p);
+      const Float8 weight = load8(planes[3] + p);
       const Int8 covered = weight > 0.0f;  // also false for NaN
       const Float8 inv = covered ? one / weight : zero;
       Float8 channel[4];
-      for (int c = 0; c < 3; ++c) channel[c] = encode_srgb(load8(rgb[c] + p) * inv);
+      for (int c = 0; c < 3; ++c) channel[c] = encode_srgb(load8(planes[c] + p) * inv);
       channel[3] = covered ? (cover_is_alpha ? weight : one) : zero;
       Float4 quad[8];
       channels_to_quads(channel, quad);
@@ -41,13 +48,10 @@ STRATA_CPU_CLONES void write_tile(const Scene& scene, const TileTarget& r, const
 
 void resolve_tile(const Scene& scene, const TileTarget& r, TileScratch& scratch, RenderResult& out) {
   const std::size_t n = std::size_t(r.w) * r.h;
-  const std::size_t plane = n + group;  // a row's last group of lanes may read past the tile
-  scratch.accum.assign(plane * 3, 0.0f);
-  scratch.weight_sum.assign(plane, 0.0f);
+  const TilePlanes planes = tile_planes(scratch.accum, n);  // weighted rgb, and the weights' sum
+  float* weight_sum = planes[3];
   scratch.requests.resize(n);
   scratch.colors.resize(n);
-  float* const rgb[3] = {scratch.accum.data(), scratch.accum.data() + plane, scratch.accum.data() + 2 * plane};
-  float* weight_sum = scratch.weight_sum.data();
   // layer by layer in ascending order, so every pixel sums its layers in the same order
   for (std::size_t l = 0; l < scene.layers.size(); ++l) {
     const float w = scene.layers[l].weight;
@@ -62,12 +66,12 @@ void resolve_tile(const Scene& scene, const TileTarget& r, TileScratch& scratch,
     for (std::size_t i = 0; i < count; ++i) {
       const std::size_t p = scratch.requests[i].pixel;
       const shading::Vec3 c = scratch.colors[i];
-      rgb[0][p] += c.x * w;
-      rgb[1][p] += c.y * w;
-      rgb[2][p] += c.z * w;
+      planes[0][p] += c.x * w;
+      planes[1][p] += c.y * w;
+      planes[2][p] += c.z * w;
     }
   }
-  write_tile(scene, r, rgb, weight_sum, false, out);
+  write_tile(scene, r, planes, false, out);
 }
 
 }  // namespace render_internal
