@@ -161,27 +161,58 @@ inline __attribute__((always_inline)) void sample_lanes(const Texture& t, const 
   }
 }
 
-// geometry of lanes [0, n): the corners' data loaded per fragment, then interpolated (position,
-// normal, uv) and the tangent frame derived in loops without branches, which vectorise
+// lanes of whole groups of 16 (what the gathers below fill: a uv quad holds two lanes)
+constexpr std::size_t gather_width = 2 * group;
+static_assert(batch_size % gather_width == 0, "a batch is whole gather groups");
+
+// the xyz of 8 lanes' 3-float records (vertex positions, corner normals) at float offsets
+// `index[i] * 3`, one vector per component: each record read as 12 bytes (never past the
+// array's end), then transposed
+typedef double Double2 __attribute__((vector_size(16)));
+// the quad (a[0], a[1], b[0], b[1]): two 8-byte loads
+inline Float4 pair_quad(const float* a, const float* b) {
+  double low, high;
+  std::memcpy(&low, a, sizeof low);
+  std::memcpy(&high, b, sizeof high);
+  const Double2 d{low, high};
+  Float4 q;
+  std::memcpy(&q, &d, sizeof q);
+  return q;
+}
+
+template <class Index>
+inline void gather_xyz(const float* data, const Index* index, Lanes (&out)[3], std::size_t g) {
+  Float4 q[group];
+  for (std::size_t i = 0; i < group; ++i) {
+    const float* p = data + std::size_t(index[g + i]) * 3;
+    q[i] = pair_quad(p, p);  // x y x y
+    q[i][2] = p[2];
+  }
+  Float8 channel[4];
+  quads_to_channels(q, channel);
+  for (int k = 0; k < 3; ++k) store8(out[k] + g, channel[k]);
+}
+
+// geometry of lanes [0, n): the corners' indices loaded per fragment, their records gathered 8
+// or 16 lanes at a time and transposed to one vector per component, then interpolated
+// (position, normal, uv) and the tangent frame derived in loops without branches, which vectorise
 inline __attribute__((always_inline)) void gather_geometry(const MeshView& mesh, bool want_tangents, const ShadeRequest* requests, std::size_t n,
                      Batch& b) {
   const bool has_uvs = mesh.loop_uvs != nullptr, has_normals = mesh.loop_normals != nullptr;
   const bool loop_tangents = want_tangents && mesh.loop_tangents != nullptr;
   const bool derived_tangents = want_tangents && !loop_tangents;
   Lanes position[3][3], uv[3][2], normal[3][3], tangent[3][3], b1, b2;  // [corner][component]
+  uint32_t vertices[3][batch_size];  // the corners' vertex indices (int32 in the mesh)
   std::size_t loops[3][batch_size];  // the corners' loop indices
+  const bool want_loops = has_uvs || has_normals || loop_tangents;
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t t = requests[i].tri;
     b1[i] = requests[i].b1;
     b2[i] = requests[i].b2;
     b.facing[i] = requests[i].front ? 1.0f : -1.0f;
-    for (int c = 0; c < 3; ++c) {
-      const float* p = mesh.position(mesh.vertex(t, c));
-      for (int k = 0; k < 3; ++k) position[c][k][i] = p[k];
-    }
+    for (int c = 0; c < 3; ++c) vertices[c][i] = uint32_t(mesh.tri_vertices[t * 3 + c]);
   }
-  // one loop per attribute the mesh has, so no loop tests what the mesh has per fragment
-  if (has_uvs || has_normals || loop_tangents) {
+  if (want_loops) {
     if (mesh.tri_loops)
       for (std::size_t i = 0; i < n; ++i)
         for (int c = 0; c < 3; ++c) loops[c][i] = std::size_t(mesh.tri_loops[std::size_t(requests[i].tri) * 3 + c]);
@@ -189,18 +220,37 @@ inline __attribute__((always_inline)) void gather_geometry(const MeshView& mesh,
       for (std::size_t i = 0; i < n; ++i)
         for (int c = 0; c < 3; ++c) loops[c][i] = std::size_t(requests[i].tri) * 3 + c;
   }
-  if (has_uvs)
-    for (std::size_t i = 0; i < n; ++i)
-      for (int c = 0; c < 3; ++c)
-        for (int k = 0; k < 2; ++k) uv[c][k][i] = mesh.loop_uvs[loops[c][i] * 2 + k];
+  // the lanes past n up to the last gather group's end repeat lane 0 (valid indices; their
+  // results are never read)
+  const std::size_t padded = (n + gather_width - 1) / gather_width * gather_width;
+  for (std::size_t i = n; i < padded; ++i)
+    for (int c = 0; c < 3; ++c) {
+      vertices[c][i] = vertices[c][0];
+      loops[c][i] = want_loops ? loops[c][0] : 0;
+    }
+  for (std::size_t g = 0; g < padded; g += group)
+    for (int c = 0; c < 3; ++c) gather_xyz(mesh.positions, vertices[c], position[c], g);
+  if (has_uvs)  // 16 lanes per corner: lanes g + j and g + 8 + j share a quad (u, v, u, v)
+    for (std::size_t g = 0; g < padded; g += gather_width)
+      for (int c = 0; c < 3; ++c) {
+        Float4 q[group];
+        for (std::size_t j = 0; j < group; ++j) {
+          q[j] = pair_quad(mesh.loop_uvs + loops[c][g + j] * 2, mesh.loop_uvs + loops[c][g + group + j] * 2);
+        }
+        Float8 channel[4];
+        quads_to_channels(q, channel);
+        store8(uv[c][0] + g, channel[0]);
+        store8(uv[c][1] + g, channel[1]);
+        store8(uv[c][0] + g + group, channel[2]);
+        store8(uv[c][1] + g + group, channel[3]);
+      }
   else
     for (int c = 0; c < 3; ++c)
       for (int k = 0; k < 2; ++k)
         for (std::size_t i = 0; i < n; ++i) uv[c][k][i] = 0.0f;
   if (has_normals)
-    for (std::size_t i = 0; i < n; ++i)
-      for (int c = 0; c < 3; ++c)
-        for (int k = 0; k < 3; ++k) normal[c][k][i] = mesh.loop_normals[loops[c][i] * 3 + k];
+    for (std::size_t g = 0; g < padded; g += group)
+      for (int c = 0; c < 3; ++c) gather_xyz(mesh.loop_normals, loops[c], normal[c], g);
   for (std::size_t i = 0; i < n; ++i) b.sign[i] = 1.0f;
   if (loop_tangents)
     for (std::size_t i = 0; i < n; ++i) {
