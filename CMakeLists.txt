@@ -92,6 +92,11 @@ set_source_files_properties(native/src/material.cpp native/src/resolve.cpp nativ
                             native/src/layer_pass.cpp native/src/abuffer.cpp native/src/alpha_blend.cpp
                             native/src/render.cpp
                             PROPERTIES COMPILE_OPTIONS -fno-rounding-math)
+# every path of the layer view must see bit-identical fragment depths (the per-layer pass in
+# SIMD lanes, the A-buffer and alpha blending with the scalar rasterizer, in any clone): the
+# files that rasterize never contract a * b + c into one rounding
+set_property(SOURCE native/src/layer_pass.cpp native/src/abuffer.cpp native/src/alpha_blend.cpp
+             APPEND PROPERTY COMPILE_OPTIONS -ffp-contract=off)
 target_compile_definitions(strata_core PUBLIC STRATA_VERSION="${STRATA_VERSION}"
                                               GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
 target_link_libraries(strata_core PUBLIC glm::glm strata_oiio CGAL::CGAL

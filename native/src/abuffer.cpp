@@ -80,8 +80,7 @@ Status abuffer_tile(const Scene& scene, int tile, TileScratch& scratch, RenderRe
   const bool diagnostics = scene.settings->diagnostics;
   const std::size_t pixels = std::size_t(scene.width) * scene.height;
   const std::size_t k = scene.layers.size();
-  scratch.hits.resize(k * n);  // read only where present (scratch.front), which writes it
-  scratch.front.assign(k * n, 0);  // 1 where present
+  size_hit_planes(scratch, k, n);  // read only where present (scratch.front), which writes them
   for (int y = 0; y < r.h; ++y)
     for (int x = 0; x < r.w; ++x) {
       const std::size_t p = std::size_t(y) * r.w + x;
@@ -95,8 +94,11 @@ Status abuffer_tile(const Scene& scene, int tile, TileScratch& scratch, RenderRe
         if (seen & bit) continue;  // a later fragment of a decided layer: ignored (folds)
         seen |= bit;
         if (f->front) {  // the layer's nearest fragment faces us: present
-          scratch.front[std::size_t(f->layer) * n + p] = 1;
-          scratch.hits[std::size_t(f->layer) * n + p] = Hit{f->tri, f->b1, f->b2};
+          const std::size_t i = std::size_t(f->layer) * n + p;
+          scratch.front[i] = 1;
+          scratch.hit_tri[i] = f->tri;
+          scratch.hit_b1[i] = f->b1;
+          scratch.hit_b2[i] = f->b2;
           if (front_layer < 0) front_layer = f->layer;
         }  // else: we look through a hole at its back face: absent
         if (seen == (k == 64 ? ~uint64_t(0) : (uint64_t(1) << k) - 1)) break;

@@ -2,8 +2,10 @@
 // fragment buffers of a tile (depth, facing, source triangle), then the shared resolve.
 // Only each layer's nearest fragment matters (ARCHITECTURE.md §4), so no lists are kept.
 #include <algorithm>
+#include <cstring>
 #include <limits>
 
+#include "lanes.hpp"
 #include "render_internal.hpp"
 
 namespace strata::render_internal {
@@ -20,43 +22,164 @@ constexpr int blocks_per_side = tile_size / block_size;
 // than the depth between a layer's front and back sheets
 constexpr float depth_rounding = 1e-5f;
 
-// nearest fragment of every layer at every pixel of the tile (layer-major arrays). The order of
-// the triangles does not matter: a fragment replaces the stored one when it is nearer, or as
-// near and earlier in submission order (as the A-buffer's sort), so the result is one total order.
-// That allows the front faces first and then the back faces, which a closed layer hides behind
-// its front faces: a back face whose nearest corner is behind the farthest stored depth of every
-// block it touches can fail no test but every one, so it is not rasterized at all.
-void nearest_fragments(const Scene& scene, int tile, const TileTarget& r, bool count, TileScratch& scratch) {
+// lanes of one group, as integers and as the offsets of a group's pixels in a row
+const Int8 lane_index = {0, 1, 2, 3, 4, 5, 6, 7};
+typedef uint32_t Uint8 __attribute__((vector_size(32)));
+inline bool any(Int8 mask) {
+  uint64_t w[4];
+  std::memcpy(w, &mask, sizeof w);
+  return (w[0] | w[1] | w[2] | w[3]) != 0;
+}
+template <class Int32>
+inline Int8 load8i(const Int32* p) {
+  Int8 x;
+  std::memcpy(&x, p, sizeof x);
+  return x;
+}
+
+// the tile's nearest-fragment planes (layer-major: depth, triangle, position, facing)
+struct NearestPlanes {
+  float* depth;
+  uint32_t* tri;
+  float *b1, *b2;
+  int32_t* front;
+};
+
+// the depth test of one fragment: kept when nearer than the stored one, or as near and earlier
+// in submission order (as the A-buffer's sort), so the result is one total order
+inline void test_fragment(const Setup& s, const NearestPlanes& planes, std::size_t i, float z, float l0, float l1, float l2) {
+  if (z < planes.depth[i] || (z == planes.depth[i] && s.tri < planes.tri[i])) {
+    planes.depth[i] = z;
+    planes.tri[i] = s.tri;
+    source_barycentrics(s, l0, l1, l2, planes.b1[i], planes.b2[i]);
+    planes.front[i] = s.front;
+  }
+}
+
+// a whole triangle less than 64 pixels wide and high (all but the largest): every edge value at
+// the pixel centres of its bounding box, and of the 7 lanes past its right end, is below
+// 2 W H + 2^11 H < 2^31 in magnitude (W, H < 2^14 its fixed-point extent), so 32-bit lanes hold
+// them exactly
+constexpr int32_t max_lane_extent = 1 << 14;
+
+// the same test for every fragment in the tile of the whole triangle `it` (`b` its bounds), 8
+// pixels of a row at a time; false (and nothing done) when the triangle is too large for that.
+// It computes what make_setup and rasterize do, with the same integer edge values and float
+// operations in the same order, so every fragment, its depth and its position are bit for bit
+// theirs (the file is compiled without contracting a * b + c).
+inline bool test_triangle_in_lanes(const ItemTriangle& it, const Bounds& b, const NearestPlanes& planes,
+                                   const TileTarget& r) {
+  const bool swapped = b.area < 0;  // made counter-clockwise, as make_setup does
+  const WindowVertex* v[3] = {it.corner[0], swapped ? it.corner[2] : it.corner[1], swapped ? it.corner[1] : it.corner[2]};
+  const int32_t x[3] = {v[0]->x, v[1]->x, v[2]->x}, y[3] = {v[0]->y, v[1]->y, v[2]->y};
+  if (std::max({x[0], x[1], x[2]}) - std::min({x[0], x[1], x[2]}) >= max_lane_extent ||
+      std::max({y[0], y[1], y[2]}) - std::min({y[0], y[1], y[2]}) >= max_lane_extent)
+    return false;
+  const int x0 = std::max(b.px0, r.x0), x1 = std::min(b.px1, r.x0 + r.w - 1);
+  const int y0 = std::max(b.py0, r.y0), y1 = std::min(b.py1, r.y0 + r.h - 1);
+  if (x0 > x1 || y0 > y1) return true;
+  const int64_t cx = int64_t(x0) * subpixel_one + subpixel_one / 2;
+  const int64_t cy = int64_t(y0) * subpixel_one + subpixel_one / 2;
+  // edge e (opposite corner e): its top-left bias, its value at the first group's lanes, and
+  // its steps per group to the right and per row up
+  struct Edge {
+    int32_t bias;
+    Int8 row;
+    int32_t step_x, step_y;
+  };
+  auto edge = [&](int e) {
+    const int i = (e + 1) % 3, j = (e + 2) % 3;
+    const int64_t dx = int64_t(x[j]) - x[i], dy = int64_t(y[j]) - y[i];
+    const int32_t bias = dy < 0 || (dy == 0 && dx < 0) ? 0 : -1;
+    const int32_t start = int32_t(dx * (cy - y[i]) - dy * (cx - x[i]) + bias);
+    const int32_t step = int32_t(-dy * subpixel_one);
+    return Edge{bias, (Int8{} + start) + lane_index * step, step * int32_t(group), int32_t(dx * subpixel_one)};
+  };
+  Edge e0 = edge(0), e1 = edge(1), e2 = edge(2);
+  const std::size_t base = it.layer * std::size_t(r.w) * std::size_t(r.h);
+  const Float8 inv_area = Float8{} + float(1.0 / double(swapped ? -b.area : b.area)), one = Float8{} + 1.0f;
+  const Float8 z0 = Float8{} + v[0]->z, z1 = Float8{} + v[1]->z, z2 = Float8{} + v[2]->z;
+  const Float8 w0 = Float8{} + v[0]->inv_w, w1 = Float8{} + v[1]->inv_w, w2 = Float8{} + v[2]->inv_w;
+  const Int8 tri = Int8{} + int32_t(it.tri);
+  const Int8 front = Int8{} + (swapped ? 0 : 1);
+  for (int py = y0; py <= y1; ++py) {
+    Int8 value0 = e0.row, value1 = e1.row, value2 = e2.row;  // the edges at the group's pixels
+    for (int px = x0; px <= x1; px += int(group)) {
+      const Int8 inside = ((value0 | value1 | value2) >= 0) & (lane_index <= x1 - px);
+      const Float8 l0 = to_float(value0 - e0.bias) * inv_area, l1 = to_float(value1 - e1.bias) * inv_area;
+      const Float8 l2 = one - l0 - l1;
+      const Float8 z = l0 * z0 + l1 * z1 + l2 * z2;
+      const std::size_t i = base + std::size_t(py - r.y0) * r.w + std::size_t(px - r.x0);
+      const Float8 stored = load8(planes.depth + i);
+      const Int8 stored_tri = load8i(planes.tri + i);  // (a stale value where the depth is infinite: no tie)
+      const Int8 nearer = inside & ((z < stored) | ((z == stored) & ((Uint8)tri < (Uint8)stored_tri)));
+      if (any(nearer)) {  // source_barycentrics of an unclipped triangle
+        const Float8 q0 = l0 * w0, q1 = l1 * w1, q2 = l2 * w2;
+        const Float8 inv = one / (q0 + q1 + q2);
+        const Float8 b1 = (swapped ? q2 : q1) * inv, b2 = (swapped ? q1 : q2) * inv;
+        store8(planes.depth + i, nearer ? z : stored);
+        store8(planes.tri + i, nearer ? tri : stored_tri);
+        store8(planes.b1 + i, nearer ? b1 : load8(planes.b1 + i));
+        store8(planes.b2 + i, nearer ? b2 : load8(planes.b2 + i));
+        store8(planes.front + i, nearer ? front : load8i(planes.front + i));
+      }
+      value0 += e0.step_x;  // (only triangles wider than a group take this step)
+      value1 += e1.step_x;
+      value2 += e2.step_x;
+    }
+    e0.row += e0.step_y;
+    e1.row += e1.step_y;
+    e2.row += e2.step_y;
+  }
+  return true;
+}
+
+// nearest fragment of every layer at every pixel of the tile (layer-major planes). The order of
+// the triangles does not matter (test_fragment's order is total), which allows the front faces
+// first and then the back faces, which a closed layer hides behind its front faces: a back face
+// whose nearest corner is behind the farthest stored depth of every block it touches can fail
+// no test but every one, so it is not rasterized at all.
+STRATA_CPU_CLONES __attribute__((flatten)) void nearest_fragments(const Scene& scene, int tile, const TileTarget& r,
+                                                                   bool count, TileScratch& scratch) {
   const std::size_t n = std::size_t(r.w) * r.h;
   const std::size_t k = scene.layers.size();
-  scratch.depth.assign(k * n, std::numeric_limits<float>::infinity());
-  scratch.hits.resize(k * n);  // read only where written this tile (where the depth is finite)
-  scratch.front.assign(k * n, 0);
+  scratch.depth.assign(k * n + group_padding, std::numeric_limits<float>::infinity());
+  size_hit_planes(scratch, k, n);
   if (count) scratch.counts.assign(n, 0);
-  float* depth = scratch.depth.data();
-  Hit* hits = scratch.hits.data();
-  uint8_t* front = scratch.front.data();
+  const NearestPlanes planes{scratch.depth.data(), scratch.hit_tri.data(), scratch.hit_b1.data(), scratch.hit_b2.data(),
+                             scratch.front.data()};
+  float* depth = planes.depth;
   uint32_t* counts = scratch.counts.data();
   const int tx1 = r.x0 + r.w - 1, ty1 = r.y0 + r.h - 1;
+  if (count) {  // the diagnostics count every fragment: nothing may be skipped
+    for_each_in_tile(scene, tile, [&](const Setup& s) {
+      const std::size_t base = std::size_t(s.layer) * n;
+      rasterize(s, r.x0, r.y0, tx1, ty1, [&](int px, int py, float z, float l0, float l1, float l2) {
+        const std::size_t p = std::size_t(py - r.y0) * r.w + (px - r.x0);
+        ++counts[p];
+        test_fragment(s, planes, base + p, z, l0, l1, l2);
+      });
+    });
+    return;
+  }
   auto draw = [&](const Setup& s) {
     const std::size_t base = std::size_t(s.layer) * n;
     rasterize(s, r.x0, r.y0, tx1, ty1, [&](int px, int py, float z, float l0, float l1, float l2) {
-      const std::size_t p = std::size_t(py - r.y0) * r.w + (px - r.x0);
-      if (count) ++counts[p];
-      const std::size_t i = base + p;
-      if (z < depth[i] || (z == depth[i] && s.tri < hits[i].tri)) {
-        depth[i] = z;
-        hits[i].tri = s.tri;
-        source_barycentrics(s, l0, l1, l2, hits[i].b1, hits[i].b2);
-        front[i] = s.front;
-      }
+      test_fragment(s, planes, base + std::size_t(py - r.y0) * r.w + (px - r.x0), z, l0, l1, l2);
     });
   };
-  if (count) {  // the diagnostics count every fragment: nothing may be skipped
-    for_each_in_tile(scene, tile, draw);
-    return;
-  }
-  for_each_in_tile_facing(scene, tile, true, draw);
+  auto draw_whole = [&](const ItemTriangle& it, const Bounds& b) {
+    if (test_triangle_in_lanes(it, b, planes, r)) return;
+    Setup s;
+    make_item_setup(scene, it, s);
+    draw(s);
+  };
+  auto bounds_of = [&](const ItemTriangle& it) {
+    Bounds b{};  // (binned triangles always have bounds)
+    triangle_bounds(scene, *it.corner[0], *it.corner[1], *it.corner[2], b);
+    return b;
+  };
+  for_each_item_in_tile_facing(scene, tile, true, draw, [&](const ItemTriangle& it) { draw_whole(it, bounds_of(it)); });
   // the farthest stored depth of each block, per layer (infinite where a pixel has none)
   std::vector<float>& block_far = scratch.block_far;
   block_far.assign(k * blocks_per_side * blocks_per_side, 0.0f);
@@ -82,7 +205,16 @@ void nearest_fragments(const Scene& scene, int tile, const TileTarget& r, bool c
         if (!(nearest > far[by * blocks_per_side + bx])) return true;
     return false;
   };
-  for_each_in_tile_facing(scene, tile, false, maybe_visible, draw);
+  for_each_item_in_tile_facing(
+      scene, tile, false,
+      [&](const Setup& s) {
+        if (maybe_visible(s.layer, s.px0, s.py0, s.px1, s.py1, s.z_min)) draw(s);
+      },
+      [&](const ItemTriangle& it) {
+        const Bounds b = bounds_of(it);
+        if (maybe_visible(it.layer, b.px0, b.py0, b.px1, b.py1, std::min({it.corner[0]->z, it.corner[1]->z, it.corner[2]->z})))
+          draw_whole(it, b);
+      });
 }
 
 }  // namespace

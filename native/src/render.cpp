@@ -69,7 +69,7 @@ Status check_layer(const LayerView& layer, std::size_t index) {
   if (!layer.name.empty()) what += " ('" + layer.name + "')";
   const MeshView& mesh = layer.mesh;
   STRATA_TRY(mesh.validate(what));
-  if (mesh.triangle_count >= no_triangle)
+  if (mesh.triangle_count >= max_layer_triangles)
     return Status::invalid(what + ": " + std::to_string(mesh.triangle_count) + " triangles, more than one layer may have");
   const std::size_t bad = first_non_finite(mesh.positions, mesh.vertex_count * 3);
   if (mesh.positions && bad < mesh.vertex_count * 3)

@@ -25,7 +25,8 @@ namespace strata::render_internal {
 constexpr int tile_size = 64;       // pixels per tile side
 constexpr int subpixel_bits = 8;    // fixed-point window coordinates: 1/256 pixel
 constexpr int subpixel_one = 1 << subpixel_bits;
-constexpr uint32_t no_triangle = 0xffffffffu;
+constexpr std::size_t max_layer_triangles = 0xffffffffu;  // (a triangle's index in its layer is 32-bit)
+constexpr std::size_t group_padding = 8;  // values past a tile plane's end that a group of 8 lanes may touch
 
 // the hot loops are compiled three times where the compiler can: for AVX-512 (x86-64-v4), for
 // AVX2 + FMA (x86-64-v3) and for the baseline (SSE2); the loader picks the clone the processor
@@ -128,12 +129,6 @@ struct Scene {
   std::vector<ProjectedLayer> projected;  // per layer, per vertex
   std::vector<Chunk> chunks;      // in submission order: layer 0 first, triangles ascending
   std::vector<std::size_t> layer_end;  // submission number one past each layer's last triangle
-};
-
-// a layer's nearest fragment at one pixel (what the resolve needs to shade it)
-struct Hit {
-  uint32_t tri = no_triangle;
-  float b1 = 0, b2 = 0;
 };
 
 // a stored fragment of the A-buffer
@@ -290,9 +285,13 @@ void shade_fragments(const Scene& scene, std::size_t layer, const ShadeRequest* 
 
 // per-thread memory reused from tile to tile
 struct TileScratch {
-  std::vector<float> depth;       // layer-major nearest depth (per-layer pass)
-  std::vector<Hit> hits;          // layer-major nearest fragment (valid where `front` or a finite depth says so)
-  std::vector<uint8_t> front;     // layer-major: 1 where the layer is present (its nearest fragment faces us)
+  // layer-major planes of the tile's pixels (layer l's pixel p at l * pixels + p), each with a
+  // group of lanes of padding after its end (the per-layer pass reads and writes whole groups)
+  std::vector<float> depth;       // nearest depth (per-layer pass)
+  std::vector<uint32_t> hit_tri;  // the layer's nearest fragment: its source triangle, and its
+  std::vector<float> hit_b1;      // position there (valid where `front` is 1, and in the per-layer
+  std::vector<float> hit_b2;      // pass where `depth` is finite)
+  std::vector<int32_t> front;     // 1 where the layer is present (its nearest fragment faces us)
   std::vector<float> block_far;   // per-layer pass: farthest nearest depth of each 8 x 8 block, per layer
   std::vector<uint32_t> counts;   // fragments per pixel
   std::vector<uint32_t> offsets;  // A-buffer prefix sums
@@ -304,9 +303,18 @@ struct TileScratch {
   std::vector<shading::Vec3> colors;
 };
 
+// sizes the nearest-fragment planes of `scratch` for `planes` planes of `pixels` (front zeroed)
+inline void size_hit_planes(TileScratch& scratch, std::size_t planes, std::size_t pixels) {
+  const std::size_t size = planes * pixels + group_padding;
+  scratch.hit_tri.resize(size);  // read only where written this tile
+  scratch.hit_b1.resize(size);
+  scratch.hit_b2.resize(size);
+  scratch.front.assign(size, 0);
+}
+
 // --- resolve.cpp
 // the composite of the present layers of every pixel of the tile (scratch.front and
-// scratch.hits, layer-major): sRGB straight-alpha rgba into the result, (0, 0, 0, 0) where
+// scratch.hit_*, layer-major): sRGB straight-alpha rgba into the result, (0, 0, 0, 0) where
 // uncovered. Shades layer by layer, so each batch reads one layer's textures.
 void resolve_tile(const Scene& scene, const TileTarget& r, TileScratch& scratch, RenderResult& out);
 // four zeroed planes of `pixels` values in `storage` (r, g, b and the cover), row by row as the
@@ -357,39 +365,18 @@ inline void for_each_in_tile(const Scene& scene, int tile, F&& f) {
   }
 }
 
-// calls f(setup) for every setup of one facing binned into `tile`, in submission order
-template <class F>
-inline void for_each_in_tile_facing(const Scene& scene, int tile, bool front, F&& f) {
+// for every item of one facing binned into `tile`, in submission order: piece(setup) for a
+// piece made by clipping (its stored setup), whole(triangle) for a whole source triangle (whose
+// setup the caller makes if it needs one)
+template <class Piece, class Whole>
+inline void for_each_item_in_tile_facing(const Scene& scene, int tile, bool front, Piece&& piece, Whole&& whole) {
   const int run = 2 * tile + (front ? 0 : 1);
   for (const Chunk& c : scene.chunks) {
     if (c.tile_start.empty()) continue;
-    Setup scratch;
-    for (uint32_t i = c.tile_start[run]; i < c.tile_start[run + 1]; ++i) f(item_setup(scene, c, c.tile_items[i], scratch));
-  }
-}
-
-// the same for the setups that keep(layer, px0, py0, px1, py1, z_min) accepts (their layer,
-// pixel-centre bounding box and nearest corner's depth), asked before a setup is made
-template <class Keep, class F>
-inline void for_each_in_tile_facing(const Scene& scene, int tile, bool front, Keep&& keep, F&& f) {
-  const int run = 2 * tile + (front ? 0 : 1);
-  for (const Chunk& c : scene.chunks) {
-    if (c.tile_start.empty()) continue;
-    Setup scratch;
     for (uint32_t i = c.tile_start[run]; i < c.tile_start[run + 1]; ++i) {
       const uint32_t item = c.tile_items[i];
-      if (item & item_piece_mask) {
-        const Setup& s = c.clipped[(item & item_piece_mask) - 1];
-        if (keep(std::size_t(s.layer), s.px0, s.py0, s.px1, s.py1, s.z_min)) f(s);
-        continue;
-      }
-      const ItemTriangle it = item_triangle(scene, c, item);
-      Bounds b{};  // (binned items always have bounds)
-      triangle_bounds(scene, *it.corner[0], *it.corner[1], *it.corner[2], b);
-      if (!keep(it.layer, b.px0, b.py0, b.px1, b.py1, std::min({it.corner[0]->z, it.corner[1]->z, it.corner[2]->z})))
-        continue;
-      make_item_setup(scene, it, scratch);
-      f(scratch);
+      if (item & item_piece_mask) piece(c.clipped[(item & item_piece_mask) - 1]);
+      else whole(item_triangle(scene, c, item));
     }
   }
 }

@@ -56,19 +56,24 @@ void resolve_tile(const Scene& scene, const TileTarget& r, TileScratch& scratch,
   for (std::size_t l = 0; l < scene.layers.size(); ++l) {
     const float w = scene.layers[l].weight;
     if (w <= 0.0f) continue;  // weight 0 (v_alpha = 1, not highlighted): not shaded at all
-    const uint8_t* present = scratch.front.data() + l * n;
-    const Hit* hits = scratch.hits.data() + l * n;
+    const int32_t* present = scratch.front.data() + l * n;
+    const uint32_t* tri = scratch.hit_tri.data() + l * n;
+    const float *b1 = scratch.hit_b1.data() + l * n, *b2 = scratch.hit_b2.data() + l * n;
     for (std::size_t p = 0; p < n; ++p) weight_sum[p] += present[p] ? w : 0.0f;  // (vectorises)
+    ShadeRequest* requests = scratch.requests.data();
     std::size_t count = 0;
-    for (std::size_t p = 0; p < n; ++p)
-      if (present[p]) scratch.requests[count++] = ShadeRequest{hits[p].tri, hits[p].b1, hits[p].b2, uint32_t(p), true};
-    shade_fragments(scene, l, scratch.requests.data(), count, scratch.colors.data());
+    for (std::size_t p = 0; p < n; ++p) {  // written at every pixel, kept where present: no branch
+      requests[count] = ShadeRequest{tri[p], b1[p], b2[p], uint32_t(p), true};
+      count += std::size_t(present[p]);
+    }
+    const shading::Vec3* colors = scratch.colors.data();
+    shade_fragments(scene, l, requests, count, scratch.colors.data());
+    float *red = planes[0], *green = planes[1], *blue = planes[2];
     for (std::size_t i = 0; i < count; ++i) {
-      const std::size_t p = scratch.requests[i].pixel;
-      const shading::Vec3 c = scratch.colors[i];
-      planes[0][p] += c.x * w;
-      planes[1][p] += c.y * w;
-      planes[2][p] += c.z * w;
+      const std::size_t p = requests[i].pixel;
+      red[p] += colors[i].x * w;
+      green[p] += colors[i].y * w;
+      blue[p] += colors[i].z * w;
     }
   }
   write_tile(scene, r, planes, false, out);

@@ -34,9 +34,15 @@ struct RandomScene {
         default:
           for (int t = 0; t < 40; ++t) {
             const float cx = 1.5f * u(rng), cy = 1.5f * u(rng), cz = 1.5f * u(rng);
-            m.add_triangle(m.add_vertex(cx + 0.5f * u(rng), cy + 0.5f * u(rng), cz + 0.5f * u(rng)),
-                           m.add_vertex(cx + 0.5f * u(rng), cy + 0.5f * u(rng), cz + 0.5f * u(rng)),
-                           m.add_vertex(cx + 0.5f * u(rng), cy + 0.5f * u(rng), cz + 0.5f * u(rng)));
+            const float size = rng() % 4 == 0 ? 0.05f : 0.5f;  // small ones too: a few pixels
+            const int32_t a = m.add_vertex(cx + size * u(rng), cy + size * u(rng), cz + size * u(rng));
+            const int32_t b = m.add_vertex(cx + size * u(rng), cy + size * u(rng), cz + size * u(rng));
+            const int32_t c = m.add_vertex(cx + size * u(rng), cy + size * u(rng), cz + size * u(rng));
+            m.add_triangle(a, b, c);
+            // a copy on the same corners: the same depths (a tie the submission order breaks), or
+            // reversed, which faces the other way with depths equal up to rounding
+            if (rng() % 4 == 0) m.add_triangle(a, b, c);
+            if (rng() % 4 == 0) m.add_triangle(c, b, a);
           }
       }
       meshes.push_back(std::move(m));
