@@ -98,11 +98,16 @@ struct Batch {
   Lanes uv[2];
   Lanes base[3];     // base colour, factor x texture
   Lanes roughness, metallic, occlusion;
-  Lanes texel[3];    // normal-map texel
-  Lanes strength;    // normal-map strength
-  Lanes mapped;      // 1 where the normal map applies
+  Lanes texel[3];    // normal-map texel (where the material has a normal map)
   Lanes relit[3];    // the RTI's colour, where the layer has one (rti_shade.cpp)
-  Lanes has_relit;   // 1 where `relit` replaces the PBR result
+  Lanes has_relit;   // 1 where `relit` replaces the PBR result (set for RTI layers only)
+};
+
+// the shading normal of a batch, one choice for all its fragments (all of one material)
+enum class NormalSource {
+  geometric,  // no normal map: the mesh's normal
+  mapped,     // a normal map at strength 1: its normal (no blend)
+  blended,    // a normal map at another strength: Blender's blend towards the mesh's normal
 };
 
 // the material index of triangle t (beyond the slots: the last one, as Blender does)
@@ -327,54 +332,56 @@ inline __attribute__((always_inline)) void gather_material(const PreparedMateria
         for (std::size_t i = 0; i < n; ++i) b.occlusion[i] = channel[i];
     }
   }
-  if (mapped) sample_lanes(mat.normal, b.uv[0], b.uv[1], n, texel);
+  if (!mapped) return;  // (the lighting reads no texel then)
+  sample_lanes(mat.normal, b.uv[0], b.uv[1], n, texel);
   for (int c = 0; c < 3; ++c)
-    for (std::size_t i = 0; i < n; ++i) b.texel[c][i] = mapped ? texel[c][i] : (c == 2 ? 1.0f : 0.5f);
-  for (std::size_t i = 0; i < n; ++i) {
-    b.strength[i] = mat.normal_strength;
-    b.mapped[i] = mapped ? 1.0f : 0.0f;
-  }
+    for (std::size_t i = 0; i < n; ++i) b.texel[c][i] = texel[c][i];
 }
 
-// the lighting of lanes [0, count): plain float code without branches or calls, so the loop
-// compiles to SIMD (the per-lane formulas are shading.hpp's, the one shading model)
-template <bool perspective, bool tinted>
-inline __attribute__((always_inline)) void light_lanes(const Scene& scene, const LayerView& view, const Batch& b, std::size_t count, Vec3* colors) {
+// the lighting of lanes [0, count) into `out` (and the shading normal and the direction to the
+// viewer, which the tint needs): plain float code without branches or calls, so the loop compiles
+// to SIMD (the per-lane formulas are shading.hpp's, the one shading model). The batch's choices
+// are compile-time ones, so the loop does no work whose result it would discard.
+template <bool perspective, NormalSource source>
+inline __attribute__((always_inline)) void light_lanes(const Scene& scene, const Batch& b, float strength, std::size_t count,
+                                                       Lanes (&out)[3], Lanes (&normal_out)[3], Lanes (&viewer_out)[3]) {
   const Vec3 camera = perspective ? scene.camera_position : scene.camera_back;
-  const Vec3 tint{view.tint[0], view.tint[1], view.tint[2]};
-  const float tint_strength = std::min(view.tint_strength, 1.0f);
-  float out[3][batch_size];
   for (std::size_t i = 0; i < count; ++i) {
     const Vec3 position{b.position[0][i], b.position[1][i], b.position[2][i]};
-    const Vec3 to_viewer = perspective ? shading::normalize(camera - position) : camera;  // compile-time choice
+    const Vec3 to_viewer = perspective ? shading::normalize(camera - position) : camera;
     const Vec3 normal = shading::normalize(Vec3{b.normal[0][i], b.normal[1][i], b.normal[2][i]}) * b.facing[i];
-    const Vec3 tangent = Vec3{b.tangent[0][i], b.tangent[1][i], b.tangent[2][i]} * b.facing[i];
-    const float texel[3] = {b.texel[0][i], b.texel[1][i], b.texel[2][i]};
-    const Vec3 perturbed = shading::perturb_unit_normal(normal, tangent, b.sign[i], texel, b.strength[i]);
     shading::Surface s;
     s.base_color = Vec3{b.base[0][i], b.base[1][i], b.base[2][i]};
     s.roughness = b.roughness[i];
     s.metallic = b.metallic[i];
     s.occlusion = b.occlusion[i];
-    s.normal = shading::select(b.mapped[i] != 0.0f, perturbed, normal);
-    const Vec3 relit{b.relit[0][i], b.relit[1][i], b.relit[2][i]};
-    Vec3 color = shading::select(b.has_relit[i] != 0.0f, relit, shading::shade(s, to_viewer));
-    if (tinted)  // a compile-time choice
-      color = shading::mix(color, tint * shading::diffuse_lighting(s.normal, to_viewer, s.occlusion), tint_strength);
+    s.normal = normal;
+    if (source != NormalSource::geometric) {
+      const Vec3 tangent = Vec3{b.tangent[0][i], b.tangent[1][i], b.tangent[2][i]} * b.facing[i];
+      const float texel[3] = {b.texel[0][i], b.texel[1][i], b.texel[2][i]};
+      s.normal = source == NormalSource::mapped ? shading::map_unit_normal(normal, tangent, b.sign[i], texel)
+                                                : shading::perturb_unit_normal(normal, tangent, b.sign[i], texel, strength);
+    }
+    const Vec3 color = shading::shade(s, to_viewer);
     out[0][i] = color.x;
     out[1][i] = color.y;
     out[2][i] = color.z;
+    normal_out[0][i] = s.normal.x;
+    normal_out[1][i] = s.normal.y;
+    normal_out[2][i] = s.normal.z;
+    viewer_out[0][i] = to_viewer.x;
+    viewer_out[1][i] = to_viewer.y;
+    viewer_out[2][i] = to_viewer.z;
   }
-  for (std::size_t i = 0; i < count; ++i) colors[i] = Vec3{out[0][i], out[1][i], out[2][i]};
 }
 
 // the RTI's relit colour of lanes [0, n) where the layer shows an RTI (a scalar call per lane: only
-// RTI layers pay for it)
-void gather_rti(const LayerView& view, ShadingMode mode, std::size_t n, Batch& b) {
+// RTI layers pay for it); false when the layer shows none (then `relit` and `has_relit` are unset)
+bool gather_rti(const LayerView& view, ShadingMode mode, std::size_t n, Batch& b) {
   const bool rti = !view.rti.empty() && view.mesh.loop_uvs;
-  for (std::size_t i = 0; i < n; ++i) b.has_relit[i] = 0.0f;
-  if (!rti) return;
+  if (!rti) return false;
   for (std::size_t i = 0; i < n; ++i) {
+    b.has_relit[i] = 0.0f;
     const float uv[2] = {b.uv[0][i], b.uv[1][i]};
     Vec3 color;
     if (!rti_shade_fragment(view.rti, mode, uv, color)) continue;
@@ -383,10 +390,12 @@ void gather_rti(const LayerView& view, ShadingMode mode, std::size_t n, Batch& b
     b.relit[2][i] = color.z;
     b.has_relit[i] = 1.0f;
   }
+  return true;
 }
 
-// one batch of fragments of one material: gather, then light (compiled per instruction set; the
-// helpers are forced inline so that all of it is in the clone's)
+// one batch of fragments of one material: gather, then light, then the RTI's colour and the tint
+// where the layer has them (compiled per instruction set; the helpers are forced inline so that
+// all of it is in the clone's)
 STRATA_CPU_CLONES __attribute__((flatten)) void shade_batch(const Scene& scene, const LayerView& view, const PreparedMaterial& mat, const ShadeRequest* requests,
                  std::size_t n, Vec3* colors) {
   const MeshView& mesh = view.mesh;
@@ -395,15 +404,36 @@ STRATA_CPU_CLONES __attribute__((flatten)) void shade_batch(const Scene& scene, 
   Batch b;
   gather_geometry(mesh, mapped, requests, n, b);
   gather_material(mat, mode == ShadingMode::pbr && mesh.loop_uvs, mapped, n, b);
-  gather_rti(view, mode, n, b);
-  const bool tinted = view.has_tint && view.tint_strength > 0;
+  const bool relit = gather_rti(view, mode, n, b);
+  Lanes out[3], normal[3], viewer[3];
+  const NormalSource source = !mapped ? NormalSource::geometric
+                              : mat.normal_strength == 1.0f ? NormalSource::mapped : NormalSource::blended;
+  const float strength = mat.normal_strength;
   if (scene.perspective) {
-    if (tinted) light_lanes<true, true>(scene, view, b, n, colors);
-    else light_lanes<true, false>(scene, view, b, n, colors);
+    if (source == NormalSource::geometric) light_lanes<true, NormalSource::geometric>(scene, b, strength, n, out, normal, viewer);
+    else if (source == NormalSource::mapped) light_lanes<true, NormalSource::mapped>(scene, b, strength, n, out, normal, viewer);
+    else light_lanes<true, NormalSource::blended>(scene, b, strength, n, out, normal, viewer);
   } else {
-    if (tinted) light_lanes<false, true>(scene, view, b, n, colors);
-    else light_lanes<false, false>(scene, view, b, n, colors);
+    if (source == NormalSource::geometric) light_lanes<false, NormalSource::geometric>(scene, b, strength, n, out, normal, viewer);
+    else if (source == NormalSource::mapped) light_lanes<false, NormalSource::mapped>(scene, b, strength, n, out, normal, viewer);
+    else light_lanes<false, NormalSource::blended>(scene, b, strength, n, out, normal, viewer);
   }
+  if (relit)
+    for (int c = 0; c < 3; ++c)
+      for (std::size_t i = 0; i < n; ++i) out[c][i] = b.has_relit[i] != 0.0f ? b.relit[c][i] : out[c][i];
+  if (view.has_tint && view.tint_strength > 0) {
+    const Vec3 tint{view.tint[0], view.tint[1], view.tint[2]};
+    const float tint_strength = std::min(view.tint_strength, 1.0f);
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec3 shading_normal{normal[0][i], normal[1][i], normal[2][i]}, to_viewer{viewer[0][i], viewer[1][i], viewer[2][i]};
+      const Vec3 color = shading::mix(Vec3{out[0][i], out[1][i], out[2][i]},
+                                      tint * shading::diffuse_lighting(shading_normal, to_viewer, b.occlusion[i]), tint_strength);
+      out[0][i] = color.x;
+      out[1][i] = color.y;
+      out[2][i] = color.z;
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) colors[i] = Vec3{out[0][i], out[1][i], out[2][i]};
 }
 
 }  // namespace

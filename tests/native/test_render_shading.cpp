@@ -199,6 +199,42 @@ TEST(RenderNormalMap, ABumpTiltedAlongUFacesACameraOnThatSideInEveryTangentSourc
   EXPECT_NEAR(tilted_brightness(given, +1, {0.01f, 3, 4}), tilted_brightness(rotated, +1, {0.01f, 3, 4}), 1e-5f);
 }
 
+// the centre pixel of the quad under a uniform normal map tilted towards +u at `strength` (no
+// map when strength < -1), seen from the +u side
+float mapped_brightness(float strength, strata::ShadingMode shading = strata::ShadingMode::normal_map) {
+  std::vector<float> nm = image(2, 2, [](int, int, int c) {
+    const float texel[4] = {0.5f + 0.5f * std::sin(0.6f), 0.5f, 0.5f + 0.5f * std::cos(0.6f), 1.0f};
+    return texel[c];
+  });
+  strata::MaterialView m = flat(0.7f, 0.7f, 0.7f, 0.7f);
+  if (strength >= -1) m.normal = {nm.data(), 2, 2, false};
+  m.normal_strength = strength;
+  const Quad quad;
+  std::vector<strata::LayerView> layers(1);
+  layers[0].mesh = quad.view();
+  layers[0].materials = {m};
+  strata::RenderSettings s;
+  set_camera(s, look_at({3, 0.01f, 4}, {0, 0, 0}, {0, 0, 1}), perspective(0.5f, 1.0f, 0.1f, 20.0f));
+  s.width = s.height = 16;
+  s.shading = shading;
+  strata::RenderResult r;
+  EXPECT_TRUE(strata::render(layers, s, r).ok());
+  return pixel(r, 8, 8)[0];
+}
+
+TEST(RenderNormalMap, StrengthOneZeroAndBetweenMatchTheBlendOfTheModel) {
+  // strength 1 (the map's normal, no blend) is the limit of the blend near 1
+  EXPECT_NEAR(mapped_brightness(1.0f), mapped_brightness(0.99999f), 1e-4f);
+  // strength 0 is the mesh's normal: as without a map, and as geometry shading
+  const float unmapped = mapped_brightness(-2.0f);
+  EXPECT_NEAR(mapped_brightness(0.0f), unmapped, 1e-5f);
+  EXPECT_NEAR(mapped_brightness(0.0f, strata::ShadingMode::geometry), unmapped, 1e-6f);
+  EXPECT_NEAR(mapped_brightness(1.0f, strata::ShadingMode::geometry), unmapped, 1e-6f);
+  // the tilt towards the camera brightens the quad, more at full strength
+  EXPECT_GT(mapped_brightness(0.5f), unmapped + 0.02f);
+  EXPECT_GT(mapped_brightness(1.0f), mapped_brightness(0.5f) + 0.02f);
+}
+
 TEST(RenderShading, SrgbTransferRoundTripsAndHitsTheStandardPoints) {
   using namespace strata::shading;
   EXPECT_FLOAT_EQ(linear_to_srgb(0.0f), 0.0f);

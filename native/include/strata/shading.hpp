@@ -62,13 +62,17 @@ float linear_to_srgb(float c);
 // tangent-space normal map (Blender's convention): `texel` rgb in [0, 1] (linear data), tangent
 // from the UV map (+U), bitangent = sign * cross(normal, tangent) (+V, green up); `strength`
 // scales the xy tilt like Blender's Normal Map node. Vectors need not be orthonormal.
-// (perturb_unit_normal: the same for a normal that is unit length already)
-inline Vec3 perturb_unit_normal(Vec3 n, Vec3 tangent, float bitangent_sign, const float texel[3], float strength) {
+// (perturb_unit_normal: the same for a normal that is unit length already; map_unit_normal:
+// its result at strength 1, for callers that know the strength is 1)
+inline Vec3 map_unit_normal(Vec3 n, Vec3 tangent, float bitangent_sign, const float texel[3]) {
   // tangent made orthogonal to the normal; bitangent from the sign as Blender does
   const Vec3 t = normalize(tangent - n * dot(n, tangent));
   const Vec3 b = cross(n, t) * (bitangent_sign < 0 ? -1.0f : 1.0f);
   const Vec3 ts{texel[0] * 2.0f - 1.0f, texel[1] * 2.0f - 1.0f, texel[2] * 2.0f - 1.0f};
-  const Vec3 mapped = normalize(t * ts.x + b * ts.y + n * ts.z);
+  return normalize(t * ts.x + b * ts.y + n * ts.z);
+}
+inline Vec3 perturb_unit_normal(Vec3 n, Vec3 tangent, float bitangent_sign, const float texel[3], float strength) {
+  const Vec3 mapped = map_unit_normal(n, tangent, bitangent_sign, texel);
   // Blender's Normal Map node: strength blends from the geometric to the mapped normal
   const Vec3 blended = normalize(mix(n, mapped, max_of(strength, 0.0f)));
   return select(strength == 1.0f, mapped, blended);
