@@ -179,7 +179,9 @@ STRATA_CPU_CLONES __attribute__((flatten)) void nearest_fragments(const Scene& s
     triangle_bounds(scene, *it.corner[0], *it.corner[1], *it.corner[2], b);
     return b;
   };
-  for_each_item_in_tile_facing(scene, tile, true, draw, [&](const ItemTriangle& it) { draw_whole(it, bounds_of(it)); });
+  auto every_chunk = [](const Chunk&) { return true; };
+  for_each_item_in_tile_facing(scene, tile, true, every_chunk, draw,
+                               [&](const ItemTriangle& it) { draw_whole(it, bounds_of(it)); });
   // the farthest stored depth of each block, per layer (infinite where a pixel has none)
   std::vector<float>& block_far = scratch.block_far;
   block_far.assign(k * blocks_per_side * blocks_per_side, 0.0f);
@@ -195,6 +197,20 @@ STRATA_CPU_CLONES __attribute__((flatten)) void nearest_fragments(const Scene& s
       }
       for (; x < r.w; ++x) far[x / block_size] = std::max(far[x / block_size], row[x]);
     }
+  // the farthest of each layer over the whole tile: a chunk whose back faces in the tile are all
+  // behind it for each of its layers has none to draw here (the same test as maybe_visible's
+  // for every block, made once for all of them)
+  std::vector<float>& tile_far = scratch.tile_far;
+  tile_far.assign(k, 0.0f);
+  for (std::size_t l = 0; l < k; ++l)
+    for (int b = 0; b < blocks_per_side * blocks_per_side; ++b)
+      tile_far[l] = std::max(tile_far[l], block_far[l * blocks_per_side * blocks_per_side + std::size_t(b)]);
+  auto may_show_back_faces = [&](const Chunk& c) {
+    const float nearest = c.back_depth[std::size_t(tile)] - depth_rounding;
+    for (std::size_t l = c.first_layer; l <= c.last_layer; ++l)
+      if (!(nearest > tile_far[l])) return true;
+    return false;
+  };
   auto maybe_visible = [&](std::size_t layer, int px0, int py0, int px1, int py1, float z_min) {
     const int bx0 = (std::max(px0, r.x0) - r.x0) / block_size, bx1 = (std::min(px1, tx1) - r.x0) / block_size;
     const int by0 = (std::max(py0, r.y0) - r.y0) / block_size, by1 = (std::min(py1, ty1) - r.y0) / block_size;
@@ -206,7 +222,7 @@ STRATA_CPU_CLONES __attribute__((flatten)) void nearest_fragments(const Scene& s
     return false;
   };
   for_each_item_in_tile_facing(
-      scene, tile, false,
+      scene, tile, false, may_show_back_faces,
       [&](const Setup& s) {
         if (maybe_visible(s.layer, s.px0, s.py0, s.px1, s.py1, s.z_min)) draw(s);
       },

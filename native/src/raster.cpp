@@ -3,6 +3,7 @@
 // snapping to fixed point, facing, the top-left fill rule and binning into screen tiles.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "render_internal.hpp"
 
@@ -145,14 +146,15 @@ void build_chunk(const Scene& scene, std::size_t first, std::size_t count, Chunk
   // each item with its tiles and facing, for the two passes of the counting sort below
   struct Binned {
     uint32_t item;
+    float z_min;                  // its nearest corner's depth
     uint16_t tx0, ty0, tx1, ty1;  // tiles, inclusive
     uint8_t back;
   };
   thread_local std::vector<Binned> binned;
   binned.clear();
-  auto bin = [&](uint32_t item, int32_t px0, int32_t py0, int32_t px1, int32_t py1, bool front) {
+  auto bin = [&](uint32_t item, int32_t px0, int32_t py0, int32_t px1, int32_t py1, float z_min, bool front) {
     // pixel coordinates are >= 0: unsigned division is a shift
-    binned.push_back(Binned{item, uint16_t(unsigned(px0) / tile_size), uint16_t(unsigned(py0) / tile_size),
+    binned.push_back(Binned{item, z_min, uint16_t(unsigned(px0) / tile_size), uint16_t(unsigned(py0) / tile_size),
                             uint16_t(unsigned(px1) / tile_size), uint16_t(unsigned(py1) / tile_size),
                             uint8_t(front ? 0 : 1)});
   };
@@ -164,6 +166,7 @@ void build_chunk(const Scene& scene, std::size_t first, std::size_t count, Chunk
     const std::size_t layer_end = layer_begin + mesh.triangle_count;
     const std::size_t lo = std::max(first, layer_begin), hi = std::min(first + count, layer_end);
     if (lo < hi && out.first_layer == scene.layers.size()) out.first_layer = l;
+    if (lo < hi) out.last_layer = l;
     for (std::size_t g = lo; g < hi; ++g) {
       const std::size_t t = g - layer_begin;
       const uint32_t item = uint32_t(g - first) << item_triangle_shift;
@@ -172,9 +175,9 @@ void build_chunk(const Scene& scene, std::size_t first, std::size_t count, Chunk
       if (codes[0] & codes[1] & codes[2] & ~unsigned(no_window)) continue;  // outside one plane: not visible
       const unsigned crossing = codes[0] | codes[1] | codes[2];
       if (!crossing) {  // inside the frustum: the tiles make its setup from the window positions
+        const WindowVertex &v0 = projected.window[corner[0]], &v1 = projected.window[corner[1]], &v2 = projected.window[corner[2]];
         Bounds b;
-        if (triangle_bounds(scene, projected.window[corner[0]], projected.window[corner[1]], projected.window[corner[2]], b))
-          bin(item, b.px0, b.py0, b.px1, b.py1, b.area > 0);
+        if (triangle_bounds(scene, v0, v1, v2, b)) bin(item, b.px0, b.py0, b.px1, b.py1, std::min({v0.z, v1.z, v2.z}), b.area > 0);
         continue;
       }
       ClipVertex poly[12];
@@ -196,7 +199,7 @@ void build_chunk(const Scene& scene, std::size_t first, std::size_t count, Chunk
         Setup s;
         if (!make_setup(scene, window[0], window[i], window[i + 1], b1, b2, uint32_t(t), uint16_t(l), s)) continue;
         out.clipped.push_back(s);
-        bin(item | uint32_t(out.clipped.size()), s.px0, s.py0, s.px1, s.py1, s.front);
+        bin(item | uint32_t(out.clipped.size()), s.px0, s.py0, s.px1, s.py1, s.z_min, s.front);
       }
     }
     layer_begin = layer_end;
@@ -213,7 +216,12 @@ void build_chunk(const Scene& scene, std::size_t first, std::size_t count, Chunk
       for (unsigned tx = b.tx0; tx <= b.tx1; ++tx) f(2 * (ty * tiles_x + tx) + b.back);
   };
   out.tile_start.assign(2 * std::size_t(tiles) + 1, 0);
-  for (const Binned& b : binned) for_each_bin(b, [&](unsigned slot) { ++out.tile_start[slot + 1]; });
+  out.back_depth.assign(std::size_t(tiles), std::numeric_limits<float>::infinity());
+  for (const Binned& b : binned)
+    for_each_bin(b, [&](unsigned slot) {
+      ++out.tile_start[slot + 1];
+      if (b.back) out.back_depth[slot / 2] = std::min(out.back_depth[slot / 2], b.z_min);
+    });
   for (int b = 0; b < 2 * tiles; ++b) out.tile_start[b + 1] += out.tile_start[b];
   out.tile_items.resize(out.tile_start[2 * tiles]);
   std::vector<uint32_t> fill(out.tile_start.begin(), out.tile_start.end() - 1);

@@ -79,9 +79,11 @@ struct Setup {
 struct Chunk {
   std::size_t first = 0;              // submission number of its first source triangle
   std::size_t first_layer = 0;        // that triangle's layer
+  std::size_t last_layer = 0;         // the layer of its last triangle
   std::vector<Setup> clipped;         // the pieces of its triangles that clipping made
   std::vector<uint32_t> tile_start;   // 2 tiles + 1
   std::vector<uint32_t> tile_items;   // (triangle - first) << 16 | (0, or 1 + its piece's index in `clipped`)
+  std::vector<float> back_depth;      // per tile: the least corner depth of its back-facing items (+inf: none)
 };
 constexpr int item_triangle_shift = 16;  // a chunk holds at most 4096 triangles, clipped into at most 7 pieces each
 constexpr uint32_t item_piece_mask = (1u << item_triangle_shift) - 1;
@@ -293,6 +295,7 @@ struct TileScratch {
   std::vector<float> hit_b2;      // pass where `depth` is finite)
   std::vector<int32_t> front;     // 1 where the layer is present (its nearest fragment faces us)
   std::vector<float> block_far;   // per-layer pass: farthest nearest depth of each 8 x 8 block, per layer
+  std::vector<float> tile_far;    // per-layer pass: the farthest of the whole tile, per layer
   std::vector<uint32_t> counts;   // fragments per pixel
   std::vector<uint32_t> offsets;  // A-buffer prefix sums
   std::vector<Fragment> fragments;
@@ -367,12 +370,13 @@ inline void for_each_in_tile(const Scene& scene, int tile, F&& f) {
 
 // for every item of one facing binned into `tile`, in submission order: piece(setup) for a
 // piece made by clipping (its stored setup), whole(triangle) for a whole source triangle (whose
-// setup the caller makes if it needs one)
-template <class Piece, class Whole>
-inline void for_each_item_in_tile_facing(const Scene& scene, int tile, bool front, Piece&& piece, Whole&& whole) {
+// setup the caller makes if it needs one), of the chunks that wanted(chunk) accepts
+template <class Wanted, class Piece, class Whole>
+inline void for_each_item_in_tile_facing(const Scene& scene, int tile, bool front, Wanted&& wanted, Piece&& piece,
+                                         Whole&& whole) {
   const int run = 2 * tile + (front ? 0 : 1);
   for (const Chunk& c : scene.chunks) {
-    if (c.tile_start.empty()) continue;
+    if (c.tile_start.empty() || c.tile_start[run] == c.tile_start[run + 1] || !wanted(c)) continue;
     for (uint32_t i = c.tile_start[run]; i < c.tile_start[run + 1]; ++i) {
       const uint32_t item = c.tile_items[i];
       if (item & item_piece_mask) piece(c.clipped[(item & item_piece_mask) - 1]);
