@@ -126,13 +126,48 @@ inline void texels_by_channel(const float* texels, const uint32_t* offset, Float
   quads_to_channels(q, channel);
 }
 
+// (lane k | lane k + 4) quads to one vector per channel: the in-lane 4 x 4 transposes of
+// quads_to_channels
+inline void pairs_to_channels(const Float8 (&q)[4], Float8 (&channel)[4]) {
+  const Float8 ab_low = __builtin_shufflevector(q[0], q[1], 0, 8, 1, 9, 4, 12, 5, 13);
+  const Float8 ab_high = __builtin_shufflevector(q[0], q[1], 2, 10, 3, 11, 6, 14, 7, 15);
+  const Float8 cd_low = __builtin_shufflevector(q[2], q[3], 0, 8, 1, 9, 4, 12, 5, 13);
+  const Float8 cd_high = __builtin_shufflevector(q[2], q[3], 2, 10, 3, 11, 6, 14, 7, 15);
+  channel[0] = __builtin_shufflevector(ab_low, cd_low, 0, 1, 8, 9, 4, 5, 12, 13);
+  channel[1] = __builtin_shufflevector(ab_low, cd_low, 2, 3, 10, 11, 6, 7, 14, 15);
+  channel[2] = __builtin_shufflevector(ab_high, cd_high, 0, 1, 8, 9, 4, 5, 12, 13);
+  channel[3] = __builtin_shufflevector(ab_high, cd_high, 2, 3, 10, 11, 6, 7, 14, 15);
+}
+
+// lanes k and k + 4 of a group, bilinear, as (rgba of lane k | rgba of lane k + 4) in each map,
+// where x1 = x0 + 1: a row's two texels are one 32-byte load at (x0, y)
+template <int k, std::size_t maps>
+inline void pair_lanes(const Texture* const (&t)[maps], const uint32_t (&offset)[4][group], Float8 ax8, Float8 ay8,
+                       Float8 (&pairs)[maps][4]) {
+  const Float8 ax = __builtin_shufflevector(ax8, ax8, k, k, k, k, k + 4, k + 4, k + 4, k + 4);
+  const Float8 ay = __builtin_shufflevector(ay8, ay8, k, k, k, k, k + 4, k + 4, k + 4, k + 4);
+  for (std::size_t m = 0; m < maps; ++m) {
+    const float* p = t[m]->texels;
+    const Float8 r0a = load8(p + offset[0][k]), r0b = load8(p + offset[0][k + 4]);
+    const Float8 r1a = load8(p + offset[2][k]), r1b = load8(p + offset[2][k + 4]);
+    const Float8 p00 = __builtin_shufflevector(r0a, r0b, 0, 1, 2, 3, 8, 9, 10, 11);
+    const Float8 p10 = __builtin_shufflevector(r0a, r0b, 4, 5, 6, 7, 12, 13, 14, 15);
+    const Float8 p01 = __builtin_shufflevector(r1a, r1b, 0, 1, 2, 3, 8, 9, 10, 11);
+    const Float8 p11 = __builtin_shufflevector(r1a, r1b, 4, 5, 6, 7, 12, 13, 14, 15);
+    const Float8 bottom = p00 + ax * (p10 - p00), top = p01 + ax * (p11 - p01);
+    pairs[m][k] = bottom + ay * (top - bottom);
+  }
+}
+
 // bilinear, repeat wrap, texel centres at (i + 0.5) / size, v = 0 at the bottom row: all four
-// channels of lanes [0, n) into `out` (channel-major), 8 lanes at a time. Lanes past n up to
-// the group's end are computed too (from whatever their uv holds: every index is in range
+// channels of lanes [0, n) of each of `maps` textures of one size (t[0]'s) into out[m]
+// (channel-major), 8 lanes at a time; the maps share the texel offsets and weights. Lanes past n
+// up to the group's end are computed too (from whatever their uv holds: every index is in range
 // whatever the input).
-inline __attribute__((always_inline)) void sample_lanes(const Texture& t, const Lanes& u, const Lanes& v, std::size_t n,
-                                                        Lanes (&out)[4]) {
-  const int32_t w = t.width, h = t.height;
+template <std::size_t maps>
+inline __attribute__((always_inline)) void sample_lanes(const Texture* const (&t)[maps], const Lanes& u, const Lanes& v,
+                                                        std::size_t n, Lanes (*const (&out)[maps])[4]) {
+  const int32_t w = t[0]->width, h = t[0]->height;
   const Float8 fw = Float8{} + float(w), fh = Float8{} + float(h), zero = Float8{}, limit = zero + 1e6f;
   for (std::size_t g = 0; g < batch_size && g < n; g += group) {  // (the first bound for the compiler)
     // repeat: the fractional part first (exact in floats), so every index below is in range;
@@ -154,16 +189,40 @@ inline __attribute__((always_inline)) void sample_lanes(const Texture& t, const 
     store8(offset[1], (y0 + x1) * 4);
     store8(offset[2], (y1 + x0) * 4);
     store8(offset[3], (y1 + x1) * 4);
-    Float8 p00[4], p10[4], p01[4], p11[4];
-    texels_by_channel(t.texels, offset[0], p00);
-    texels_by_channel(t.texels, offset[1], p10);
-    texels_by_channel(t.texels, offset[2], p01);
-    texels_by_channel(t.texels, offset[3], p11);
-    for (int c = 0; c < 4; ++c) {
-      const Float8 bottom = p00[c] + ax * (p10[c] - p00[c]), top = p01[c] + ax * (p11[c] - p01[c]);
-      store8(out[c] + g, bottom + ay * (top - bottom));
+    const Int8 wraps = ix < 0 || ix + 1 >= w;  // -1 where x1 is not x0 + 1
+    uint64_t any_wrap[4];
+    std::memcpy(any_wrap, &wraps, sizeof any_wrap);
+    if ((any_wrap[0] | any_wrap[1] | any_wrap[2] | any_wrap[3]) == 0) {
+      // every lane's two texels of a row are neighbours in memory: one 32-byte load, blended as
+      // rgba quads, lanes k and k + 4 in one vector (per channel the operations below)
+      Float8 pairs[maps][4];
+      pair_lanes<0>(t, offset, ax, ay, pairs);
+      pair_lanes<1>(t, offset, ax, ay, pairs);
+      pair_lanes<2>(t, offset, ax, ay, pairs);
+      pair_lanes<3>(t, offset, ax, ay, pairs);
+      for (std::size_t m = 0; m < maps; ++m) {
+        Float8 channel[4];
+        pairs_to_channels(pairs[m], channel);
+        for (int c = 0; c < 4; ++c) store8((*out[m])[c] + g, channel[c]);
+      }
+      continue;
+    }
+    for (std::size_t m = 0; m < maps; ++m) {
+      Float8 p00[4], p10[4], p01[4], p11[4];
+      texels_by_channel(t[m]->texels, offset[0], p00);
+      texels_by_channel(t[m]->texels, offset[1], p10);
+      texels_by_channel(t[m]->texels, offset[2], p01);
+      texels_by_channel(t[m]->texels, offset[3], p11);
+      for (int c = 0; c < 4; ++c) {
+        const Float8 bottom = p00[c] + ax * (p10[c] - p00[c]), top = p01[c] + ax * (p11[c] - p01[c]);
+        store8((*out[m])[c] + g, bottom + ay * (top - bottom));
+      }
     }
   }
+}
+inline __attribute__((always_inline)) void sample_lanes(const Texture& t, const Lanes& u, const Lanes& v, std::size_t n,
+                                                        Lanes (&out)[4]) {
+  sample_lanes<1>({&t}, u, v, n, {&out});
 }
 
 // lanes of whole groups of 16 (what the gathers below fill: a uv quad holds two lanes)
@@ -304,7 +363,12 @@ inline __attribute__((always_inline)) void gather_material(const PreparedMateria
   Lanes texel[4];
   const float factor[3] = {mat.base_color_factor.x, mat.base_color_factor.y, mat.base_color_factor.z};
   const bool base_map = textured && !mat.base_color.empty();
-  if (base_map) sample_lanes(mat.base_color, b.uv[0], b.uv[1], n, texel);
+  // base colour and normal map of one size (as often): one pass, the offsets and weights shared
+  const bool together = base_map && mapped && mat.base_color.width == mat.normal.width &&
+                        mat.base_color.height == mat.normal.height;
+  Lanes normal_texel[4];
+  if (together) sample_lanes<2>({&mat.base_color, &mat.normal}, b.uv[0], b.uv[1], n, {&texel, &normal_texel});
+  else if (base_map) sample_lanes(mat.base_color, b.uv[0], b.uv[1], n, texel);
   for (int c = 0; c < 3; ++c)
     for (std::size_t i = 0; i < n; ++i) b.base[c][i] = base_map ? factor[c] * texel[c][i] : factor[c];
   for (std::size_t i = 0; i < n; ++i) {
@@ -333,9 +397,9 @@ inline __attribute__((always_inline)) void gather_material(const PreparedMateria
     }
   }
   if (!mapped) return;  // (the lighting reads no texel then)
-  sample_lanes(mat.normal, b.uv[0], b.uv[1], n, texel);
+  if (!together) sample_lanes(mat.normal, b.uv[0], b.uv[1], n, normal_texel);
   for (int c = 0; c < 3; ++c)
-    for (std::size_t i = 0; i < n; ++i) b.texel[c][i] = texel[c][i];
+    for (std::size_t i = 0; i < n; ++i) b.texel[c][i] = normal_texel[c][i];
 }
 
 // the lighting of lanes [0, count) into `out` (and the shading normal and the direction to the

@@ -144,6 +144,46 @@ TEST(RenderPbr, OneOrmImageFeedsOcclusionRoughnessAndMetallicFromItsChannels) {
     }
 }
 
+TEST(RenderPbr, TexturesBlendBilinearlyInsideAndAcrossTheRepeatSeamWhateverTheOtherMapsSizes) {
+  // a 16 x 2 base colour map (linear) rendered 32 pixels wide: pixel i samples x = i / 2 - 0.25,
+  // between two texels, and pixels 0 and 31 between the last texel and the first (repeat)
+  constexpr int w = 16, h = 2, size = 32;
+  const std::vector<float> base = image(w, h, [](int x, int y, int c) {
+    return c == 3 ? 1.0f : float((29 * x + 13 * y + 61 * c) % 97 + 40) / 255.0f;
+  });
+  // flat normal maps (the mesh's normal): of the base colour's size (sampled with it) and of another
+  const std::vector<float> flat_same = image(w, h, [](int, int, int c) { return c == 2 || c == 3 ? 1.0f : 0.5f; });
+  const std::vector<float> flat_other = image(3, 5, [](int, int, int c) { return c == 2 || c == 3 ? 1.0f : 0.5f; });
+  for (int normal_map = 0; normal_map < 3; ++normal_map) {
+    strata::MaterialView m = flat(1.0f, 1.0f, 1.0f, 0.5f, 0.0f);
+    m.base_color = {base.data(), w, h, false};
+    if (normal_map == 1) m.normal = {flat_same.data(), w, h, false};
+    if (normal_map == 2) m.normal = {flat_other.data(), 3, 5, false};
+    const Quad quad;
+    std::vector<strata::LayerView> layers(1);
+    layers[0].mesh = quad.view();
+    layers[0].materials = {m};
+    strata::RenderResult r;
+    ASSERT_TRUE(strata::render(layers, face_on_camera(size, strata::ShadingMode::pbr), r).ok());
+    for (int y = 0; y < size; ++y)
+      for (int x = 0; x < size; ++x) {
+        const double fx = (x + 0.5) / size * w - 0.5, fy = (y + 0.5) / size * h - 0.5;
+        const int x0 = int(std::floor(fx)), y0 = int(std::floor(fy));
+        const double ax = fx - x0, ay = fy - y0;
+        auto texel = [&](int tx, int ty, int c) {
+          return double(base[(std::size_t((ty + h) % h) * w + std::size_t((tx + w) % w)) * 4 + c]);
+        };
+        for (int c = 0; c < 3; ++c) {
+          const double bottom = texel(x0, y0, c) * (1 - ax) + texel(x0 + 1, y0, c) * ax;
+          const double top = texel(x0, y0 + 1, c) * (1 - ax) + texel(x0 + 1, y0 + 1, c) * ax;
+          const double linear = expected_face_on(bottom * (1 - ay) + top * ay, 0.5, 0.0, 1.0, c);
+          EXPECT_NEAR(pixel(r, x, y)[c], srgb_encode(linear), 1e-4) << x << ", " << y << " channel " << c
+                                                                      << " normal map " << normal_map;
+        }
+      }
+  }
+}
+
 TEST(RenderNormalMap, TangentSpaceFollowsBlendersConventionRedAlongUGreenAlongV) {
   using strata::shading::perturb_normal;
   const float s = std::sin(0.5f), c = std::cos(0.5f);
