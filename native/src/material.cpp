@@ -98,7 +98,7 @@ struct Batch {
   Lanes uv[2];
   Lanes base[3];     // base colour, factor x texture
   Lanes roughness, metallic, occlusion;
-  Lanes texel[3];    // normal-map texel (where the material has a normal map)
+  Lanes texel[4];    // normal-map texel, rgba (where the material has a normal map; alpha unused)
   Lanes relit[3];    // the RTI's colour, where the layer has one (rti_shade.cpp)
   Lanes has_relit;   // 1 where `relit` replaces the PBR result (set for RTI layers only)
 };
@@ -366,8 +366,7 @@ inline __attribute__((always_inline)) void gather_material(const PreparedMateria
   // base colour and normal map of one size (as often): one pass, the offsets and weights shared
   const bool together = base_map && mapped && mat.base_color.width == mat.normal.width &&
                         mat.base_color.height == mat.normal.height;
-  Lanes normal_texel[4];
-  if (together) sample_lanes<2>({&mat.base_color, &mat.normal}, b.uv[0], b.uv[1], n, {&texel, &normal_texel});
+  if (together) sample_lanes<2>({&mat.base_color, &mat.normal}, b.uv[0], b.uv[1], n, {&texel, &b.texel});
   else if (base_map) sample_lanes(mat.base_color, b.uv[0], b.uv[1], n, texel);
   for (int c = 0; c < 3; ++c)
     for (std::size_t i = 0; i < n; ++i) b.base[c][i] = base_map ? factor[c] * texel[c][i] : factor[c];
@@ -397,9 +396,7 @@ inline __attribute__((always_inline)) void gather_material(const PreparedMateria
     }
   }
   if (!mapped) return;  // (the lighting reads no texel then)
-  if (!together) sample_lanes(mat.normal, b.uv[0], b.uv[1], n, normal_texel);
-  for (int c = 0; c < 3; ++c)
-    for (std::size_t i = 0; i < n; ++i) b.texel[c][i] = normal_texel[c][i];
+  if (!together) sample_lanes(mat.normal, b.uv[0], b.uv[1], n, b.texel);
 }
 
 // the lighting of lanes [0, count) into `out` (and the shading normal and the direction to the
