@@ -78,6 +78,16 @@ strata::RenderSettings face_on_camera(int size, strata::ShadingMode shading) {
   return s;
 }
 
+// renders `quad` (the unit quad of tests/native/test_render_scenes.hpp unless given) with
+// material `m` into `r`; true when the render succeeded
+bool render_quad(const strata::MaterialView& m, const strata::RenderSettings& settings, strata::RenderResult& r,
+                 const Quad& quad = Quad()) {
+  std::vector<strata::LayerView> layers(1);
+  layers[0].mesh = quad.view();
+  layers[0].materials = {m};
+  return strata::render(layers, settings, r).ok();
+}
+
 TEST(RenderPbr, ATexturedQuadGivesTheAnalyticColourOfEveryTexelWithin1Over255) {
   // 4 x 4 maps rendered at 4 x 4: each pixel centre is a texel centre, so no filtering
   constexpr int n = 4;
@@ -95,12 +105,8 @@ TEST(RenderPbr, ATexturedQuadGivesTheAnalyticColourOfEveryTexelWithin1Over255) {
   m.metallic = {metal.data(), n, n, false};
   m.metallic_factor = 1.0f;
   m.occlusion = {occl.data(), n, n, false};
-  const Quad quad;
-  std::vector<strata::LayerView> layers(1);
-  layers[0].mesh = quad.view();
-  layers[0].materials = {m};
   strata::RenderResult r;
-  ASSERT_TRUE(strata::render(layers, face_on_camera(n, strata::ShadingMode::pbr), r).ok());
+  ASSERT_TRUE(render_quad(m, face_on_camera(n, strata::ShadingMode::pbr), r));
   for (int y = 0; y < n; ++y)
     for (int x = 0; x < n; ++x) {
       const std::size_t t = (std::size_t(y) * n + x) * 4;
@@ -114,7 +120,7 @@ TEST(RenderPbr, ATexturedQuadGivesTheAnalyticColourOfEveryTexelWithin1Over255) {
       EXPECT_EQ(pixel(r, x, y)[3], 1.0f);
     }
   // geometry-only shading ignores every texture: the factors alone
-  ASSERT_TRUE(strata::render(layers, face_on_camera(n, strata::ShadingMode::geometry), r).ok());
+  ASSERT_TRUE(render_quad(m, face_on_camera(n, strata::ShadingMode::geometry), r));
   EXPECT_NEAR(pixel(r, 1, 2)[0], srgb_encode(expected_face_on(0.9, 1.0, 1.0, 1.0, 0)), 1e-4);
 }
 
@@ -128,12 +134,8 @@ TEST(RenderPbr, OneOrmImageFeedsOcclusionRoughnessAndMetallicFromItsChannels) {
   strata::MaterialView m = flat(0.5f, 0.4f, 0.3f, 1.0f, 1.0f);
   m.roughness = m.metallic = m.occlusion = {orm.data(), n, n, false};
   m.occlusion_channel = 0, m.roughness_channel = 1, m.metallic_channel = 2;
-  const Quad quad;
-  std::vector<strata::LayerView> layers(1);
-  layers[0].mesh = quad.view();
-  layers[0].materials = {m};
   strata::RenderResult r;
-  ASSERT_TRUE(strata::render(layers, face_on_camera(n, strata::ShadingMode::pbr), r).ok());
+  ASSERT_TRUE(render_quad(m, face_on_camera(n, strata::ShadingMode::pbr), r));
   for (int y = 0; y < n; ++y)
     for (int x = 0; x < n; ++x) {
       const float* t = orm.data() + (std::size_t(y) * n + x) * 4;
@@ -159,12 +161,8 @@ TEST(RenderPbr, TexturesBlendBilinearlyInsideAndAcrossTheRepeatSeamWhateverTheOt
     m.base_color = {base.data(), w, h, false};
     if (normal_map == 1) m.normal = {flat_same.data(), w, h, false};
     if (normal_map == 2) m.normal = {flat_other.data(), 3, 5, false};
-    const Quad quad;
-    std::vector<strata::LayerView> layers(1);
-    layers[0].mesh = quad.view();
-    layers[0].materials = {m};
     strata::RenderResult r;
-    ASSERT_TRUE(strata::render(layers, face_on_camera(size, strata::ShadingMode::pbr), r).ok());
+    ASSERT_TRUE(render_quad(m, face_on_camera(size, strata::ShadingMode::pbr), r));
     for (int y = 0; y < size; ++y)
       for (int x = 0; x < size; ++x) {
         const double fx = (x + 0.5) / size * w - 0.5, fy = (y + 0.5) / size * h - 0.5;
@@ -202,6 +200,15 @@ TEST(RenderNormalMap, TangentSpaceFollowsBlendersConventionRedAlongUGreenAlongV)
   EXPECT_NEAR(flat_map.z, 1.0f, 1e-6f);
 }
 
+// a 16 x 16 perspective view of the quad from `eye`, world +Z up
+strata::RenderSettings seen_from(Vec3 eye, strata::ShadingMode shading) {
+  strata::RenderSettings s;
+  set_camera(s, look_at(eye, {0, 0, 0}, {0, 0, 1}), perspective(0.5f, 1.0f, 0.1f, 20.0f));
+  s.width = s.height = 16;
+  s.shading = shading;
+  return s;
+}
+
 // centre pixel brightness of the quad with a uniform normal map tilted towards +u (sign +1)
 // or -u (sign -1), seen from `eye`
 float tilted_brightness(const Quad& quad, float sign, Vec3 eye) {
@@ -214,15 +221,8 @@ float tilted_brightness(const Quad& quad, float sign, Vec3 eye) {
   }
   strata::MaterialView m = flat(0.7f, 0.7f, 0.7f, 0.7f);
   m.normal = {nm.data(), 2, 2, false};
-  std::vector<strata::LayerView> layers(1);
-  layers[0].mesh = quad.view();
-  layers[0].materials = {m};
-  strata::RenderSettings s;
-  set_camera(s, look_at(eye, {0, 0, 0}, {0, 0, 1}), perspective(0.5f, 1.0f, 0.1f, 20.0f));
-  s.width = s.height = 16;
-  s.shading = strata::ShadingMode::normal_map;
   strata::RenderResult r;
-  EXPECT_TRUE(strata::render(layers, s, r).ok());
+  EXPECT_TRUE(render_quad(m, seen_from(eye, strata::ShadingMode::normal_map), r, quad));
   return pixel(r, 8, 8)[0];
 }
 
@@ -249,16 +249,8 @@ float mapped_brightness(float strength, strata::ShadingMode shading = strata::Sh
   strata::MaterialView m = flat(0.7f, 0.7f, 0.7f, 0.7f);
   if (strength >= -1) m.normal = {nm.data(), 2, 2, false};
   m.normal_strength = strength;
-  const Quad quad;
-  std::vector<strata::LayerView> layers(1);
-  layers[0].mesh = quad.view();
-  layers[0].materials = {m};
-  strata::RenderSettings s;
-  set_camera(s, look_at({3, 0.01f, 4}, {0, 0, 0}, {0, 0, 1}), perspective(0.5f, 1.0f, 0.1f, 20.0f));
-  s.width = s.height = 16;
-  s.shading = shading;
   strata::RenderResult r;
-  EXPECT_TRUE(strata::render(layers, s, r).ok());
+  EXPECT_TRUE(render_quad(m, seen_from({3, 0.01f, 4}, shading), r));
   return pixel(r, 8, 8)[0];
 }
 
