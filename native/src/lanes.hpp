@@ -14,6 +14,7 @@ namespace strata::render_internal {
 typedef float Float4 __attribute__((vector_size(16)));
 typedef float Float8 __attribute__((vector_size(32)));
 typedef int32_t Int8 __attribute__((vector_size(32)));
+typedef uint32_t Unsigned8 __attribute__((vector_size(32)));  // (for unsigned comparisons)
 constexpr std::size_t group = 8;  // lanes of a Float8
 
 inline Float8 load8(const float* p) {
@@ -21,10 +22,26 @@ inline Float8 load8(const float* p) {
   std::memcpy(&x, p, sizeof x);
   return x;
 }
+inline Int8 load8(const int32_t* p) {
+  Int8 x;
+  std::memcpy(&x, p, sizeof x);
+  return x;
+}
+inline Int8 load8(const uint32_t* p) {
+  Int8 x;
+  std::memcpy(&x, p, sizeof x);
+  return x;
+}
 inline void store8(float* p, Float8 x) { std::memcpy(p, &x, sizeof x); }
 inline void store8(int32_t* p, Int8 x) { std::memcpy(p, &x, sizeof x); }
 inline void store8(uint32_t* p, Int8 x) { std::memcpy(p, &x, sizeof x); }
 inline Float8 to_float(Int8 i) { return __builtin_convertvector(i, Float8); }
+// true when some lane of a comparison's result (-1 where true) is set
+inline bool any(Int8 mask) {
+  uint64_t w[4];
+  std::memcpy(w, &mask, sizeof w);
+  return (w[0] | w[1] | w[2] | w[3]) != 0;
+}
 // floor per lane, |f| < 2^31 (a comparison is -1 where true)
 inline Int8 floor8(Float8 f) {
   const Int8 i = __builtin_convertvector(f, Int8);  // towards zero

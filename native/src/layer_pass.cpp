@@ -1,8 +1,8 @@
 // The fast path of the layer view: one depth-tested pass per layer into per-layer nearest
-// fragment buffers of a tile (depth, facing, source triangle), then the shared resolve.
+// fragment planes of a tile (depth, source triangle and position there, facing), then the
+// shared resolve.
 // Only each layer's nearest fragment matters (ARCHITECTURE.md §4), so no lists are kept.
 #include <algorithm>
-#include <cstring>
 #include <limits>
 
 #include "lanes.hpp"
@@ -22,20 +22,8 @@ constexpr int blocks_per_side = tile_size / block_size;
 // than the depth between a layer's front and back sheets
 constexpr float depth_rounding = 1e-5f;
 
-// lanes of one group, as integers and as the offsets of a group's pixels in a row
+// the lanes' numbers: a group's pixels are these columns right of its first
 const Int8 lane_index = {0, 1, 2, 3, 4, 5, 6, 7};
-typedef uint32_t Uint8 __attribute__((vector_size(32)));
-inline bool any(Int8 mask) {
-  uint64_t w[4];
-  std::memcpy(w, &mask, sizeof w);
-  return (w[0] | w[1] | w[2] | w[3]) != 0;
-}
-template <class Int32>
-inline Int8 load8i(const Int32* p) {
-  Int8 x;
-  std::memcpy(&x, p, sizeof x);
-  return x;
-}
 
 // the tile's nearest-fragment planes (layer-major: depth, triangle, position, facing)
 struct NearestPlanes {
@@ -111,8 +99,8 @@ inline bool test_triangle_in_lanes(const ItemTriangle& it, const Bounds& b, cons
       const Float8 z = l0 * z0 + l1 * z1 + l2 * z2;
       const std::size_t i = base + std::size_t(py - r.y0) * r.w + std::size_t(px - r.x0);
       const Float8 stored = load8(planes.depth + i);
-      const Int8 stored_tri = load8i(planes.tri + i);  // (a stale value where the depth is infinite: no tie)
-      const Int8 nearer = inside & ((z < stored) | ((z == stored) & ((Uint8)tri < (Uint8)stored_tri)));
+      const Int8 stored_tri = load8(planes.tri + i);  // (a stale value where the depth is infinite: no tie)
+      const Int8 nearer = inside & ((z < stored) | ((z == stored) & ((Unsigned8)tri < (Unsigned8)stored_tri)));
       if (any(nearer)) {  // source_barycentrics of an unclipped triangle
         const Float8 q0 = l0 * w0, q1 = l1 * w1, q2 = l2 * w2;
         const Float8 inv = one / (q0 + q1 + q2);
@@ -121,7 +109,7 @@ inline bool test_triangle_in_lanes(const ItemTriangle& it, const Bounds& b, cons
         store8(planes.tri + i, nearer ? tri : stored_tri);
         store8(planes.b1 + i, nearer ? b1 : load8(planes.b1 + i));
         store8(planes.b2 + i, nearer ? b2 : load8(planes.b2 + i));
-        store8(planes.front + i, nearer ? front : load8i(planes.front + i));
+        store8(planes.front + i, nearer ? front : load8(planes.front + i));
       }
       value0 += e0.step_x;  // (only triangles wider than a group take this step)
       value1 += e1.step_x;
