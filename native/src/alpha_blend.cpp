@@ -16,40 +16,40 @@ Status alpha_blend_tile(const Scene& scene, int tile, TileScratch& scratch, Rend
   // fragments are collected in submission order (runs of one layer follow each other), shaded
   // in batches, then blended in that order; a bounded number at a time, so memory does not grow
   // with the tile's depth complexity
-  std::vector<ShadeRequest>& requests = scratch.requests;
+  constexpr std::size_t max_pending = std::size_t(1) << 16;
+  ShadeRequests& requests = scratch.requests;
   std::vector<uint16_t>& layers = scratch.request_layers;
-  requests.clear();
-  layers.clear();
+  requests.resize(max_pending, true);
+  layers.resize(max_pending);
+  std::size_t pending = 0;
   auto blend = [&] {
-    scratch.colors.resize(requests.size());
-    for (std::size_t first = 0; first < requests.size();) {
+    for (std::size_t first = 0; first < pending;) {
       std::size_t end = first + 1;
-      while (end < requests.size() && layers[end] == layers[first]) ++end;
-      shade_fragments(scene, layers[first], requests.data() + first, end - first, scratch.colors.data() + first);
+      while (end < pending && layers[end] == layers[first]) ++end;
+      shade_fragments(scene, layers[first], requests, first, end - first);
       first = end;
     }
-    for (std::size_t i = 0; i < requests.size(); ++i) {
+    const float *red = requests.color[0].data(), *green = requests.color[1].data(), *blue = requests.color[2].data();
+    for (std::size_t i = 0; i < pending; ++i) {
       const float a = opacity_of(layers[i]);
-      const shading::Vec3 c = scratch.colors[i];
-      const std::size_t p = requests[i].pixel;
+      const std::size_t p = requests.pixel[i];
       // "over": the later fragment on top
-      accum[0][p] = c.x * a + accum[0][p] * (1.0f - a);
-      accum[1][p] = c.y * a + accum[1][p] * (1.0f - a);
-      accum[2][p] = c.z * a + accum[2][p] * (1.0f - a);
+      accum[0][p] = red[i] * a + accum[0][p] * (1.0f - a);
+      accum[1][p] = green[i] * a + accum[1][p] * (1.0f - a);
+      accum[2][p] = blue[i] * a + accum[2][p] * (1.0f - a);
       accum[3][p] = a + accum[3][p] * (1.0f - a);
     }
-    requests.clear();
-    layers.clear();
+    pending = 0;
   };
-  constexpr std::size_t max_pending = std::size_t(1) << 16;
   for_each_in_tile(scene, tile, [&](const Setup& s) {
     if (opacity_of(s.layer) <= 0.0f) return;
     rasterize(s, r.x0, r.y0, tx1, ty1, [&](int px, int py, float, float l0, float l1, float l2) {
-      ShadeRequest q{s.tri, 0, 0, uint32_t(std::size_t(py - r.y0) * r.w + (px - r.x0)), s.front != 0};
-      source_barycentrics(s, l0, l1, l2, q.b1, q.b2);
-      requests.push_back(q);
-      layers.push_back(s.layer);
-      if (requests.size() == max_pending) blend();
+      requests.tri[pending] = s.tri;
+      source_barycentrics(s, l0, l1, l2, requests.b1[pending], requests.b2[pending]);
+      requests.pixel[pending] = uint32_t(std::size_t(py - r.y0) * r.w + (px - r.x0));
+      requests.facing[pending] = s.front ? 1.0f : -1.0f;
+      layers[pending] = s.layer;
+      if (++pending == max_pending) blend();
     });
   });
   blend();

@@ -260,8 +260,8 @@ inline void gather_xyz(const float* data, const Index* index, Lanes (&out)[3], s
 // geometry of lanes [0, n): the corners' indices loaded per fragment, their records gathered 8
 // or 16 lanes at a time and transposed to one vector per component, then interpolated
 // (position, normal, uv) and the tangent frame derived in loops without branches, which vectorise
-inline __attribute__((always_inline)) void gather_geometry(const MeshView& mesh, bool want_tangents, const ShadeRequest* requests, std::size_t n,
-                     Batch& b) {
+inline __attribute__((always_inline)) void gather_geometry(const MeshView& mesh, bool want_tangents, const ShadeRequests& requests,
+                                                         std::size_t first, std::size_t n, Batch& b) {
   const bool has_uvs = mesh.loop_uvs != nullptr, has_normals = mesh.loop_normals != nullptr;
   const bool loop_tangents = want_tangents && mesh.loop_tangents != nullptr;
   const bool derived_tangents = want_tangents && !loop_tangents;
@@ -269,20 +269,24 @@ inline __attribute__((always_inline)) void gather_geometry(const MeshView& mesh,
   uint32_t vertices[3][batch_size];  // the corners' vertex indices (int32 in the mesh)
   std::size_t loops[3][batch_size];  // the corners' loop indices
   const bool want_loops = has_uvs || has_normals || loop_tangents;
+  const uint32_t* tri = requests.tri.data() + first;
   for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t t = requests[i].tri;
-    b1[i] = requests[i].b1;
-    b2[i] = requests[i].b2;
-    b.facing[i] = requests[i].front ? 1.0f : -1.0f;
-    for (int c = 0; c < 3; ++c) vertices[c][i] = uint32_t(mesh.tri_vertices[t * 3 + c]);
+    b1[i] = requests.b1[first + i];
+    b2[i] = requests.b2[first + i];
   }
+  if (requests.facing.empty())
+    for (std::size_t i = 0; i < n; ++i) b.facing[i] = 1.0f;
+  else
+    for (std::size_t i = 0; i < n; ++i) b.facing[i] = requests.facing[first + i];
+  for (std::size_t i = 0; i < n; ++i)
+    for (int c = 0; c < 3; ++c) vertices[c][i] = uint32_t(mesh.tri_vertices[std::size_t(tri[i]) * 3 + c]);
   if (want_loops) {
     if (mesh.tri_loops)
       for (std::size_t i = 0; i < n; ++i)
-        for (int c = 0; c < 3; ++c) loops[c][i] = std::size_t(mesh.tri_loops[std::size_t(requests[i].tri) * 3 + c]);
+        for (int c = 0; c < 3; ++c) loops[c][i] = std::size_t(mesh.tri_loops[std::size_t(tri[i]) * 3 + c]);
     else
       for (std::size_t i = 0; i < n; ++i)
-        for (int c = 0; c < 3; ++c) loops[c][i] = std::size_t(requests[i].tri) * 3 + c;
+        for (int c = 0; c < 3; ++c) loops[c][i] = std::size_t(tri[i]) * 3 + c;
   }
   // the lanes past n up to the last gather group's end repeat lane 0 (valid indices; their
   // results are never read)
@@ -457,13 +461,13 @@ bool gather_rti(const LayerView& view, ShadingMode mode, std::size_t n, Batch& b
 // one batch of fragments of one material: gather, then light, then the RTI's colour and the tint
 // where the layer has them (compiled per instruction set; the helpers are forced inline so that
 // all of it is in the clone's)
-STRATA_CPU_CLONES __attribute__((flatten)) void shade_batch(const Scene& scene, const LayerView& view, const PreparedMaterial& mat, const ShadeRequest* requests,
-                 std::size_t n, Vec3* colors) {
+STRATA_CPU_CLONES __attribute__((flatten)) void shade_batch(const Scene& scene, const LayerView& view, const PreparedMaterial& mat,
+                                                             ShadeRequests& requests, std::size_t first, std::size_t n) {
   const MeshView& mesh = view.mesh;
   const ShadingMode mode = scene.settings->shading;
   const bool mapped = mode != ShadingMode::geometry && mesh.loop_uvs && !mat.normal.empty();
   Batch b;
-  gather_geometry(mesh, mapped, requests, n, b);
+  gather_geometry(mesh, mapped, requests, first, n, b);
   gather_material(mat, mode == ShadingMode::pbr && mesh.loop_uvs, mapped, n, b);
   const bool relit = gather_rti(view, mode, n, b);
   Lanes out[3], normal[3], viewer[3];
@@ -494,22 +498,24 @@ STRATA_CPU_CLONES __attribute__((flatten)) void shade_batch(const Scene& scene, 
       out[2][i] = color.z;
     }
   }
-  for (std::size_t i = 0; i < n; ++i) colors[i] = Vec3{out[0][i], out[1][i], out[2][i]};
+  for (int c = 0; c < 3; ++c) std::copy(out[c], out[c] + n, requests.color[c].data() + first);
 }
 
 }  // namespace
 
-void shade_fragments(const Scene& scene, std::size_t layer_index, const ShadeRequest* requests, std::size_t count,
-                     Vec3* colors) {
+void shade_fragments(const Scene& scene, std::size_t layer_index, ShadeRequests& requests, std::size_t first,
+                     std::size_t count) {
   const PreparedLayer& layer = scene.layers[layer_index];
   const MeshView& mesh = layer.view->mesh;
+  const uint32_t* tri = requests.tri.data();
   // batches of consecutive fragments of one material (most layers have one: then any run is)
   const bool one_material = layer.materials.size() == 1;
-  for (std::size_t first = 0; first < count;) {
-    const std::size_t m = one_material ? 0 : material_index(layer, mesh, requests[first].tri);
-    std::size_t n = one_material ? std::min(batch_size, count - first) : 1;
-    while (n < batch_size && first + n < count && material_index(layer, mesh, requests[first + n].tri) == m) ++n;
-    shade_batch(scene, *layer.view, layer.materials[m], requests + first, n, colors + first);
+  const std::size_t end = first + count;
+  while (first < end) {
+    const std::size_t m = one_material ? 0 : material_index(layer, mesh, tri[first]);
+    std::size_t n = one_material ? std::min(batch_size, end - first) : 1;
+    while (n < batch_size && first + n < end && material_index(layer, mesh, tri[first + n]) == m) ++n;
+    shade_batch(scene, *layer.view, layer.materials[m], requests, first, n);
     first += n;
   }
 }

@@ -265,12 +265,24 @@ inline void source_barycentrics(const Setup& s, float l0, float l1, float l2, fl
   b2 = (q0 * s.b2[0] + q1 * s.b2[1] + q2 * s.b2[2]) * inv;
 }
 
-// a fragment to shade: where in which source triangle, for which pixel of the tile
-struct ShadeRequest {
-  uint32_t tri;
-  float b1, b2;
-  uint32_t pixel;  // the caller's index (a pixel of the tile)
-  bool front;      // seen from outside
+// fragments to shade as a structure of arrays (fragment i at index i of each): where in which
+// source triangle, for which pixel of the tile, seen from which side, and shade_fragments'
+// colours for them (what the shading's lanes read and write, not copied field by field)
+struct ShadeRequests {
+  std::vector<uint32_t> tri;
+  std::vector<float> b1, b2;     // the position in the source triangle
+  std::vector<uint32_t> pixel;   // the caller's index (a pixel of the tile)
+  std::vector<float> facing;     // +1 seen from outside, -1 from inside; empty: all from outside
+  std::vector<float> color[3];   // linear r, g, b
+  // room for n fragments (and their facings, unless all are seen from outside)
+  void resize(std::size_t n, bool with_facing) {
+    tri.resize(n);
+    b1.resize(n);
+    b2.resize(n);
+    pixel.resize(n);
+    facing.resize(with_facing ? n : 0);
+    for (std::vector<float>& c : color) c.resize(n);
+  }
 };
 
 // --- material.cpp
@@ -280,10 +292,11 @@ std::vector<DecodedImage> srgb_images(const std::vector<LayerView>& layers);
 void decode_texels(DecodedImage& image, std::size_t first, std::size_t count);
 // the material's maps, pointing into `decoded` for sRGB images
 void prepare_material(const MaterialView& view, const std::vector<DecodedImage>& decoded, PreparedMaterial& out);
-// the shaded colours (linear rgb) of `count` fragments of layer `layer`: attributes and texels
-// are gathered per fragment, then the lighting runs over batches in SIMD lanes
-void shade_fragments(const Scene& scene, std::size_t layer, const ShadeRequest* requests, std::size_t count,
-                     shading::Vec3* colors);
+// the shaded colours (linear rgb, into requests.color) of fragments [first, first + count) of
+// `requests`, all of layer `layer`: attributes and texels are gathered per fragment, then the
+// lighting runs over batches in SIMD lanes
+void shade_fragments(const Scene& scene, std::size_t layer, ShadeRequests& requests, std::size_t first,
+                     std::size_t count);
 
 // per-thread memory reused from tile to tile
 struct TileScratch {
@@ -301,9 +314,8 @@ struct TileScratch {
   std::vector<Fragment> fragments;
   std::vector<float> accum;       // the tile's planes (tile_planes): resolve: weighted linear rgb and the
                                   // weights' sum; alpha blending: premultiplied rgb and alpha
-  std::vector<ShadeRequest> requests;
+  ShadeRequests requests;
   std::vector<uint16_t> request_layers;  // alpha blending: the layer of each request
-  std::vector<shading::Vec3> colors;
 };
 
 // sizes the nearest-fragment planes of `scratch` for `planes` planes of `pixels` (front zeroed)

@@ -50,8 +50,8 @@ void resolve_tile(const Scene& scene, const TileTarget& r, TileScratch& scratch,
   const std::size_t n = std::size_t(r.w) * r.h;
   const TilePlanes planes = tile_planes(scratch.accum, n);  // weighted rgb, and the weights' sum
   float* weight_sum = planes[3];
-  scratch.requests.resize(n);
-  scratch.colors.resize(n);
+  ShadeRequests& requests = scratch.requests;
+  requests.resize(n, false);  // the present layers' fragments face us
   // layer by layer in ascending order, so every pixel sums its layers in the same order
   for (std::size_t l = 0; l < scene.layers.size(); ++l) {
     const float w = scene.layers[l].weight;
@@ -60,20 +60,21 @@ void resolve_tile(const Scene& scene, const TileTarget& r, TileScratch& scratch,
     const uint32_t* tri = scratch.hit_tri.data() + l * n;
     const float *b1 = scratch.hit_b1.data() + l * n, *b2 = scratch.hit_b2.data() + l * n;
     for (std::size_t p = 0; p < n; ++p) weight_sum[p] += present[p] ? w : 0.0f;  // (vectorises)
-    ShadeRequest* requests = scratch.requests.data();
+    uint32_t *request_tri = requests.tri.data(), *pixel = requests.pixel.data();
+    float *request_b1 = requests.b1.data(), *request_b2 = requests.b2.data();
     std::size_t count = 0;
     for (std::size_t p = 0; p < n; ++p) {  // written at every pixel, kept where present: no branch
-      requests[count] = ShadeRequest{tri[p], b1[p], b2[p], uint32_t(p), true};
+      request_tri[count] = tri[p];
+      request_b1[count] = b1[p];
+      request_b2[count] = b2[p];
+      pixel[count] = uint32_t(p);
       count += std::size_t(present[p]);
     }
-    const shading::Vec3* colors = scratch.colors.data();
-    shade_fragments(scene, l, requests, count, scratch.colors.data());
-    float *red = planes[0], *green = planes[1], *blue = planes[2];
-    for (std::size_t i = 0; i < count; ++i) {
-      const std::size_t p = requests[i].pixel;
-      red[p] += colors[i].x * w;
-      green[p] += colors[i].y * w;
-      blue[p] += colors[i].z * w;
+    shade_fragments(scene, l, requests, 0, count);
+    for (int c = 0; c < 3; ++c) {
+      float* plane = planes[std::size_t(c)];
+      const float* color = requests.color[c].data();
+      for (std::size_t i = 0; i < count; ++i) plane[pixel[i]] += color[i] * w;
     }
   }
   write_tile(scene, r, planes, false, out);
