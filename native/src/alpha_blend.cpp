@@ -17,7 +17,7 @@ Status alpha_blend_tile(const Scene& scene, int tile, TileScratch& scratch, Rend
   // in batches, then blended in that order; a bounded number at a time, so memory does not grow
   // with the tile's depth complexity
   constexpr std::size_t max_pending = std::size_t(1) << 16;
-  ShadeRequests& requests = scratch.requests;
+  RequestStorage& requests = scratch.requests;
   std::vector<uint16_t>& layers = scratch.request_layers;
   requests.resize(max_pending, true);
   layers.resize(max_pending);
@@ -26,7 +26,7 @@ Status alpha_blend_tile(const Scene& scene, int tile, TileScratch& scratch, Rend
     for (std::size_t first = 0; first < pending;) {
       std::size_t end = first + 1;
       while (end < pending && layers[end] == layers[first]) ++end;
-      shade_fragments(scene, layers[first], requests, first, end - first);
+      shade_fragments(scene, layers[first], requests.view(), first, end - first);
       first = end;
     }
     const float *red = requests.color[0].data(), *green = requests.color[1].data(), *blue = requests.color[2].data();

@@ -269,12 +269,12 @@ inline __attribute__((always_inline)) void gather_geometry(const MeshView& mesh,
   uint32_t vertices[3][batch_size];  // the corners' vertex indices (int32 in the mesh)
   std::size_t loops[3][batch_size];  // the corners' loop indices
   const bool want_loops = has_uvs || has_normals || loop_tangents;
-  const uint32_t* tri = requests.tri.data() + first;
+  const uint32_t* tri = requests.tri + first;
   for (std::size_t i = 0; i < n; ++i) {
     b1[i] = requests.b1[first + i];
     b2[i] = requests.b2[first + i];
   }
-  if (requests.facing.empty())
+  if (!requests.facing)
     for (std::size_t i = 0; i < n; ++i) b.facing[i] = 1.0f;
   else
     for (std::size_t i = 0; i < n; ++i) b.facing[i] = requests.facing[first + i];
@@ -462,7 +462,7 @@ bool gather_rti(const LayerView& view, ShadingMode mode, std::size_t n, Batch& b
 // where the layer has them (compiled per instruction set; the helpers are forced inline so that
 // all of it is in the clone's)
 STRATA_CPU_CLONES __attribute__((flatten)) void shade_batch(const Scene& scene, const LayerView& view, const PreparedMaterial& mat,
-                                                             ShadeRequests& requests, std::size_t first, std::size_t n) {
+                                                             const ShadeRequests& requests, std::size_t first, std::size_t n) {
   const MeshView& mesh = view.mesh;
   const ShadingMode mode = scene.settings->shading;
   const bool mapped = mode != ShadingMode::geometry && mesh.loop_uvs && !mat.normal.empty();
@@ -498,16 +498,16 @@ STRATA_CPU_CLONES __attribute__((flatten)) void shade_batch(const Scene& scene, 
       out[2][i] = color.z;
     }
   }
-  for (int c = 0; c < 3; ++c) std::copy(out[c], out[c] + n, requests.color[c].data() + first);
+  for (int c = 0; c < 3; ++c) std::copy(out[c], out[c] + n, requests.color[c] + first);
 }
 
 }  // namespace
 
-void shade_fragments(const Scene& scene, std::size_t layer_index, ShadeRequests& requests, std::size_t first,
+void shade_fragments(const Scene& scene, std::size_t layer_index, const ShadeRequests& requests, std::size_t first,
                      std::size_t count) {
   const PreparedLayer& layer = scene.layers[layer_index];
   const MeshView& mesh = layer.view->mesh;
-  const uint32_t* tri = requests.tri.data();
+  const uint32_t* tri = requests.tri;
   // batches of consecutive fragments of one material (most layers have one: then any run is)
   const bool one_material = layer.materials.size() == 1;
   const std::size_t end = first + count;

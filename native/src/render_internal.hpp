@@ -266,22 +266,31 @@ inline void source_barycentrics(const Setup& s, float l0, float l1, float l2, fl
 }
 
 // fragments to shade as a structure of arrays (fragment i at index i of each): where in which
-// source triangle, for which pixel of the tile, seen from which side, and shade_fragments'
-// colours for them (what the shading's lanes read and write, not copied field by field)
+// source triangle, seen from which side, and where shade_fragments writes their colours (what
+// the shading's lanes read and write, not copied field by field). The arrays are the caller's:
+// its own, or the tile's planes themselves.
 struct ShadeRequests {
-  std::vector<uint32_t> tri;
-  std::vector<float> b1, b2;     // the position in the source triangle
-  std::vector<uint32_t> pixel;   // the caller's index (a pixel of the tile)
-  std::vector<float> facing;     // +1 seen from outside, -1 from inside; empty: all from outside
-  std::vector<float> color[3];   // linear r, g, b
-  // room for n fragments (and their facings, unless all are seen from outside)
+  const uint32_t* tri = nullptr;
+  const float *b1 = nullptr, *b2 = nullptr;  // the position in the source triangle
+  const float* facing = nullptr;             // +1 seen from outside, -1 from inside; null: all from outside
+  float* color[3] = {};                      // linear r, g, b
+};
+
+// storage for up to `size` requests (the callers' own arrays), with the pixel each is for
+struct RequestStorage {
+  std::vector<uint32_t> tri, pixel;
+  std::vector<float> b1, b2, facing, color[3];
   void resize(std::size_t n, bool with_facing) {
     tri.resize(n);
+    pixel.resize(n);
     b1.resize(n);
     b2.resize(n);
-    pixel.resize(n);
     facing.resize(with_facing ? n : 0);
     for (std::vector<float>& c : color) c.resize(n);
+  }
+  ShadeRequests view() {
+    return {tri.data(), b1.data(), b2.data(), facing.empty() ? nullptr : facing.data(),
+            {color[0].data(), color[1].data(), color[2].data()}};
   }
 };
 
@@ -295,7 +304,7 @@ void prepare_material(const MaterialView& view, const std::vector<DecodedImage>&
 // the shaded colours (linear rgb, into requests.color) of fragments [first, first + count) of
 // `requests`, all of layer `layer`: attributes and texels are gathered per fragment, then the
 // lighting runs over batches in SIMD lanes
-void shade_fragments(const Scene& scene, std::size_t layer, ShadeRequests& requests, std::size_t first,
+void shade_fragments(const Scene& scene, std::size_t layer, const ShadeRequests& requests, std::size_t first,
                      std::size_t count);
 
 // per-thread memory reused from tile to tile
@@ -314,7 +323,7 @@ struct TileScratch {
   std::vector<Fragment> fragments;
   std::vector<float> accum;       // the tile's planes (tile_planes): resolve: weighted linear rgb and the
                                   // weights' sum; alpha blending: premultiplied rgb and alpha
-  ShadeRequests requests;
+  RequestStorage requests;
   std::vector<uint16_t> request_layers;  // alpha blending: the layer of each request
 };
 

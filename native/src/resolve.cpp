@@ -50,8 +50,8 @@ void resolve_tile(const Scene& scene, const TileTarget& r, TileScratch& scratch,
   const std::size_t n = std::size_t(r.w) * r.h;
   const TilePlanes planes = tile_planes(scratch.accum, n);  // weighted rgb, and the weights' sum
   float* weight_sum = planes[3];
-  ShadeRequests& requests = scratch.requests;
-  requests.resize(n, false);  // the present layers' fragments face us
+  RequestStorage& storage = scratch.requests;
+  storage.resize(n, false);  // the present layers' fragments all face us
   // layer by layer in ascending order, so every pixel sums its layers in the same order
   for (std::size_t l = 0; l < scene.layers.size(); ++l) {
     const float w = scene.layers[l].weight;
@@ -59,22 +59,41 @@ void resolve_tile(const Scene& scene, const TileTarget& r, TileScratch& scratch,
     const int32_t* present = scratch.front.data() + l * n;
     const uint32_t* tri = scratch.hit_tri.data() + l * n;
     const float *b1 = scratch.hit_b1.data() + l * n, *b2 = scratch.hit_b2.data() + l * n;
-    for (std::size_t p = 0; p < n; ++p) weight_sum[p] += present[p] ? w : 0.0f;  // (vectorises)
-    uint32_t *request_tri = requests.tri.data(), *pixel = requests.pixel.data();
-    float *request_b1 = requests.b1.data(), *request_b2 = requests.b2.data();
     std::size_t count = 0;
-    for (std::size_t p = 0; p < n; ++p) {  // written at every pixel, kept where present: no branch
-      request_tri[count] = tri[p];
-      request_b1[count] = b1[p];
-      request_b2[count] = b2[p];
-      pixel[count] = uint32_t(p);
+    for (std::size_t p = 0; p < n; ++p) {  // (vectorises)
+      weight_sum[p] += present[p] ? w : 0.0f;
       count += std::size_t(present[p]);
+    }
+    ShadeRequests requests = storage.view();
+    const uint32_t* pixel = storage.pixel.data();
+    // present at every pixel (inside a layer's silhouette, the common case): fragment i is pixel
+    // i, so the shading reads the planes themselves and the colours add in vector loops
+    const bool everywhere = count == n;
+    if (everywhere) {
+      requests.tri = tri;
+      requests.b1 = b1;
+      requests.b2 = b2;
+    } else {
+      uint32_t* request_tri = storage.tri.data();
+      uint32_t* request_pixel = storage.pixel.data();
+      float *request_b1 = storage.b1.data(), *request_b2 = storage.b2.data();
+      count = 0;
+      for (std::size_t p = 0; p < n; ++p) {  // written at every pixel, kept where present: no branch
+        request_tri[count] = tri[p];
+        request_b1[count] = b1[p];
+        request_b2[count] = b2[p];
+        request_pixel[count] = uint32_t(p);
+        count += std::size_t(present[p]);
+      }
     }
     shade_fragments(scene, l, requests, 0, count);
     for (int c = 0; c < 3; ++c) {
       float* plane = planes[std::size_t(c)];
-      const float* color = requests.color[c].data();
-      for (std::size_t i = 0; i < count; ++i) plane[pixel[i]] += color[i] * w;
+      const float* color = requests.color[c];
+      if (everywhere)
+        for (std::size_t i = 0; i < n; ++i) plane[i] += color[i] * w;
+      else
+        for (std::size_t i = 0; i < count; ++i) plane[pixel[i]] += color[i] * w;
     }
   }
   write_tile(scene, r, planes, false, out);
