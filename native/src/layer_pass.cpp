@@ -69,11 +69,14 @@ inline bool test_triangle_in_lanes(const ItemTriangle& it, const Bounds& b, cons
   const int64_t cx = int64_t(x0) * subpixel_one + subpixel_one / 2;
   const int64_t cy = int64_t(y0) * subpixel_one + subpixel_one / 2;
   // edge e (opposite corner e): its top-left bias, its value at the first group's lanes, and
-  // its steps per group to the right and per row up
+  // its steps per group to the right and per row up. The lanes add in unsigned arithmetic (the
+  // values never leave the 32-bit range, and unsigned lanes say so to the compiler: with signed
+  // ones, GCC 12's -fsanitize=undefined -fno-sanitize-recover build computed wrong coverage);
+  // they are read as signed for the tests and the barycentrics
   struct Edge {
-    int32_t bias;
-    Int8 row;
-    int32_t step_x, step_y;
+    uint32_t bias;
+    Unsigned8 row;
+    uint32_t step_x, step_y;
   };
   auto edge = [&](int e) {
     const int i = (e + 1) % 3, j = (e + 2) % 3;
@@ -81,7 +84,8 @@ inline bool test_triangle_in_lanes(const ItemTriangle& it, const Bounds& b, cons
     const int32_t bias = dy < 0 || (dy == 0 && dx < 0) ? 0 : -1;
     const int32_t start = int32_t(dx * (cy - y[i]) - dy * (cx - x[i]) + bias);
     const int32_t step = int32_t(-dy * subpixel_one);
-    return Edge{bias, (Int8{} + start) + lane_index * step, step * int32_t(group), int32_t(dx * subpixel_one)};
+    return Edge{uint32_t(bias), (Unsigned8{} + uint32_t(start)) + (Unsigned8)lane_index * uint32_t(step),
+                uint32_t(step) * uint32_t(group), uint32_t(int32_t(dx * subpixel_one))};
   };
   Edge e0 = edge(0), e1 = edge(1), e2 = edge(2);
   const std::size_t base = it.layer * std::size_t(r.w) * std::size_t(r.h);
@@ -91,10 +95,10 @@ inline bool test_triangle_in_lanes(const ItemTriangle& it, const Bounds& b, cons
   const Int8 tri = Int8{} + int32_t(it.tri);
   const Int8 front = Int8{} + (swapped ? 0 : 1);
   for (int py = y0; py <= y1; ++py) {
-    Int8 value0 = e0.row, value1 = e1.row, value2 = e2.row;  // the edges at the group's pixels
+    Unsigned8 value0 = e0.row, value1 = e1.row, value2 = e2.row;  // the edges at the group's pixels
     for (int px = x0; px <= x1; px += int(group)) {
-      const Int8 inside = ((value0 | value1 | value2) >= 0) & (lane_index <= x1 - px);
-      const Float8 l0 = to_float(value0 - e0.bias) * inv_area, l1 = to_float(value1 - e1.bias) * inv_area;
+      const Int8 inside = ((Int8)(value0 | value1 | value2) >= 0) & (lane_index <= x1 - px);
+      const Float8 l0 = to_float((Int8)(value0 - e0.bias)) * inv_area, l1 = to_float((Int8)(value1 - e1.bias)) * inv_area;
       const Float8 l2 = one - l0 - l1;
       const Float8 z = l0 * z0 + l1 * z1 + l2 * z2;
       const std::size_t i = base + std::size_t(py - r.y0) * r.w + std::size_t(px - r.x0);
