@@ -135,7 +135,7 @@ STRATA_CPU_CLONES __attribute__((flatten)) void nearest_fragments(const Scene& s
                                                                    bool count, TileScratch& scratch) {
   const std::size_t n = std::size_t(r.w) * r.h;
   const std::size_t k = scene.layers.size();
-  scratch.depth.assign(k * n + group_padding, std::numeric_limits<float>::infinity());
+  scratch.depth.assign(k * n + group, std::numeric_limits<float>::infinity());
   size_hit_planes(scratch, k, n);
   if (count) scratch.counts.assign(n, 0);
   const NearestPlanes planes{scratch.depth.data(), scratch.hit_tri.data(), scratch.hit_b1.data(), scratch.hit_b2.data(),

@@ -16,6 +16,7 @@
 #include <memory>
 #include <vector>
 
+#include "lanes.hpp"
 #include "large_buffer.hpp"
 #include "strata/render.hpp"
 #include "strata/shading.hpp"
@@ -26,7 +27,6 @@ constexpr int tile_size = 64;       // pixels per tile side
 constexpr int subpixel_bits = 8;    // fixed-point window coordinates: 1/256 pixel
 constexpr int subpixel_one = 1 << subpixel_bits;
 constexpr std::size_t max_layer_triangles = 0xffffffffu;  // (a triangle's index in its layer is 32-bit)
-constexpr std::size_t group_padding = 8;  // values past a tile plane's end that a group of 8 lanes may touch
 
 // the hot loops are compiled three times where the compiler can: for AVX-512 (x86-64-v4), for
 // AVX2 + FMA (x86-64-v3) and for the baseline (SSE2); the loader picks the clone the processor
@@ -276,7 +276,7 @@ struct ShadeRequests {
   float* color[3] = {};                      // linear r, g, b
 };
 
-// storage for up to `size` requests (the callers' own arrays), with the pixel each is for
+// the callers' own arrays for requests (resize), with the pixel each one is for
 struct RequestStorage {
   std::vector<uint32_t> tri, pixel;
   std::vector<float> b1, b2, facing, color[3];
@@ -329,7 +329,7 @@ struct TileScratch {
 
 // sizes the nearest-fragment planes of `scratch` for `planes` planes of `pixels` (front zeroed)
 inline void size_hit_planes(TileScratch& scratch, std::size_t planes, std::size_t pixels) {
-  const std::size_t size = planes * pixels + group_padding;
+  const std::size_t size = planes * pixels + group;  // a group of lanes may touch past the end
   scratch.hit_tri.resize(size);  // read only where written this tile
   scratch.hit_b1.resize(size);
   scratch.hit_b2.resize(size);
