@@ -77,7 +77,7 @@ find_package(ZLIB QUIET)
 strata_require(ZLIB_FOUND "zlib" "zlib1g-dev")
 
 # --- the core: one static library, linked into the module, the tests and the benches
-file(GLOB STRATA_CORE_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/native/src/*.cpp")
+file(GLOB STRATA_CORE_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/native/src/*/*.cpp")
 add_library(strata_core STATIC ${STRATA_CORE_SOURCES})
 target_include_directories(strata_core PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/native/include"
                                        PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/native/src")
@@ -88,14 +88,14 @@ target_include_directories(strata_core PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/nativ
 target_compile_options(strata_core PRIVATE ${STRATA_WARNINGS} -fno-math-errno -fno-trapping-math)
 # CGAL's target adds -frounding-math to everything that links it, which stops vectorisation;
 # only the CGAL code needs it (exact predicates), not the renderer's float shading
-set_source_files_properties(native/src/material.cpp native/src/resolve.cpp native/src/raster.cpp
-                            native/src/layer_pass.cpp native/src/abuffer.cpp native/src/alpha_blend.cpp
-                            native/src/render.cpp
+set_source_files_properties(native/src/render/material.cpp native/src/render/resolve.cpp native/src/render/raster.cpp
+                            native/src/render/layer_pass.cpp native/src/render/abuffer.cpp native/src/render/alpha_blend.cpp
+                            native/src/render/render.cpp
                             PROPERTIES COMPILE_OPTIONS -fno-rounding-math)
 # every path of the layer view must see bit-identical fragment depths (the per-layer pass in
 # SIMD lanes, the A-buffer and alpha blending with the scalar rasterizer, in any clone): the
 # files that rasterize never contract a * b + c into one rounding
-set_property(SOURCE native/src/layer_pass.cpp native/src/abuffer.cpp native/src/alpha_blend.cpp
+set_property(SOURCE native/src/render/layer_pass.cpp native/src/render/abuffer.cpp native/src/render/alpha_blend.cpp
              APPEND PROPERTY COMPILE_OPTIONS -ffp-contract=off)
 target_compile_definitions(strata_core PUBLIC STRATA_VERSION="${STRATA_VERSION}"
                                               GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)

@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <cstring>
 
-#include "lanes.hpp"
+#include "render/lanes.hpp"
 #include "strata/render.hpp"
 #include "strata/shading.hpp"
 #include "test_render_scenes.hpp"

@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "rti_shade.hpp"
+#include "render/rti_shade.hpp"
 #include "strata/render.hpp"
 #include "strata/rti.hpp"
 #include "test_render_scenes.hpp"
