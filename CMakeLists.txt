@@ -28,7 +28,7 @@ option(STRATA_BUILD_BENCH "Build the Google Benchmark programs" OFF)
 option(STRATA_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 
 set(STRATA_WARNINGS -Wall -Wextra -Wshadow)
-# the renderer's 8-lane vector helpers (native/src/lanes.hpp) are inline only: GCC's notes that
+# the renderer's 8-lane vector helpers (native/src/render/lanes.hpp) are inline only: GCC's notes that
 # passing 32-byte vectors without AVX would change the calling convention concern no real call
 # (and GCC emits some of them where a #pragma cannot silence them)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Validate Layers: does the layer set meet the conditions under which the layer view is
 artifact-free? (closed, manifold, outward, not self-intersecting; consecutive layers nested and
-not intersecting). The work is native (CGAL, native/src/validate.cpp) on a worker thread; the
+not intersecting). The work is native (CGAL, native/src/validate/validate.cpp) on a worker thread; the
 result is stored on the scene so the panel shows it and the print export puts it in report.json.
 
 Validation never blocks anything: the renderer tolerates holes by its selection rule, and the

@@ -1,7 +1,7 @@
 /* Strata comparison mode (the paper's Figure 3), resolve of the plain alpha blend: the
  * accumulation target holds premultiplied linear rgb and coverage alpha, blended "over" in
  * submission order by strata_layer_frag.glsl; this pass writes straight-alpha sRGB like the
- * CPU renderer's alpha_blend_tile (native/src/alpha_blend.cpp, keep in sync). No depth is
+ * CPU renderer's alpha_blend_tile (native/src/render/alpha_blend.cpp, keep in sync). No depth is
  * known per pixel here, so out_depth is 0: the comparison image is drawn over the scene. */
 
 void main()

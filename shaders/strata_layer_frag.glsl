@@ -12,9 +12,9 @@
  *
  * With opacity >= 0 the same stage serves the comparison mode (the paper's Figure 3): every
  * fragment of both facings, no depth test, premultiplied "over" blending in submission order,
- * one opacity for every fragment (native/src/alpha_blend.cpp with blend_opacity).
+ * one opacity for every fragment (native/src/render/alpha_blend.cpp with blend_opacity).
  *
- * Shading mirrors shade_fragment in native/src/material.cpp (keep in sync). */
+ * Shading mirrors shade_fragment in native/src/render/material.cpp (keep in sync). */
 
 void main()
 {
@@ -62,7 +62,7 @@ void main()
   }
 
   /* an RTI layer: the RTI's colour for the panel's light where it saw the surface
-   * (rti_shade_fragment in native/src/rti_shade.cpp) */
+   * (rti_shade_fragment in native/src/render/rti_shade.cpp) */
   vec3 color;
   if (!(shading_mode != 0 && has_uvs &&
         strata_rti_layer_color(rti_coefficients_tx, corner_uv, strata_rti.weights, strata_rti.light,

@@ -1,5 +1,5 @@
 /* Strata layer view, geometry pass (vertex stage): one layer's world-space triangles, one vertex
- * per corner (native/src/viewport_mesh.cpp expands them), projected with the region's
+ * per corner (native/src/render/viewport_mesh.cpp expands them), projected with the region's
  * perspective matrix (window_matrix x view_matrix), the same matrix the CPU renderer gets.
  * Attributes are interpolated perspective-correctly, as the CPU renderer does. */
 

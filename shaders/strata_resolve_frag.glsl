@@ -6,7 +6,7 @@
  * present layers with the Rule's weights (layers.weights in the add-on: v_alpha / d for a
  * highlighted layer, (1 - v_alpha) / (k - d) for the others), renormalised so the weights
  * present sum to 1; where their sum is 0 the pixel is uncovered (0, 0, 0, 0). This is
- * resolve_pixel in native/src/resolve.cpp (keep in sync). The paper sorts per-pixel fragment
+ * resolve_pixel in native/src/render/resolve.cpp (keep in sync). The paper sorts per-pixel fragment
  * lists (k-buffer / A-buffer); the composite is order independent, so none are needed here.
  *
  * Outputs: out_color = sRGB encoded, straight alpha, exactly the CPU renderer's pixel;

@@ -1,5 +1,5 @@
-/* Strata: RTI relighting on the GPU, GLSL twin of native/src/rti_eval.cpp.
- * Keep in sync with native/src/rti_eval.cpp (basis, normals, viewing modes).
+/* Strata: RTI relighting on the GPU, GLSL twin of native/src/rti/rti_eval.cpp.
+ * Keep in sync with native/src/rti/rti_eval.cpp (basis, normals, viewing modes).
  *
  * An RTI stores per pixel the coefficients of a function of the light direction l (image frame:
  * +x right, +y up, +z towards the camera; l.z >= 0):
@@ -186,7 +186,7 @@ vec3 strata_rti_shade(int mode, vec3 color_l, vec3 color_n, vec3 n, vec3 l, floa
   return clamp(c, 0.0, 1.0);
 }
 
-/* --- a layer's RTI in the layer view (twin of native/src/rti_shade.cpp, keep in sync)
+/* --- a layer's RTI in the layer view (twin of native/src/render/rti_shade.cpp, keep in sync)
  *
  * rti_bake(coefficients = true) resamples the RTI into the layer's UV space; the planes are the
  * slices of one RGBA32F array texture, value k of a texel in slice k / 3, channel k % 3:

@@ -1,5 +1,5 @@
 /* Strata: the layer view's shading model, GLSL twin of native/include/strata/shading.hpp and
- * of the fragment shading in native/src/material.cpp. Keep in sync with shading.hpp: the
+ * of the fragment shading in native/src/render/material.cpp. Keep in sync with shading.hpp: the
  * viewport and the CPU renderer are compared pixel by pixel (tests/viewport).
  *
  * Metallic-roughness PBR as in glTF 2.0 / Filament:
@@ -10,7 +10,7 @@
  *             hemispherical ambient mix(ground, sky, 0.5 + 0.5 n.z) (world +Z up), scaled by
  *             occlusion, applied to the diffuse albedo and to F0
  * Textures are read with strata_sample: bilinear on texel centres, repeat wrap, v = 0 on the
- * bottom row, exactly like sample() in native/src/material.cpp (no mipmaps, no hardware
+ * bottom row, exactly like sample() in native/src/render/material.cpp (no mipmaps, no hardware
  * filtering, so both renderers read the same values). Everything is linear rgb. */
 
 /* Keep in sync with native/include/strata/shading.hpp (the light setup) */
@@ -55,7 +55,7 @@ int strata_wrap(int i, int n)
   return r < 0 ? r + n : r;
 }
 
-/* bilinear, repeat wrap, texel centres at (i + 0.5) / size (native/src/material.cpp sample) */
+/* bilinear, repeat wrap, texel centres at (i + 0.5) / size (native/src/render/material.cpp sample) */
 vec4 strata_sample(sampler2D tx, vec2 uv)
 {
   ivec2 size = textureSize(tx, 0);

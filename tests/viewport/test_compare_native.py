@@ -1,6 +1,6 @@
-"""The GPU layer view against the CPU renderer (native/src/render.cpp) on the same view,
+"""The GPU layer view against the CPU renderer (native/src/render/render.cpp) on the same view,
 the same inputs and the same settings: the shading model and the selection rule are written
-twice (shaders/strata_shading_lib.glsl and native/src/shading.cpp), and must agree.
+twice (shaders/strata_shading_lib.glsl and native/src/render/shading.cpp), and must agree.
 
 For every case, over the pixels both images cover: mean absolute error <= 1/255 and at least
 99.5 % of the pixels within 3/255 in every channel; and the pixels covered by one image only

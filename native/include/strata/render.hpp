@@ -65,7 +65,7 @@ struct MaterialView {
 // an RTI relit on a layer: its coefficient maps in the layer's UV space (rti_bake with
 // coefficients = true; layout at rti_texel_floats in strata/rti.hpp) and the light. Fragments
 // sample them bilinearly at their uv (clamped to the edge: an RTI does not tile) and take the relit
-// colour instead of the PBR one (native/src/rti_shade.cpp). The light is in the RTI's frame (UV
+// colour instead of the PBR one (native/src/render/rti_shade.cpp). The light is in the RTI's frame (UV
 // mapping: the layer object's axes; projection: the RTI camera's), the viewer at +z of it, so a
 // relit layer looks as the RTI viewer shows the RTI, from every view.
 struct RtiView {

@@ -117,7 +117,7 @@ RtiRelightSetup rti_relight_setup(RtiBasis basis, RtiColor color, int terms, con
 // stored, display-referred like the images it was fitted to). `coefficients`: the sample's
 // functions() * terms values (Rti::pixel layout); `rgb`: its lrgb colour (ignored otherwise);
 // `normal`: its unit normal in the image frame (read only by the modes that need one).
-// rti_relight (per RTI pixel) and the renderer (per fragment, native/src/rti_shade.cpp) both use it.
+// rti_relight (per RTI pixel) and the renderer (per fragment, native/src/render/rti_shade.cpp) both use it.
 void rti_shade_sample(const RtiRelightSetup& setup, const float* coefficients, const float* rgb,
                       const float normal[3], float rgb_out[3]);
 

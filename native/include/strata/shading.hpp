@@ -5,7 +5,7 @@
 // hemispherical ambient (sky above, ground below, world +Z up as in Blender). All inputs and
 // the result are linear rgb; sRGB textures are decoded before, the output encoded after.
 // Written once here (inline, so the renderer's batch loops vectorise it; the sRGB functions in
-// native/src/shading.cpp) and once in shaders/strata_shading_lib.glsl:
+// native/src/render/shading.cpp) and once in shaders/strata_shading_lib.glsl:
 // keep the two in sync. The constants and light setup are documented in docs/renderer.md.
 #pragma once
 

@@ -13,7 +13,7 @@
 //                            three corners, the sign of the triangle's first corner; without: the
 //                            triangle's d position / d u and its uv-winding sign on all three
 //                            corners (flat), zeros without UVs. This is exactly what the CPU
-//                            renderer uses (native/src/material.cpp, shade_fragment).
+//                            renderer uses (native/src/render/material.cpp, shade_fragment).
 //   material_first / material_count: triangles of material m are [first, first + count)
 // Material indices past the last slot use the last one, as Blender does.
 #pragma once

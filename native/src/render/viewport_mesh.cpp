@@ -1,5 +1,5 @@
 // Per-corner expansion of a layer mesh for the GPU layer view (see strata/viewport_mesh.hpp).
-// Keep the tangent rule in sync with shade_fragment in native/src/material.cpp: the viewport
+// Keep the tangent rule in sync with shade_fragment in native/src/render/material.cpp: the viewport
 // and the CPU renderer must shade the same tangent frame.
 #include "strata/viewport_mesh.hpp"
 
