@@ -5,6 +5,7 @@
 
 #include "binding.hpp"
 #include "strata/clip.hpp"
+#include "strata/edge_check.hpp"
 #include "strata/image_io.hpp"
 #include "strata/print_export.hpp"
 #include "strata/texture_rewrite.hpp"

@@ -2,6 +2,7 @@
 // and window matrices (zero scale, NaN, shear, projective rows), as the print export uses them.
 #include "fuzz_common.hpp"
 #include "strata/clip.hpp"
+#include "strata/edge_check.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   FuzzedDataProvider fdp(data, size);

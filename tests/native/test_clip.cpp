@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "strata/clip.hpp"
+#include "strata/edge_check.hpp"
 #include "test_clip_fixtures.hpp"
 
 namespace {

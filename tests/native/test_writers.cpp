@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "strata/clip.hpp"
+#include "strata/edge_check.hpp"
 #include "strata/image_io.hpp"
 #include "strata/print_export.hpp"
 #include "print/print_files.hpp"

@@ -84,21 +84,4 @@ Status clip_mesh(const MeshView& mesh, const std::vector<ClipWindow>& windows, C
 // (<= 0 inside). Used by tests and reports.
 double window_outside_measure(const ClipWindow& window, const float* world_point);
 
-// edge counts of an indexed triangle mesh whose vertices are welded by exact position:
-// open = edges used by one triangle, non_manifold = used by more than two, and
-// misoriented = manifold edges whose two triangles traverse them in the same direction
-struct EdgeCheck {
-  std::size_t edges = 0;
-  std::size_t open_edges = 0;
-  std::size_t non_manifold_edges = 0;
-  std::size_t misoriented_edges = 0;
-  bool watertight() const { return open_edges == 0 && non_manifold_edges == 0; }
-};
-// welded id of every vertex: vertices whose scaled float positions are equal (as the writers
-// write them) map to the lowest such index
-std::vector<uint32_t> weld_vertices(const float* positions, std::size_t vertex_count, float scale = 1.0f);
-
-EdgeCheck check_edges(const float* positions, std::size_t vertex_count, const int32_t* tri_vertices,
-                      std::size_t triangle_count, float scale = 1.0f);
-
 }  // namespace strata

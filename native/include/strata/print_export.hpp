@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "strata/clip.hpp"
+#include "strata/edge_check.hpp"
 #include "strata/image.hpp"
 #include "strata/mesh.hpp"
 #include "strata/progress.hpp"

@@ -4,7 +4,7 @@
 #include <cstring>
 #include <vector>
 
-#include "strata/clip.hpp"
+#include "strata/edge_check.hpp"
 
 namespace strata {
 namespace {

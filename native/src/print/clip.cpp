@@ -1,5 +1,6 @@
 // Clipping a mesh against oriented box windows, keeping inside and outside pieces (paper §3.3).
 #include "strata/clip.hpp"
+#include "strata/edge_check.hpp"
 
 #include <algorithm>
 #include <cfloat>
