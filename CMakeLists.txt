@@ -86,16 +86,18 @@ target_include_directories(strata_core PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/nativ
 # enables floating-point traps (-fno-trapping-math: a division may run in a lane whose result
 # is discarded). Neither changes a computed value.
 target_compile_options(strata_core PRIVATE ${STRATA_WARNINGS} -fno-math-errno -fno-trapping-math)
-# CGAL's target adds -frounding-math to everything that links it, which stops vectorisation;
-# only the CGAL code needs it (exact predicates), not the renderer's float shading
-set_source_files_properties(native/src/render/material.cpp native/src/render/resolve.cpp native/src/render/raster.cpp
-                            native/src/render/layer_pass.cpp native/src/render/abuffer.cpp native/src/render/alpha_blend.cpp
-                            native/src/render/render.cpp
-                            PROPERTIES COMPILE_OPTIONS -fno-rounding-math)
-# every path of the layer view must see bit-identical fragment depths (the per-layer pass in
-# SIMD lanes, the A-buffer and alpha blending with the scalar rasterizer, in any clone): the
-# files that rasterize never contract a * b + c into one rounding
-set_property(SOURCE native/src/render/layer_pass.cpp native/src/render/abuffer.cpp native/src/render/alpha_blend.cpp
+# Compile flags follow the subsystem folders. CGAL's target adds -frounding-math to everything
+# that links it, which stops vectorisation; only CGAL's exact predicates need it (validate/, and
+# the CGAL uses elsewhere), never the renderer, which runs in the default rounding mode and is
+# float shading through and through: the whole render/ folder opts out.
+file(GLOB STRATA_RENDER_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/native/src/render/*.cpp")
+set_source_files_properties(${STRATA_RENDER_SOURCES} PROPERTIES COMPILE_OPTIONS -fno-rounding-math)
+# Inside render/, the three passes that rasterize (the per-layer pass in SIMD lanes, the A-buffer
+# and alpha blending with the scalar rasterizer, in any clone) must see bit-identical fragment
+# depths, so they never contract a * b + c into one rounding. The shading keeps its contractions
+# (FMA in the AVX2 / AVX-512 clones), which is why this is not the whole folder.
+set_property(SOURCE native/src/render/layer_pass.cpp native/src/render/abuffer.cpp
+                    native/src/render/alpha_blend.cpp
              APPEND PROPERTY COMPILE_OPTIONS -ffp-contract=off)
 target_compile_definitions(strata_core PUBLIC STRATA_VERSION="${STRATA_VERSION}"
                                               GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
