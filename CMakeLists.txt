@@ -86,6 +86,14 @@ target_include_directories(strata_core PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/nativ
 # enables floating-point traps (-fno-trapping-math: a division may run in a lane whose result
 # is discarded). Neither changes a computed value.
 target_compile_options(strata_core PRIVATE ${STRATA_WARNINGS} -fno-math-errno -fno-trapping-math)
+# The module is loaded with dlopen, so its thread-local variables (CGAL's, a few of ours) would be
+# allocated lazily, on a worker thread's first touch, and glibc aborts the process when that
+# allocation fails ("cannot allocate memory for thread-local data"): out of memory would kill
+# Blender. In the initial-exec model they live in the static TLS block that pthread_create
+# allocates with the thread (136 bytes in all, well inside glibc's reserve for dlopen'ed
+# modules), so a thread that cannot get them is refused at creation, which the worker pool
+# tolerates (strata/workers.hpp).
+target_compile_options(strata_core PUBLIC -ftls-model=initial-exec)
 # Compile flags follow the subsystem folders. CGAL's target adds -frounding-math to everything
 # that links it, which stops vectorisation; only CGAL's exact predicates need it (validate/, and
 # the CGAL uses elsewhere), never the renderer, which runs in the default rounding mode and is

@@ -18,6 +18,7 @@
 #include "strata/mesh.hpp"
 #include "strata/progress.hpp"
 #include "strata/status.hpp"
+#include "strata/workers.hpp"
 
 namespace strata::py {
 
@@ -106,10 +107,11 @@ PyObject* vector_array(const std::vector<T>& values, const char* typecode) {
 // strata.Error instead of terminating Blender
 template <class F>
 PyObject* guarded(PyObject* module, F&& body) {
+  strata::prepare_thread();
   try {
     return body();
-  } catch (const std::bad_alloc&) {
-    raise_status(module, strata::Status::memory("out of memory"));
+  } catch (const std::bad_alloc&) {  // the core's calls return their own; this is the binding's
+    raise_status(module, strata::status_from_exception("reading the arguments or building the result"));
   } catch (const std::exception& e) {
     raise_error(module, std::string("internal error: ") + e.what());
   } catch (...) {

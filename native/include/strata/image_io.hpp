@@ -39,4 +39,8 @@ Status write_png_rgba8(const std::string& path, const ImageRGBA8& image, int com
 Status write_image_float(const std::string& path, const float* rgba, int width, int height,
                          const std::string& format = "");
 
+// makes OpenImageIO's per-thread error string on the calling thread (see prepare_thread in
+// strata/workers.hpp: a thread-local first touched when memory has run out aborts the process)
+void prepare_image_io_thread() noexcept;
+
 }  // namespace strata

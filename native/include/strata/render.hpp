@@ -27,7 +27,7 @@
 //   abuffer    all fragments of all layers per pixel (count pass, prefix sum, fill, per-pixel
 //              sort by depth): the paper's literal method, the reference
 // Both share one resolve and one shading model (strata/shading.hpp), deferred: at most one
-// fragment per layer per pixel is shaded. Work is split over screen tiles on std::threads;
+// fragment per layer per pixel is shaded. Work is split over screen tiles on the core's workers;
 // the output does not depend on the thread count.
 #pragma once
 

@@ -168,4 +168,11 @@ Status write_image_float(const std::string& path, const float* rgba, int width, 
   return finish(*out, path, wrote);
 }
 
+void prepare_image_io_thread() noexcept {
+  try {
+    (void)OIIO::geterror(false);  // reading the thread's (empty) error string creates it
+  } catch (...) {
+  }
+}
+
 }  // namespace strata

@@ -15,10 +15,10 @@
 #include <functional>
 #include <mutex>
 #include <new>
-#include <thread>
 
 #include "print_files.hpp"
 #include "strata/image_io.hpp"
+#include "strata/workers.hpp"
 
 namespace strata {
 namespace {
@@ -46,7 +46,7 @@ Status run_tasks(const std::vector<Task>& tasks, int threads, Progress* progress
   std::condition_variable changed;
   bool failed = false;
   Status first_error;
-  auto worker = [&] {
+  auto worker = [&](int) {
     std::unique_lock<std::mutex> lock(mutex);
     for (;;) {
       if (failed) return;
@@ -69,15 +69,9 @@ Status run_tasks(const std::vector<Task>& tasks, int threads, Progress* progress
       if (Progress::cancelled(progress)) {
         s = Status::cancelled();
       } else {
-        try {
-          const auto t0 = std::chrono::steady_clock::now();
-          s = tasks[pick].run();
-          seconds[pick] = seconds_since(t0);
-        } catch (const std::bad_alloc&) {
-          s = Status::memory("out of memory during the print export");
-        } catch (const std::exception& e) {
-          s = Status::io(std::string("internal error during the print export: ") + e.what());
-        }
+        const auto t0 = std::chrono::steady_clock::now();
+        s = guarded("exporting the print", [&] { return tasks[pick].run(); });
+        seconds[pick] = seconds_since(t0);
       }
       lock.lock();
       state[pick] = done;
@@ -89,10 +83,7 @@ Status run_tasks(const std::vector<Task>& tasks, int threads, Progress* progress
     }
   };
   const int n = std::max(1, std::min<int>(threads, int(tasks.size())));
-  std::vector<std::thread> pool;
-  for (int t = 1; t < n; ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
+  run_workers(n, worker);
   for (std::size_t i = 0; i < tasks.size(); ++i) timings.emplace_back(tasks[i].name, seconds[i]);
   return first_error;
 }
@@ -356,7 +347,7 @@ Status export_print(const std::vector<PrintLayerInput>& layers, const float* win
   STRATA_TRY(make_windows(window_matrices, window_count, window_names, windows));
   for (const ClipWindow& w : windows) report.windows.push_back(w.name);
   if (windows.empty()) report.notes.push_back("no window: the layers are exported without a transparent opening");
-  const int threads = options.threads > 0 ? options.threads : std::max(1, int(std::thread::hardware_concurrency()));
+  const int threads = worker_threads(options.threads);
 
   // every file under a temporary name in the (checked) folder; nothing is renamed before the end
   bool created = false;

@@ -18,10 +18,10 @@
 #include <mutex>
 #include <new>
 #include <system_error>
-#include <thread>
 
 #include "print_files.hpp"
 #include "strata/print_export.hpp"
+#include "strata/workers.hpp"
 #include "zip_writer.hpp"
 
 namespace strata {
@@ -186,43 +186,6 @@ std::vector<Piece> model_pieces(const std::vector<ThreeMFLayer>& layers, const s
   return pieces;
 }
 
-// runs work(i) for i in [0, count) on up to `threads` threads (this one included); the first
-// failure wins. No exception leaves a thread.
-Status parallel_for(std::size_t count, int threads, const std::function<Status(std::size_t)>& work) {
-  std::atomic<std::size_t> next{0};
-  std::atomic<bool> failed{false};
-  std::mutex mutex;
-  Status first_error;
-  auto worker = [&] {
-    for (;;) {
-      const std::size_t i = next.fetch_add(1);
-      if (i >= count || failed.load()) return;
-      Status s;
-      try {
-        s = work(i);
-      } catch (const std::bad_alloc&) {
-        s = Status::memory("out of memory writing the 3MF");
-      } catch (const std::exception& e) {
-        s = Status::io(std::string("internal error writing the 3MF: ") + e.what());
-      }
-      if (!s.ok()) {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (!failed.exchange(true)) first_error = s;
-      }
-    }
-  };
-  const int n = int(std::min<std::size_t>(std::size_t(std::max(1, threads)), std::max<std::size_t>(1, count)));
-  std::vector<std::thread> pool;
-  try {
-    for (int t = 1; t < n; ++t) pool.emplace_back(worker);
-  } catch (const std::system_error&) {
-    // no more threads: the ones started and this one do the work
-  }
-  worker();
-  for (auto& t : pool) t.join();
-  return first_error;
-}
-
 Status read_file(const std::string& path, std::string& out) {
   std::ifstream f(path, std::ios::binary | std::ios::ate);
   if (!f) return Status::io("cannot read '" + path + "'");
@@ -243,7 +206,7 @@ ThreeMFPackage::~ThreeMFPackage() = default;
 Status ThreeMFPackage::build_model(const std::string& path, const std::vector<const PrintMesh*>& meshes,
                                    const std::vector<std::string>& png_paths, const std::vector<std::string>& png_names,
                                    int threads) {
-  if (threads <= 0) threads = std::max(1, int(std::thread::hardware_concurrency()));
+  threads = worker_threads(threads);
   path_ = path;
   png_paths_ = png_paths;
   png_names_ = png_names;
@@ -269,14 +232,14 @@ Status ThreeMFPackage::build_model(const std::string& path, const std::vector<co
     l.object_id = li * 3 + 3;
   }
   // texture coordinates per layer, then the model XML in chunks, each formatted and deflated
-  STRATA_TRY(parallel_for(layers.size(), threads, [&](std::size_t li) {
+  STRATA_TRY(parallel_for("writing the 3MF", layers.size(), threads, [&](std::size_t li, int) {
     if (layers[li].textured) detail::index_corner_uvs(*layers[li].mesh, layers[li].uvs, layers[li].corner_uv);
     if (layers[li].textured && layers[li].uvs.empty()) layers[li].uvs = {0.5f, 0.5f};  // pindex 0 must exist
     return Status{};
   }));
   const std::vector<Piece> pieces = model_pieces(layers, png_names);
   model_.assign(pieces.size(), detail::DeflateChunk{});
-  const Status formatted = parallel_for(pieces.size(), threads, [&](std::size_t i) {
+  const Status formatted = parallel_for("writing the 3MF", pieces.size(), threads, [&](std::size_t i, int) {
     const std::size_t n = format_piece(pieces[i], layers, xml_buffer);
     return detail::deflate_chunk(xml_buffer.data(), n, i + 1 == pieces.size(), xml_level, model_[i]);
   });
@@ -294,7 +257,7 @@ Status ThreeMFPackage::build_model(const std::string& path, const std::vector<co
 }
 
 Status ThreeMFPackage::write(int threads) {
-  if (threads <= 0) threads = std::max(1, int(std::thread::hardware_concurrency()));
+  threads = worker_threads(threads);
   const std::string what = "cannot write 3MF '" + path_ + "': ";
   const std::string content_types =
       "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
@@ -310,7 +273,7 @@ Status ThreeMFPackage::write(int threads) {
       "Type=\"http://schemas.microsoft.com/3dmanufacturing/2013/01/3dmodel\"/>\n"
       "</Relationships>\n";
   std::vector<std::string> pngs(layers_.size());
-  STRATA_TRY(parallel_for(layers_.size(), threads, [&](std::size_t li) {
+  STRATA_TRY(parallel_for("writing the 3MF", layers_.size(), threads, [&](std::size_t li, int) {
     return layers_[li].textured ? read_file(png_paths_[li], pngs[li]) : Status{};
   }));
   detail::ZipWriter zip;

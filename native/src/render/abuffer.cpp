@@ -32,9 +32,6 @@ void sort_fragments(Fragment* begin, Fragment* end) {
   }
 }
 
-// largest fragment list one tile may hold (20 bytes each: 2.5 GiB); refused, not truncated
-constexpr std::size_t max_tile_fragments = std::size_t(1) << 27;
-
 }  // namespace
 
 Status abuffer_tile(const Scene& scene, int tile, TileScratch& scratch, RenderResult& out) {
@@ -52,16 +49,28 @@ Status abuffer_tile(const Scene& scene, int tile, TileScratch& scratch, RenderRe
       ++total;
     });
   });
-  if (total > max_tile_fragments)
-    return Status::memory("render: a 64 x 64 tile holds " + std::to_string(total) +
-                          " fragments, more than the A-buffer limit of " + std::to_string(max_tile_fragments) +
-                          "; use path='PER_LAYER', which needs no fragment lists");
+  // the fragment lists of every thread's tile share the call's memory budget: a scene too deep
+  // for this machine is refused with the size it needs, never truncated, never an abort
+  if (total > std::numeric_limits<uint32_t>::max())  // the lists' offsets are 32-bit
+    return Status::memory("out of memory while rendering the A-buffer: a 64 x 64 tile holds " + std::to_string(total) +
+                          " fragments, more than its lists can index; use path='PER_LAYER', which needs no "
+                          "fragment lists");
+  const std::size_t held = scratch.fragments.capacity();
+  if (total > held) {
+    if (!scene.fragment_budget->reserve((total - held) * sizeof(Fragment)))
+      return Status::memory("out of memory while rendering the A-buffer: a 64 x 64 tile's fragment lists need " +
+                            format_bytes(total * sizeof(Fragment)) + " beside what the other threads hold, over the " +
+                            format_bytes(scene.fragment_budget->budget()) +
+                            " this render may use; use path='PER_LAYER', which needs no fragment lists");
+    scratch.fragments = std::vector<Fragment>();  // the old lists are not needed: grow from empty,
+    resize_or_throw(scratch.fragments, total);    // so the capacity is exactly what was reserved
+  }
 
   // prefix sum, then pass 2: fill
   scratch.offsets.resize(n + 1);
   scratch.offsets[0] = 0;
   for (std::size_t p = 0; p < n; ++p) scratch.offsets[p + 1] = scratch.offsets[p] + counts[p];
-  scratch.fragments.resize(total);
+  scratch.fragments.resize(total);  // within the capacity
   std::vector<uint32_t>& cursor = scratch.counts;  // reused as the fill position of each pixel
   std::copy(scratch.offsets.begin(), scratch.offsets.end() - 1, cursor.begin());
   Fragment* fragments = scratch.fragments.data();

@@ -11,6 +11,8 @@
 #include <new>
 #include <type_traits>
 
+#include "strata/workers.hpp"
+
 #if defined(__linux__)
 #include <sys/mman.h>
 #endif
@@ -26,17 +28,17 @@ class LargeBuffer {
   LargeBuffer() = default;
   explicit LargeBuffer(std::size_t count) { reset(count); }
 
-  // `count` uninitialised elements (the previous ones are released); throws std::bad_alloc
+  // `count` uninitialised elements (the previous ones are released); throws OutOfMemory
   void reset(std::size_t count) {
     data_.reset();
     if (count == 0) return;
-    if (count > std::size_t(-1) / sizeof(T)) throw std::bad_alloc();
+    if (count > std::size_t(-1) / sizeof(T)) throw OutOfMemory(std::size_t(-1));
     constexpr std::size_t huge_page = std::size_t(1) << 21;
     const std::size_t bytes = count * sizeof(T);
     const std::size_t align = bytes >= huge_page ? huge_page : alignof(std::max_align_t);
     const std::size_t rounded = (bytes + align - 1) / align * align;  // aligned_alloc needs a multiple
     void* p = std::aligned_alloc(align, rounded);
-    if (!p) throw std::bad_alloc();
+    if (!p) throw OutOfMemory(rounded);
 #if defined(__linux__) && defined(MADV_HUGEPAGE)
     if (align == huge_page) madvise(p, rounded, MADV_HUGEPAGE);  // a hint: without it, small pages
 #endif

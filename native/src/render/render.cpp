@@ -1,6 +1,6 @@
 // The multi-layer renderer's entry point: checks every input before any work, prepares the
 // scene (matrices, camera, weights, materials), then runs three parallel phases on
-// std::threads: vertex transform, binning beside the sRGB textures' decode, and the tiles of the
+// the core's workers (strata/workers.hpp): vertex transform, binning beside the sRGB textures' decode, and the tiles of the
 // chosen path.
 // Each phase writes disjoint results, so the image does not depend on the thread count.
 #include <algorithm>
@@ -8,12 +8,12 @@
 #include <cctype>
 #include <cmath>
 #include <limits>
-#include <thread>
 #include <utility>
 
 #include "render_internal.hpp"
 #include "rti_shade.hpp"
 #include "strata/image_io.hpp"
+#include "strata/workers.hpp"
 
 namespace strata {
 namespace {
@@ -138,54 +138,13 @@ bool invert(const float* m, double* inv) {
   return true;
 }
 
-// runs body(item) for items [0, count) on `threads` threads; the first failed item's Status wins
-template <class F>
-Status parallel_for(int threads, std::size_t count, Progress* progress, double from, double to, F&& body) {
-  std::atomic<std::size_t> next{0}, done{0};
-  std::atomic<bool> stop{false};
-  std::vector<Status> errors(static_cast<std::size_t>(threads));
-  std::vector<std::size_t> error_item(std::size_t(threads), std::numeric_limits<std::size_t>::max());
-  auto work = [&](int worker) {
-    for (;;) {
-      if (stop.load(std::memory_order_relaxed)) return;
-      const std::size_t item = next.fetch_add(1);
-      if (item >= count) return;
-      Status s = body(item, worker);
-      if (!s.ok()) {
-        errors[worker] = std::move(s);
-        error_item[worker] = item;
-        stop = true;
-        return;
-      }
-      const std::size_t finished = done.fetch_add(1) + 1;
-      if (!Progress::step(progress, from + (to - from) * double(finished) / double(count))) {
-        stop = true;
-        return;
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work, t);
-  work(0);
-  for (std::thread& t : pool) t.join();
-  std::size_t best = std::numeric_limits<std::size_t>::max();
-  Status result;
-  for (int t = 0; t < threads; ++t)
-    if (error_item[t] < best) {
-      best = error_item[t];
-      result = errors[t];
-    }
-  if (result.ok() && Progress::cancelled(progress)) return Status::cancelled();
-  return result;
-}
-
 // the render itself, into `out`, whose pixel buffer has the caller's previous size (or none)
 Status render_into(const std::vector<LayerView>& layers, const RenderSettings& settings, RenderResult& out,
                    Progress* progress) {
   STRATA_TRY(check_settings(settings, layers.size()));
-  const int threads = settings.threads > 0 ? settings.threads : std::max(1u, std::thread::hardware_concurrency());
+  const int threads = worker_threads(settings.threads);
   // every value of every mesh is read: layers in parallel (the first failing layer's message wins)
-  STRATA_TRY(parallel_for(threads, layers.size(), nullptr, 0.0, 0.0,
+  STRATA_TRY(parallel_for("checking the layers", layers.size(), threads,
                           [&](std::size_t i, int) { return check_layer(layers[i], i); }));
   if (Progress::cancelled(progress)) return Status::cancelled();
 
@@ -244,12 +203,15 @@ Status render_into(const std::vector<LayerView>& layers, const RenderSettings& s
     scene.projected[i].window.reset(n);
     for (std::size_t first = 0; first < n; first += vertex_run) runs.emplace_back(i, first);
   }
-  STRATA_TRY(parallel_for(threads, runs.size(), progress, 0.0, 0.05, [&](std::size_t r, int) -> Status {
-    const auto [layer, first] = runs[r];
-    transform_vertices(scene, layer, first, std::min(vertex_run, layers[layer].mesh.vertex_count - first),
-                       scene.projected[layer]);
-    return {};
-  }));
+  STRATA_TRY(parallel_for(
+      "projecting the vertices", runs.size(), threads,
+      [&](std::size_t r, int) -> Status {
+        const auto [layer, first] = runs[r];
+        transform_vertices(scene, layer, first, std::min(vertex_run, layers[layer].mesh.vertex_count - first),
+                           scene.projected[layer]);
+        return {};
+      },
+      progress, 0.0, 0.05));
 
   // phase 1: clipping and binning in chunks of source triangles (submission order), and beside
   // them the sRGB images' decode in runs of texels (independent work in one phase: neither
@@ -265,29 +227,36 @@ Status render_into(const std::vector<LayerView>& layers, const RenderSettings& s
   std::vector<std::pair<std::size_t, std::size_t>> texel_runs;  // (image, first texel)
   for (std::size_t i = 0; i < scene.decoded.size(); ++i)
     for (std::size_t first = 0; first < scene.decoded[i].texel_count(); first += texel_run) texel_runs.emplace_back(i, first);
-  STRATA_TRY(parallel_for(threads, texel_runs.size() + scene.chunks.size(), progress, 0.05, 0.25,
-                          [&](std::size_t item, int) -> Status {
-                            if (item < texel_runs.size()) {  // the decode first: its runs are the longest
-                              const auto [image, first] = texel_runs[item];
-                              DecodedImage& d = scene.decoded[image];
-                              decode_texels(d, first, std::min(texel_run, d.texel_count() - first));
-                              return {};
-                            }
-                            const std::size_t c = item - texel_runs.size();
-                            build_chunk(scene, c * chunk_triangles, std::min(chunk_triangles, triangles - c * chunk_triangles),
-                                        scene.chunks[c]);
-                            return {};
-                          }));
+  STRATA_TRY(parallel_for(
+      "binning the triangles", texel_runs.size() + scene.chunks.size(), threads,
+      [&](std::size_t item, int) -> Status {
+        if (item < texel_runs.size()) {  // the decode first: its runs are the longest
+          const auto [image, first] = texel_runs[item];
+          DecodedImage& d = scene.decoded[image];
+          decode_texels(d, first, std::min(texel_run, d.texel_count() - first));
+          return {};
+        }
+        const std::size_t c = item - texel_runs.size();
+        build_chunk(scene, c * chunk_triangles, std::min(chunk_triangles, triangles - c * chunk_triangles),
+                    scene.chunks[c]);
+        return {};
+      },
+      progress, 0.05, 0.25));
 
   // phase 2: tiles
   const int tiles = scene.tiles_x * scene.tiles_y;
   std::vector<TileScratch> scratch(static_cast<std::size_t>(threads));
-  STRATA_TRY(parallel_for(threads, std::size_t(tiles), progress, 0.25, 1.0, [&](std::size_t t, int worker) {
-    TileScratch& s = scratch[std::size_t(worker)];
-    if (settings.mode == ViewMode::alpha_blend) return alpha_blend_tile(scene, int(t), s, out);
-    if (settings.path == RenderPath::abuffer) return abuffer_tile(scene, int(t), s, out);
-    return layer_pass_tile(scene, int(t), s, out);
-  }));
+  MemoryBudget fragment_budget;
+  scene.fragment_budget = &fragment_budget;
+  STRATA_TRY(parallel_for(
+      "rendering the tiles", std::size_t(tiles), threads,
+      [&](std::size_t t, int worker) {
+        TileScratch& s = scratch[std::size_t(worker)];
+        if (settings.mode == ViewMode::alpha_blend) return alpha_blend_tile(scene, int(t), s, out);
+        if (settings.path == RenderPath::abuffer) return abuffer_tile(scene, int(t), s, out);
+        return layer_pass_tile(scene, int(t), s, out);
+      },
+      progress, 0.25, 1.0));
   if (settings.diagnostics)
     for (uint32_t c : out.fragment_count) out.fragments += c;
   return {};
@@ -302,7 +271,7 @@ Status render(const std::vector<LayerView>& layers, const RenderSettings& settin
   std::vector<float> rgba = std::move(out.rgba);
   out = RenderResult{};
   out.rgba = std::move(rgba);
-  const Status status = render_into(layers, settings, out, progress);
+  const Status status = guarded("rendering the layer view", [&] { return render_into(layers, settings, out, progress); });
   if (!status.ok()) out = RenderResult{};  // nothing partial
   return status;
 }

@@ -131,6 +131,7 @@ struct Scene {
   std::vector<ProjectedLayer> projected;  // per layer, per vertex
   std::vector<Chunk> chunks;      // in submission order: layer 0 first, triangles ascending
   std::vector<std::size_t> layer_end;  // submission number one past each layer's last triangle
+  MemoryBudget* fragment_budget = nullptr;  // the A-buffer's fragment lists, all threads together
 };
 
 // a stored fragment of the A-buffer

@@ -9,10 +9,10 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
-#include <thread>
 #include <vector>
 
 #include "strata/rti.hpp"
+#include "strata/workers.hpp"
 
 namespace strata {
 namespace {
@@ -287,29 +287,19 @@ std::array<float, 3> pixel_normal(const Rti& rti, std::size_t i, const HshSearch
 
 float clamp01(float v) { return std::isfinite(v) ? std::min(1.0f, std::max(0.0f, v)) : 0.0f; }
 
-// runs body(i) for every pixel on up to 8 threads (contiguous chunks); the first chunk reports
-// progress, every chunk stops early on a cancel. body must not throw.
+// runs body(i) for every pixel, in runs of pixels over the core's workers; stops early on a
+// cancel. body must not throw (pixel maths only).
 template <class F>
 Status for_each_pixel(std::size_t pixels, Progress* progress, F&& body) {
-  const std::size_t hardware = std::max(1u, std::thread::hardware_concurrency());
-  const std::size_t threads = std::min<std::size_t>({hardware, 8, pixels / 65536 + 1});
-  const std::size_t chunk = (pixels + threads - 1) / threads;
-  auto run = [&](std::size_t t) {
-    const std::size_t begin = t * chunk, end = std::min(pixels, begin + chunk);
-    for (std::size_t i = begin; i < end; ++i) {
-      if ((i - begin) % 16384 == 0) {
-        if (t == 0 && !Progress::step(progress, double(i - begin) / double(std::max<std::size_t>(1, end - begin))))
-          return;
-        if (Progress::cancelled(progress)) return;
-      }
-      body(i);
-    }
-  };
-  std::vector<std::thread> workers;
-  for (std::size_t t = 1; t < threads; ++t) workers.emplace_back(run, t);
-  run(0);
-  for (std::thread& w : workers) w.join();
-  if (Progress::cancelled(progress)) return Status::cancelled();
+  constexpr std::size_t run = 65536;
+  STRATA_TRY(parallel_for(
+      "evaluating the RTI", (pixels + run - 1) / run, 0,
+      [&](std::size_t r, int) -> Status {
+        const std::size_t begin = r * run, end = std::min(pixels, begin + run);
+        for (std::size_t i = begin; i < end; ++i) body(i);
+        return {};
+      },
+      progress, 0.0, 1.0));
   Progress::step(progress, 1.0);
   return {};
 }

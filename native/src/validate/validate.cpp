@@ -6,6 +6,7 @@
 // an edge or a vertex), run on the soup rather than on a Surface_mesh so that non-manifold layers are
 // tested too, and with a callback that stops at a pair bound, a time budget or a cancel.
 #include "strata/validate.hpp"
+#include "strata/workers.hpp"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/orientation.h>
@@ -22,7 +23,6 @@
 #include <memory>
 #include <mutex>
 #include <numeric>
-#include <thread>
 #include <unordered_map>
 
 namespace strata {
@@ -373,40 +373,6 @@ Status analyse(const MeshView& view, const std::string& what, Analysed& a) {
   return {};
 }
 
-// runs task(0..count-1) on up to `threads` threads (0: one per core); the first failure by index wins.
-// Each task catches its own exceptions: none may leave a worker thread.
-template <class Task>
-Status parallel_for(std::size_t count, unsigned threads, Task&& task) {
-  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
-  const std::size_t workers = std::min<std::size_t>(threads, count);
-  std::vector<Status> results(count);
-  std::atomic<std::size_t> next{0};
-  std::atomic<bool> failed{false};
-  auto run = [&] {
-    for (std::size_t i; !failed.load() && (i = next.fetch_add(1)) < count;) {
-      try {
-        results[i] = task(i);
-      } catch (const std::bad_alloc&) {
-        results[i] = Status::memory("out of memory while validating");
-      } catch (const std::exception& e) {
-        results[i] = Status::invalid(std::string("internal error while validating: ") + e.what());
-      }
-      if (!results[i].ok()) failed.store(true);  // the others stop at their next task
-    }
-  };
-  if (workers <= 1) {
-    run();
-  } else {
-    std::vector<std::thread> pool;
-    for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(run);
-    run();
-    for (std::thread& t : pool) t.join();
-  }
-  for (const Status& status : results)
-    if (!status.ok()) return status;
-  return {};
-}
-
 std::string layer_name(std::size_t i) {
   return "layer " + std::to_string(i);
 }
@@ -448,7 +414,7 @@ Status validate_layers(const MeshView* layers, std::size_t count, const Validate
   };
   std::vector<Analysed> analysed(count);
   // layers are independent, and so are pairs once both layers are analysed
-  STRATA_TRY(parallel_for(count, options.threads, [&](std::size_t i) -> Status {
+  STRATA_TRY(parallel_for("validating the layers", count, int(options.threads), [&](std::size_t i, int) -> Status {
     STRATA_TRY(analyse(layers[i], layer_name(i), analysed[i]));
     if (!advance(double(layers[i].triangle_count) + 0.5)) return Status::cancelled();
     STRATA_TRY(count_self_intersections(analysed[i].soup, options, analysed[i].report, progress));
@@ -457,7 +423,8 @@ Status validate_layers(const MeshView* layers, std::size_t count, const Validate
   }));
   for (const Analysed& a : analysed) out.layers.push_back(a.report);
   out.pairs.resize(count > 0 ? count - 1 : 0);
-  STRATA_TRY(parallel_for(out.pairs.size(), options.threads, [&](std::size_t i) -> Status {
+  STRATA_TRY(parallel_for("validating the pairs of layers", out.pairs.size(), int(options.threads),
+                          [&](std::size_t i, int) -> Status {
     PairValidation& pair = out.pairs[i];
     pair.outer = i;
     pair.inner = i + 1;
