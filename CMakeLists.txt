@@ -75,6 +75,8 @@ endif()
 strata_require(LIB3MF_FOUND "lib3mf" "lib3mf-dev pkg-config")  # the tests read our 3MF back with it
 find_package(ZLIB QUIET)
 strata_require(ZLIB_FOUND "zlib" "zlib1g-dev")
+find_package(nlohmann_json 3.10 CONFIG QUIET)  # header-only: report.json, relight's info.json
+strata_require(nlohmann_json_FOUND "nlohmann-json (3.10+)" "nlohmann-json3-dev")
 
 # --- the core: one static library, linked into the module, the tests and the benches
 file(GLOB STRATA_CORE_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/native/src/*/*.cpp")
@@ -110,7 +112,7 @@ set_property(SOURCE native/src/render/layer_pass.cpp native/src/render/abuffer.c
 target_compile_definitions(strata_core PUBLIC STRATA_VERSION="${STRATA_VERSION}"
                                               GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
 target_link_libraries(strata_core PUBLIC glm::glm strata_oiio CGAL::CGAL
-                                         ZLIB::ZLIB Threads::Threads)
+                                         ZLIB::ZLIB Threads::Threads nlohmann_json::nlohmann_json)
 
 # --- the Python module: CPython limited API 3.11, one abi3 binary for every Blender with Python >= 3.11
 file(GLOB STRATA_BINDING_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/native/python/*.cpp")

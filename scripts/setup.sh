@@ -11,6 +11,8 @@ APT_PACKAGES=(
   build-essential ninja-build pkg-config python3-dev python3-venv
   libopenimageio-dev openimageio-tools libglm-dev libcgal-dev libgmp-dev libmpfr-dev
   lib3mf-dev libzip-dev zlib1g-dev libgtest-dev libgmock-dev libbenchmark-dev libembree-dev
+  nlohmann-json3-dev  # JSON (report.json, relight's info.json), header-only
+  locales  # tests only: a comma-decimal locale (de_DE.UTF-8) for the JSON tests, generated below
   blender xvfb xauth libgl1-mesa-dri
   admesh cura-engine cura  # print export tests: STL checks, CuraEngine slicing with cura's fdmprinter definition
   unzip python3-savitar  # print export tests: the 3MF checked by unzip -t and by Cura's 3MF reader
@@ -35,6 +37,14 @@ if [ ${#missing[@]} -gt 0 ]; then
   echo "setup: installing Debian packages: ${missing[*]}"
   as_root apt-get update -qq
   DEBIAN_FRONTEND=noninteractive as_root apt-get install -y -q --no-install-recommends "${missing[@]}"
+fi
+
+# the JSON tests write and read under a comma-decimal LC_NUMERIC: generate that locale once
+if ! locale -a 2>/dev/null | grep -qi '^de_DE\.utf-\?8$'; then
+  echo "setup: generating the de_DE.UTF-8 locale (JSON tests)"
+  as_root sed -i 's/^# *\(de_DE.UTF-8 UTF-8\)/\1/' /etc/locale.gen
+  grep -q '^de_DE.UTF-8 UTF-8' /etc/locale.gen || echo 'de_DE.UTF-8 UTF-8' | as_root tee -a /etc/locale.gen >/dev/null
+  as_root locale-gen >/dev/null
 fi
 
 # cmake >= 3.20 (Debian's is 3.25; the pip one works too)

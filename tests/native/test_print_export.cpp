@@ -1,5 +1,4 @@
 #include <gtest/gtest.h>
-
 #include <signal.h>
 #include <sys/resource.h>
 
@@ -8,6 +7,8 @@
 #include <thread>
 #include <cstring>
 #include <limits>
+
+#include <nlohmann/json.hpp>
 
 #include "strata/image_io.hpp"
 #include "strata/print_export.hpp"
@@ -87,10 +88,12 @@ TEST(PrintExport, WritesEveryFileAndAWatertightReportForThreeNestedLayers) {
   EXPECT_GT(report.layers[0].texture.texels_rewritten, 0u);
   EXPECT_TRUE(report.layers[1].texture.generated);
   EXPECT_NEAR(report.layers[0].bbox_max_mm[2], 50.0, 0.01);  // metres -> millimetres
-  const std::string json = export_test::read_text(dir + "/report.json");
-  EXPECT_NE(json.find("\"watertight\": true"), std::string::npos);
-  EXPECT_NE(json.find("\"name\": \"Coating\""), std::string::npos);
-  EXPECT_NE(json.find("\"windows\": [\"Front Window\"]"), std::string::npos);
+  const auto json = nlohmann::json::parse(export_test::read_text(dir + "/report.json"), nullptr, false);
+  ASSERT_FALSE(json.is_discarded()) << "report.json is not valid JSON";
+  EXPECT_EQ(json["watertight"], true);
+  EXPECT_EQ(json["layers"][1]["name"], "Coating");
+  EXPECT_EQ(json["windows"], nlohmann::json::array({"Front Window"}));
+  EXPECT_EQ(json["files"].back(), "report.json");
   // the paint texture: transparent texels exist, the rest is opaque
   strata::ImageFile png;
   ASSERT_TRUE(strata::read_image(dir + "/layer0_Paint.png", png).ok());

@@ -2,6 +2,9 @@
 // builders fit (least squares on the basis), or constructed exactly from the normals.
 #pragma once
 
+#include <gtest/gtest.h>
+
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -162,5 +165,27 @@ inline std::string temp_path(const std::string& name) {
   std::filesystem::create_directories(dir);
   return (dir / name).string();
 }
+
+// largest difference between relighting `read_back` (through the relight call) and evaluating
+// `original` directly
+inline double relit_difference(const strata::Rti& read_back, const strata::Rti& original, const float light[3]) {
+  strata::RelightParams params;
+  params.light = {light[0], light[1], light[2]};
+  std::vector<float> rgba;
+  EXPECT_TRUE(strata::rti_relight(read_back, params, rgba).ok());
+  double worst = 0;
+  for (std::size_t i = 0; i < original.pixel_count(); ++i) {
+    float rgb[3];
+    strata::rti_evaluate(original, i, light, rgb);
+    for (int c = 0; c < 3; ++c) {
+      const float expected = std::min(1.0f, std::max(0.0f, rgb[c]));
+      worst = std::max(worst, double(std::fabs(rgba[i * 4 + c] - expected)));
+    }
+    EXPECT_EQ(rgba[i * 4 + 3], 1.0f);
+  }
+  return worst;
+}
+
+inline const float lights_to_check[][3] = {{0, 0, 1}, {0.5f, 0.2f, 0.84f}, {-0.7f, 0.1f, 0.7f}, {0.1f, -0.8f, 0.59f}};
 
 }  // namespace rti_test

@@ -1,12 +1,14 @@
 // Helpers shared by the RTI readers and writers (not part of the public API).
 #pragma once
 
+#include <charconv>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
 #include <fstream>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include "strata/image.hpp"
@@ -76,11 +78,13 @@ inline bool parse_int(const std::string& s, long& out) {
   return end && *end == '\0';
 }
 
+// from_chars, not strtod: strtod follows LC_NUMERIC, and under a comma-decimal locale it stops at
+// the '.' every PTM and HSH header is written with
 inline bool parse_float(const std::string& s, double& out) {
   if (s.empty()) return false;
-  char* end = nullptr;
-  out = std::strtod(s.c_str(), &end);
-  return end && *end == '\0' && std::isfinite(out);
+  const char* first = s.data() + (s[0] == '+' ? 1 : 0);  // strtod took a leading '+', from_chars does not
+  const auto [end, error] = std::from_chars(first, s.data() + s.size(), out);
+  return error == std::errc() && end == s.data() + s.size() && std::isfinite(out);
 }
 
 // refuses absurd sizes before anything is allocated

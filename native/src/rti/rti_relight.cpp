@@ -9,11 +9,11 @@
 //   lrgb: planes 0..2 are the colour, plane 3 + t is luminance term t
 // relight orders PTM terms 1, x, y, x^2, xy, y^2; they are put into the PTM file order here.
 // JPEG rows run top to bottom; read_image returns them bottom first, as we keep them.
-#include <cctype>
-#include <cstring>
+#include <cmath>
 #include <filesystem>
-#include <map>
 #include <memory>
+
+#include <nlohmann/json.hpp>
 
 #include "rti_internal.hpp"
 #include "strata/image_io.hpp"
@@ -23,141 +23,24 @@ namespace {
 
 using namespace rti_detail;
 
-// --- a small JSON reader: enough for info.json (objects, arrays, numbers, strings, literals)
+using Json = nlohmann::json;
 
-struct Json {
-  enum Kind { null, boolean, number, string, array, object } kind = null;
-  double num = 0;
-  std::string str;
-  std::vector<Json> items;
-  std::map<std::string, Json> fields;
-
-  const Json* get(const std::string& key) const {
-    auto it = fields.find(key);
-    return kind == object && it != fields.end() ? &it->second : nullptr;
-  }
-};
-
-class JsonParser {
-public:
-  explicit JsonParser(const std::string& text) : s_(text) {}
-  bool parse(Json& out) {
-    if (!value(out, 0)) return false;
-    space();
-    return i_ == s_.size();
-  }
-  std::size_t where() const { return i_; }
-
-private:
-  void space() {
-    while (i_ < s_.size() && std::isspace(static_cast<unsigned char>(s_[i_]))) ++i_;
-  }
-  bool literal(const char* word) {
-    const std::size_t n = std::strlen(word);
-    if (s_.compare(i_, n, word) != 0) return false;
-    i_ += n;
-    return true;
-  }
-  bool string_value(std::string& out) {
-    if (i_ >= s_.size() || s_[i_] != '"') return false;
-    ++i_;
-    while (i_ < s_.size() && s_[i_] != '"') {
-      if (s_[i_] == '\\') {
-        if (++i_ >= s_.size()) return false;
-        const char e = s_[i_];
-        if (e == 'u') {  // keys and values we read are ASCII; keep a placeholder
-          if (i_ + 4 >= s_.size()) return false;
-          i_ += 4;
-          out.push_back('?');
-        } else {
-          out.push_back(e == 'n' ? '\n' : e == 't' ? '\t' : e);
-        }
-        ++i_;
-      } else {
-        out.push_back(s_[i_++]);
-      }
-      if (out.size() > 65536) return false;
-    }
-    if (i_ >= s_.size()) return false;
-    ++i_;
-    return true;
-  }
-  bool value(Json& out, int depth) {
-    if (depth > 32) return false;
-    space();
-    if (i_ >= s_.size()) return false;
-    const char c = s_[i_];
-    if (c == '{') {
-      out.kind = Json::object;
-      ++i_;
-      space();
-      if (i_ < s_.size() && s_[i_] == '}') return ++i_, true;
-      while (true) {
-        space();
-        std::string key;
-        if (!string_value(key)) return false;
-        space();
-        if (i_ >= s_.size() || s_[i_] != ':') return false;
-        ++i_;
-        Json item;
-        if (!value(item, depth + 1)) return false;
-        out.fields[key] = std::move(item);
-        space();
-        if (i_ < s_.size() && s_[i_] == ',') {
-          ++i_;
-          continue;
-        }
-        if (i_ < s_.size() && s_[i_] == '}') return ++i_, true;
-        return false;
-      }
-    }
-    if (c == '[') {
-      out.kind = Json::array;
-      ++i_;
-      space();
-      if (i_ < s_.size() && s_[i_] == ']') return ++i_, true;
-      while (true) {
-        Json item;
-        if (!value(item, depth + 1)) return false;
-        out.items.push_back(std::move(item));
-        if (out.items.size() > 1000000) return false;
-        space();
-        if (i_ < s_.size() && s_[i_] == ',') {
-          ++i_;
-          continue;
-        }
-        if (i_ < s_.size() && s_[i_] == ']') return ++i_, true;
-        return false;
-      }
-    }
-    if (c == '"') {
-      out.kind = Json::string;
-      return string_value(out.str);
-    }
-    if (literal("true")) return out.kind = Json::boolean, out.num = 1, true;
-    if (literal("false")) return out.kind = Json::boolean, out.num = 0, true;
-    if (literal("null")) return out.kind = Json::null, true;
-    const char* start = s_.c_str() + i_;
-    char* end = nullptr;
-    out.num = std::strtod(start, &end);
-    if (end == start) return false;
-    i_ += static_cast<std::size_t>(end - start);
-    out.kind = Json::number;
-    return std::isfinite(out.num);
-  }
-
-  const std::string& s_;
-  std::size_t i_ = 0;
-};
-
+// the first `count` numbers of a JSON array (more may follow: relight writes some extra ones)
 bool number_array(const Json* j, std::size_t count, std::vector<double>& out) {
-  if (!j || j->kind != Json::array || j->items.size() < count) return false;
+  if (!j || !j->is_array() || j->size() < count) return false;
   out.resize(count);
   for (std::size_t i = 0; i < count; ++i) {
-    if (j->items[i].kind != Json::number) return false;
-    out[i] = j->items[i].num;
+    if (!(*j)[i].is_number()) return false;
+    out[i] = (*j)[i].get<double>();
+    if (!std::isfinite(out[i])) return false;
   }
   return true;
+}
+
+const Json* field(const Json& object, const char* key) {
+  if (!object.is_object()) return nullptr;
+  const auto it = object.find(key);
+  return it == object.end() ? nullptr : &*it;
 }
 
 // relight's PTM term order (1, x, y, x^2, xy, y^2) -> ours (x^2, y^2, xy, x, y, 1)
@@ -177,41 +60,47 @@ Status read_relight(const std::string& folder_or_info_json, Rti& out) {
   if (!fs::exists(info_path, ec)) return Status::io(what + ": no info.json in the folder");
   if (fs::file_size(info_path, ec) > (1u << 24)) return Status::invalid(what + ": info.json is larger than 16 MiB");
   STRATA_TRY(read_whole_file(info_path.string(), "relight info.json", bytes));
-  const std::string text(bytes.begin(), bytes.end());
+  // nlohmann-json: locale-proof numbers; its parser keeps no recursion, and the input is bounded above
   Json info;
-  JsonParser parser(text);
-  if (!parser.parse(info) || info.kind != Json::object)
-    return Status::invalid(what + ": info.json is not valid JSON (near character " + std::to_string(parser.where()) + ")");
+  try {
+    info = Json::parse(bytes.begin(), bytes.end());
+  } catch (const Json::parse_error& e) {
+    return Status::invalid(what + ": info.json is not valid JSON (near byte " + std::to_string(e.byte) + ")");
+  }
+  if (!info.is_object()) return Status::invalid(what + ": info.json is not a JSON object");
 
   auto integer = [&](const char* key, long& v) {
-    const Json* j = info.get(key);
-    if (!j || j->kind != Json::number || j->num != std::floor(j->num) || std::fabs(j->num) > 1e9) return false;
-    v = static_cast<long>(j->num);
+    const Json* j = field(info, key);
+    if (!j || !j->is_number()) return false;
+    const double d = j->get<double>();
+    if (d != std::floor(d) || std::fabs(d) > 1e9) return false;
+    v = static_cast<long>(d);
     return true;
   };
   long width = 0, height = 0, nplanes = 0;
   if (!integer("width", width) || !integer("height", height))
     return Status::invalid(what + ": info.json needs integer 'width' and 'height'");
   if (!integer("nplanes", nplanes)) return Status::invalid(what + ": info.json needs an integer 'nplanes'");
-  const Json* type = info.get("type");
-  const Json* space = info.get("colorspace");
-  if (!type || type->kind != Json::string) return Status::invalid(what + ": info.json needs a 'type'");
-  if (!space || space->kind != Json::string) return Status::invalid(what + ": info.json needs a 'colorspace'");
+  const Json* type_json = field(info, "type");
+  const Json* space_json = field(info, "colorspace");
+  if (!type_json || !type_json->is_string()) return Status::invalid(what + ": info.json needs a 'type'");
+  if (!space_json || !space_json->is_string()) return Status::invalid(what + ": info.json needs a 'colorspace'");
+  const std::string type = type_json->get<std::string>(), space = space_json->get<std::string>();
   RtiBasis basis;
-  if (type->str == "ptm")
+  if (type == "ptm")
     basis = RtiBasis::ptm;
-  else if (type->str == "hsh")
+  else if (type == "hsh")
     basis = RtiBasis::hsh;
   else
-    return Status::invalid(what + ": basis type '" + type->str.substr(0, 32) +
+    return Status::invalid(what + ": basis type '" + type.substr(0, 32) +
                            "' is not supported (only 'ptm' and 'hsh')");
   RtiColor color;
-  if (space->str == "rgb")
+  if (space == "rgb")
     color = RtiColor::rgb;
-  else if (space->str == "lrgb")
+  else if (space == "lrgb")
     color = RtiColor::lrgb;
   else
-    return Status::invalid(what + ": colour space '" + space->str.substr(0, 32) +
+    return Status::invalid(what + ": colour space '" + space.substr(0, 32) +
                            "' is not supported (only 'rgb' and 'lrgb')");
   const long colour_planes = color == RtiColor::lrgb ? 3 : 0;
   const long terms = color == RtiColor::rgb ? nplanes / 3 : nplanes - 3;
@@ -220,22 +109,23 @@ Status read_relight(const std::string& folder_or_info_json, Rti& out) {
   const bool terms_ok = basis == RtiBasis::ptm ? terms == 6 : (terms == 4 || terms == 9);
   if (!terms_ok)
     return Status::invalid(what + ": " + std::to_string(nplanes) + " planes give " + std::to_string(terms) + " " +
-                           type->str + " terms, which is not supported (ptm: 6, hsh: 4 or 9)");
+                           type + " terms, which is not supported (ptm: 6, hsh: 4 or 9)");
   STRATA_TRY(check_rti_size(width, height, int(nplanes), what));
 
   std::vector<double> scale, bias;
-  const Json* materials = info.get("materials");
-  const Json* scale_json = info.get("scale");
-  const Json* bias_json = info.get("bias");
-  if (materials && materials->kind == Json::array && !materials->items.empty()) {
-    scale_json = materials->items[0].get("scale");
-    bias_json = materials->items[0].get("bias");
+  const Json* materials = field(info, "materials");
+  const Json* scale_json = field(info, "scale");
+  const Json* bias_json = field(info, "bias");
+  if (materials && materials->is_array() && !materials->empty()) {
+    scale_json = field((*materials)[0], "scale");
+    bias_json = field((*materials)[0], "bias");
   }
   if (!number_array(scale_json, std::size_t(nplanes), scale) || !number_array(bias_json, std::size_t(nplanes), bias))
     return Status::invalid(what + ": info.json needs 'scale' and 'bias' arrays of " + std::to_string(nplanes) +
                            " numbers (in materials[0])");
   std::string ext = "jpg";
-  if (const Json* f = info.get("format"); f && f->kind == Json::string && !f->str.empty()) ext = f->str;
+  if (const Json* f = field(info, "format"); f && f->is_string() && !f->get<std::string>().empty())
+    ext = f->get<std::string>();
   if (ext != "jpg" && ext != "jpeg" && ext != "png")
     return Status::invalid(what + ": plane image format '" + ext.substr(0, 16) + "' is not supported (jpg or png)");
 
@@ -245,7 +135,7 @@ Status read_relight(const std::string& folder_or_info_json, Rti& out) {
   out.basis = basis;
   out.color = color;
   out.terms = static_cast<int>(terms);
-  out.format = "relight " + type->str + " " + space->str;
+  out.format = "relight " + type + " " + space;
   out.coefficients.assign(pixels * static_cast<std::size_t>(out.stride()), 0.0f);
   if (color == RtiColor::lrgb) out.rgb.assign(pixels * 3, 0.0f);
 
@@ -358,23 +248,16 @@ Status write_relight(const std::string& folder, const Rti& rti, const std::strin
     STRATA_TRY(write_plane_image((fs::path(folder) / ("plane_" + std::to_string(image) + "." + image_format)).string(),
                                  rgb, rti.width, rti.height, image_format));
   }
-  std::string json = "{\n  \"width\": " + std::to_string(rti.width) + ",\n  \"height\": " + std::to_string(rti.height) +
-                     ",\n  \"format\": \"" + image_format + "\",\n  \"type\": \"" +
-                     (rti.basis == RtiBasis::ptm ? "ptm" : "hsh") + "\",\n  \"colorspace\": \"" +
-                     (lrgb ? "lrgb" : "rgb") + "\",\n  \"nplanes\": " + std::to_string(nplanes) +
-                     ",\n  \"quality\": 100,\n  \"materials\": [{\n";
-  auto join = [&](const std::vector<double>& v) {
-    std::string s = "[";
-    char buf[64];
-    for (std::size_t i = 0; i < v.size(); ++i) {
-      std::snprintf(buf, sizeof buf, "%s%.9g", i ? ", " : "", v[i]);
-      s += buf;
-    }
-    return s + "]";
-  };
-  std::vector<double> range(nplanes, 1.0);
-  json += "    \"range\": " + join(range) + ",\n    \"scale\": " + join(scale) + ",\n    \"bias\": " + join(bias) +
-          "\n  }]\n}\n";
+  nlohmann::ordered_json info;  // relight's own key order
+  info["width"] = rti.width;
+  info["height"] = rti.height;
+  info["format"] = image_format;
+  info["type"] = rti.basis == RtiBasis::ptm ? "ptm" : "hsh";
+  info["colorspace"] = lrgb ? "lrgb" : "rgb";
+  info["nplanes"] = nplanes;
+  info["quality"] = 100;
+  info["materials"] = {{{"range", std::vector<double>(nplanes, 1.0)}, {"scale", scale}, {"bias", bias}}};
+  const std::string json = info.dump(2) + "\n";  // locale-proof, round-trip exact numbers
   std::ofstream f(fs::path(folder) / "info.json", std::ios::binary);
   if (!(f << json)) return Status::io("cannot write '" + (fs::path(folder) / "info.json").string() + "'");
   return {};

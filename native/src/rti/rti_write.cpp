@@ -1,4 +1,5 @@
 // PTM 1.2 and HSH 1.2 writers: the tests' synthetic RTIs, and a way to hand an RTI to other viewers.
+#include <charconv>
 #include <cstdio>
 #include <cstring>
 
@@ -40,10 +41,11 @@ Status write_ptm(const std::string& path, const Rti& rti) {
   std::string header = "PTM_1.2\n";
   header += rti.color == RtiColor::rgb ? "PTM_FORMAT_RGB\n" : rti.color == RtiColor::lrgb ? "PTM_FORMAT_LRGB\n" : "PTM_FORMAT_LUM\n";
   header += std::to_string(rti.width) + "\n" + std::to_string(rti.height) + "\n";
-  char buf[64];
-  for (int t = 0; t < 6; ++t) {
-    std::snprintf(buf, sizeof buf, "%.9g ", q[t].scale);
-    header += buf;
+  for (int t = 0; t < 6; ++t) {  // to_chars: the shortest exact form, whatever LC_NUMERIC says
+    char buf[64];
+    const auto written = std::to_chars(buf, buf + sizeof buf, q[t].scale);
+    header.append(buf, written.ptr);
+    header += ' ';
   }
   header += "\n";
   for (int t = 0; t < 6; ++t) header += std::to_string(static_cast<long>(q[t].bias)) + " ";
