@@ -18,6 +18,7 @@ APT_PACKAGES=(
   unzip python3-savitar  # print export tests: the 3MF checked by unzip -t and by Cura's 3MF reader
   xdotool  # make figures: clicks the Strata tab of the sidebar (Blender 3.4 has no API for it)
   python3-numpy  # tests only (the add-on never imports it): million-pixel image comparisons in Blender 3.4
+  python3-jsonschema  # tests only: the Blender 3.4 run checks docs/manifest.schema.json against the manifest cases
   python3-openvdb  # tests only: OpenVDB's own writer makes the real .vdb phantoms for Blender 3.4 (bpy 4.5 bundles one)
 )
 # PyPI packages for the project venv (.venv): Blender 4.5 LTS as a module for the second test

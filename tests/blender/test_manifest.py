@@ -12,6 +12,11 @@ import shutil
 import tempfile
 import unittest
 
+try:  # Debian's python3-jsonschema, for the system Python that Debian's Blender 3.4 runs on
+    import jsonschema
+except ImportError:
+    jsonschema = None
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 EXAMPLE = os.path.join(HERE, "..", "data", "manifest_example")
 
@@ -80,6 +85,54 @@ MALFORMED_FIELDS = [
 ]
 
 
+# the malformed cases a JSON Schema cannot state: names unique across layers, epochs in time
+# order, references between fields, files on disk. The schema accepts them; only the reader refuses.
+READER_ONLY_RULES = {
+    "layers[1].name: 'Paint' is used by another layer",
+    "layers[0].epochs[2].time: must be greater than",
+    "layers[1].epochs[1].textures.roughness: the layer has no textures.roughness",
+    "layers[1].height_to_normal: needs a height map",
+    "layers[1].height_to_normal: would replace textures.normal",
+    "layers[1].epochs[1].mesh: file 'paint.gltf' does not exist",
+}
+
+
+def _schema_validator():
+    with open(os.path.join(HERE, "..", "..", "docs", "manifest.schema.json"), encoding="utf-8") as handle:
+        schema = json.load(handle)
+    jsonschema.Draft202012Validator.check_schema(schema)
+    return jsonschema.Draft202012Validator(schema)
+
+
+def _error_fields(error):
+    """The fields a jsonschema error is about, as the reader writes them (layers[0].tint[1]): a
+    missing or unknown key is named with its parent's path, as the reader names it."""
+    parts = list(error.absolute_path)
+    if error.validator == "required":
+        keys = [key for key in error.validator_value if key not in error.instance]
+    elif error.validator == "additionalProperties":
+        keys = [key for key in error.instance if key not in error.schema.get("properties", {})]
+    else:
+        keys = [None]
+    fields = []
+    for key in keys:
+        text = ""
+        for part in parts + ([key] if key is not None else []):
+            text += f"[{part}]" if isinstance(part, int) else (f".{part}" if text else part)
+        fields.append(text)
+    return fields
+
+
+def _jsonschema_is_required():
+    """Debian's Blender 3.4 runs on the system Python, where setup.sh installs python3-jsonschema;
+    the bpy modules' own Pythons have none, and skip the schema checks."""
+    try:
+        import bpy
+    except ImportError:
+        return False
+    return bpy.app.version < (4, 2, 0)
+
+
 class ExampleFolder:
     """A copy of the example in a temporary folder, inside a parent folder that has a file of its
     own (the target of escape attempts)."""
@@ -139,6 +192,41 @@ class ExampleManifestTest(unittest.TestCase):
         self.assertEqual(set(schema["$defs"]["epoch"]["properties"]), manifest._EPOCH_KEYS)
         self.assertEqual(set(schema["$defs"]["textures"]["properties"]), set(manifest.MAPS))
         self.assertEqual(schema["properties"]["strata_manifest"]["const"], manifest.VERSION)
+
+
+class SchemaAgreesWithTheReaderTest(unittest.TestCase):
+    """docs/manifest.schema.json run by jsonschema: it accepts the example, refuses every malformed
+    case the reader refuses (at the same field), and accepts only the rules it cannot state."""
+
+    def setUp(self):
+        if jsonschema is None:
+            if _jsonschema_is_required():
+                self.fail("jsonschema is missing: scripts/setup.sh installs Debian's python3-jsonschema")
+            self.skipTest("no jsonschema in this Python (the Blender 3.4 run checks the schema)")
+        self.validator = _schema_validator()
+
+    def test_the_example_is_valid(self):
+        self.assertEqual([error.message for error in self.validator.iter_errors(example_data())], [])
+
+    def test_every_malformed_field_is_refused_by_the_schema_at_the_field_the_reader_names(self):
+        for change, fragment in MALFORMED_FIELDS:
+            with self.subTest(fragment=fragment):
+                data = example_data()
+                change(data)
+                errors = list(self.validator.iter_errors(data))
+                if fragment in READER_ONLY_RULES:
+                    self.assertEqual([e.message for e in errors], [], "the schema refuses a reader-only rule")
+                    continue
+                self.assertTrue(errors, "the schema accepts what the reader refuses")
+                reader_field = fragment.split(":")[0]
+                schema_fields = [field for error in errors for field in _error_fields(error)]
+                # the schema may stop at an enclosing field (a oneOf of a path or an object)
+                self.assertTrue(any(field and (reader_field == field or reader_field.startswith((field + ".", field + "[")))
+                                    for field in schema_fields),
+                                f"schema errors at {schema_fields}, reader at {reader_field}")
+
+    def test_reader_only_rules_are_all_malformed_cases(self):
+        self.assertLessEqual(READER_ONLY_RULES, {fragment for _, fragment in MALFORMED_FIELDS})
 
 
 class MalformedManifestTest(unittest.TestCase):
