@@ -81,7 +81,7 @@ bool Buffer::acquire(PyObject* module, PyObject* object, const char* name, Eleme
   components_ = components;
   if (PyObject_CheckBuffer(object) == 0) {
     PyObject* type_name = PyType_GetName(Py_TYPE(object));
-    PyErr_Format(state(module)->error, "%s must be a buffer of %s (array.array, bytearray, memoryview or numpy), got %S",
+    PyErr_Format(state(module)->error, "%s: must be a buffer of %s (array.array, bytearray, memoryview or numpy), got %S",
                  name, element_name(element), type_name ? type_name : Py_None);
     Py_XDECREF(type_name);
     return false;
@@ -90,7 +90,7 @@ bool Buffer::acquire(PyObject* module, PyObject* object, const char* name, Eleme
   if (writable) flags |= PyBUF_WRITABLE;
   if (PyObject_GetBuffer(object, &view_, flags) != 0) {
     PyErr_Clear();
-    PyErr_Format(state(module)->error, "%s must be a C-contiguous%s buffer of %s", name,
+    PyErr_Format(state(module)->error, "%s: must be a C-contiguous%s buffer of %s", name,
                  writable ? ", writable" : "", element_name(element));
     return false;
   }
@@ -99,7 +99,7 @@ bool Buffer::acquire(PyObject* module, PyObject* object, const char* name, Eleme
   const bool raw_bytes = format_matches(f, view_.itemsize, Element::uint8);
   const std::size_t element_size = element == Element::uint8 ? 1 : 4;
   if (!format_matches(f, view_.itemsize, element) && !raw_bytes) {
-    PyErr_Format(state(module)->error, "%s must hold %s values, got format '%s' (%zd bytes per item)", name,
+    PyErr_Format(state(module)->error, "%s: must hold %s values, got format '%s' (%zd bytes per item)", name,
                  element_name(element), f.c_str(), view_.itemsize);
     release();
     return false;
@@ -107,26 +107,26 @@ bool Buffer::acquire(PyObject* module, PyObject* object, const char* name, Eleme
   const std::size_t bytes = static_cast<std::size_t>(view_.len);
   const std::size_t items = bytes / element_size;
   if (bytes % element_size != 0 || items % static_cast<std::size_t>(components) != 0) {
-    PyErr_Format(state(module)->error, "%s has %zu values, which is not a whole number of %d-value elements",
+    PyErr_Format(state(module)->error, "%s: has %zu values, which is not a whole number of %d-value elements",
                  name, bytes / element_size, components);
     release();
     return false;
   }
   if (!raw_bytes && view_.ndim == 2 && view_.shape && view_.shape[1] != components) {
-    PyErr_Format(state(module)->error, "%s has shape (%zd, %zd) but must have shape (n, %d)", name, view_.shape[0],
+    PyErr_Format(state(module)->error, "%s: has shape (%zd, %zd) but must have shape (n, %d)", name, view_.shape[0],
                  view_.shape[1], components);
     release();
     return false;
   }
   if (!raw_bytes && view_.ndim > 2) {
-    PyErr_Format(state(module)->error, "%s must be 1- or 2-dimensional, got %d dimensions", name, view_.ndim);
+    PyErr_Format(state(module)->error, "%s: must be 1- or 2-dimensional, got %d dimensions", name, view_.ndim);
     release();
     return false;
   }
   data_ = view_.buf;
   if (reinterpret_cast<std::uintptr_t>(data_) % element_size != 0) {
     if (writable) {
-      PyErr_Format(state(module)->error, "%s must be %zu-byte aligned to be written into", name, element_size);
+      PyErr_Format(state(module)->error, "%s: must be %zu-byte aligned to be written into", name, element_size);
       release();
       return false;
     }
@@ -139,50 +139,12 @@ bool Buffer::acquire(PyObject* module, PyObject* object, const char* name, Eleme
   return true;
 }
 
-namespace {
-
-const char* const mesh_keys[] = {"positions", "tri_vertices", "tri_loops", "loop_uvs", "loop_normals",
-                                 "loop_tangents", "tri_materials", "material_count"};
-
-bool known_mesh_key(PyObject* key) {
-  if (!PyUnicode_Check(key)) return false;
-  for (const char* k : mesh_keys)
-    if (PyUnicode_CompareWithASCIIString(key, k) == 0) return true;
-  return false;
-}
-
-// borrowed item or null (no exception) when absent or None
-PyObject* optional_item(PyObject* mapping, const char* key) {
-  PyObject* item = PyMapping_GetItemString(mapping, key);
-  if (!item) {
-    PyErr_Clear();
-    return nullptr;
-  }
-  Py_DECREF(item);  // the mapping still holds it
-  return item == Py_None ? nullptr : item;
-}
-
-}  // namespace
-
 bool parse_mesh(PyObject* module, PyObject* mapping, const std::string& what, MeshBuffers& out) {
-  if (!PyDict_Check(mapping)) {
-    PyErr_Format(state(module)->error, "%s must be a dict of mesh arrays", what.c_str());
+  DictArgument mesh;
+  if (!mesh.open(module, mapping, what,
+                 {"positions", "tri_vertices", "tri_loops", "loop_uvs", "loop_normals", "loop_tangents",
+                  "tri_materials", "material_count"}))
     return false;
-  }
-  PyObject *key = nullptr, *value = nullptr;
-  Py_ssize_t pos = 0;
-  while (PyDict_Next(mapping, &pos, &key, &value)) {
-    if (!known_mesh_key(key)) {
-      PyObject* text = PyObject_Str(key);
-      const char* k = text ? PyUnicode_AsUTF8AndSize(text, nullptr) : "?";
-      PyErr_Format(state(module)->error,
-                   "%s: unknown key '%s' (expected positions, tri_vertices, tri_loops, loop_uvs, loop_normals, "
-                   "loop_tangents, tri_materials, material_count)",
-                   what.c_str(), k ? k : "?");
-      Py_XDECREF(text);
-      return false;
-    }
-  }
   struct Spec {
     const char* key;
     Buffer* buffer;
@@ -200,16 +162,12 @@ bool parse_mesh(PyObject* module, PyObject* mapping, const std::string& what, Me
       {"tri_materials", &out.tri_materials, Element::int32, 1, false},
   };
   for (const Spec& spec : specs) {
-    PyObject* item = optional_item(mapping, spec.key);
-    const std::string name = what + " " + spec.key;
+    PyObject* item = spec.required ? mesh.require(spec.key) : mesh.get(spec.key);
     if (!item) {
-      if (spec.required) {
-        PyErr_Format(state(module)->error, "%s is missing", name.c_str());
-        return false;
-      }
+      if (spec.required) return false;
       continue;
     }
-    if (!spec.buffer->acquire(module, item, name.c_str(), spec.element, spec.components)) return false;
+    if (!spec.buffer->acquire(module, item, mesh.path(spec.key).c_str(), spec.element, spec.components)) return false;
   }
   MeshView& v = out.view;
   v = MeshView{};
@@ -224,20 +182,18 @@ bool parse_mesh(PyObject* module, PyObject* mapping, const std::string& what, Me
     if (spec.buffer == &out.positions || spec.buffer == &out.tri_vertices || spec.buffer == &out.tri_loops ||
         spec.buffer == &out.tri_materials || !spec.buffer->held())
       continue;
-    if (loops_from && spec.buffer->count() != loops) {
-      PyErr_Format(state(module)->error, "%s %s has %zu corners but %s has %zu", what.c_str(), spec.key,
-                   spec.buffer->count(), loops_from, loops);
-      return false;
-    }
+    if (loops_from && spec.buffer->count() != loops)
+      return fail(module, mesh.path(spec.key),
+                  "has " + std::to_string(spec.buffer->count()) + " corners but " + loops_from + " has " +
+                      std::to_string(loops));
     loops = spec.buffer->count();
     loops_from = spec.key;
   }
   if (out.tri_loops.held()) {
-    if (out.tri_loops.count() != v.triangle_count) {
-      PyErr_Format(state(module)->error, "%s tri_loops has %zu triangles but tri_vertices has %zu", what.c_str(),
-                   out.tri_loops.count(), v.triangle_count);
-      return false;
-    }
+    if (out.tri_loops.count() != v.triangle_count)
+      return fail(module, mesh.path("tri_loops"),
+                  "has " + std::to_string(out.tri_loops.count()) + " triangles but tri_vertices has " +
+                      std::to_string(v.triangle_count));
     v.tri_loops = out.tri_loops.ints();
   }
   v.loop_count = loops;
@@ -245,31 +201,49 @@ bool parse_mesh(PyObject* module, PyObject* mapping, const std::string& what, Me
   if (out.loop_normals.held()) v.loop_normals = out.loop_normals.floats();
   if (out.loop_tangents.held()) v.loop_tangents = out.loop_tangents.floats();
   if (out.tri_materials.held()) {
-    if (out.tri_materials.count() != v.triangle_count) {
-      PyErr_Format(state(module)->error, "%s tri_materials has %zu values but there are %zu triangles",
-                   what.c_str(), out.tri_materials.count(), v.triangle_count);
-      return false;
-    }
+    if (out.tri_materials.count() != v.triangle_count)
+      return fail(module, mesh.path("tri_materials"),
+                  "has " + std::to_string(out.tri_materials.count()) + " values but there are " +
+                      std::to_string(v.triangle_count) + " triangles");
     v.tri_materials = out.tri_materials.ints();
   }
-  if (PyObject* count = optional_item(mapping, "material_count")) {
-    const long n = PyLong_AsLong(count);
-    if (n == -1 && PyErr_Occurred()) {
-      PyErr_Clear();
-      PyErr_Format(state(module)->error, "%s material_count must be an integer", what.c_str());
-      return false;
-    }
-    if (n < 0 || n > INT32_MAX) {
-      PyErr_Format(state(module)->error, "%s material_count must be >= 0, got %ld", what.c_str(), n);
-      return false;
-    }
-    v.material_count = static_cast<int32_t>(n);
-  }
-  const strata::Status valid = v.validate(what);
+  if (PyObject* count = mesh.get("material_count"))
+    if (!read_int(module, count, mesh.path("material_count"), v.material_count, 0, max_materials)) return false;
+  const strata::Status valid = v.validate(what.empty() ? "mesh" : what);
   if (!valid.ok()) {
     raise_status(module, valid);
     return false;
   }
+  return true;
+}
+
+bool read_image_tuple(PyObject* module, PyObject* value, const std::string& path, bool with_srgb, Buffer& pixels,
+                      strata::ImageView& out) {
+  const Py_ssize_t size = PyTuple_Check(value) ? PyTuple_Size(value) : -1;
+  if (size != 3 && !(with_srgb && size == 4))
+    return fail(module, path,
+                std::string("must be None, an image path or a tuple (pixels, width, height") +
+                    (with_srgb ? "[, srgb])" : ")") + ", got " + describe(value));
+  int width = 0, height = 0;
+  if (!read_int(module, PyTuple_GetItem(value, 1), item_path(path, 1), width, 0, INT32_MAX) ||
+      !read_int(module, PyTuple_GetItem(value, 2), item_path(path, 2), height, 0, INT32_MAX))
+    return false;
+  const strata::Status limits = strata::check_image_size(width, height, path);
+  if (!limits.ok()) {
+    raise_status(module, limits);
+    return false;
+  }
+  if (size == 4 && !read_bool(module, PyTuple_GetItem(value, 3), item_path(path, 3), out.srgb)) return false;
+  const std::string pixels_path = item_path(path, 0);
+  if (!pixels.acquire(module, PyTuple_GetItem(value, 0), pixels_path.c_str(), Element::float32, 4)) return false;
+  const std::size_t expected = std::size_t(width) * std::size_t(height);
+  if (pixels.count() != expected)
+    return fail(module, pixels_path, "holds " + std::to_string(pixels.count()) + " RGBA pixels but " +
+                                         std::to_string(width) + " x " + std::to_string(height) + " needs " +
+                                         std::to_string(expected));
+  out.rgba = pixels.floats();
+  out.width = width;
+  out.height = height;
   return true;
 }
 

@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include "arguments.hpp"
+#include "strata/image.hpp"
 #include "strata/mesh.hpp"
 #include "strata/progress.hpp"
 #include "strata/status.hpp"
@@ -84,7 +86,15 @@ struct MeshBuffers {
   Buffer positions, tri_vertices, tri_loops, loop_uvs, loop_normals, loop_tangents, tri_materials;
   strata::MeshView view;
 };
+// `what` is the argument's path ("layers[2] ('Core').mesh"); empty when the mesh arrays are the
+// call's own arguments (mesh_check), whose messages then name them alone ("positions: ...")
 bool parse_mesh(PyObject* module, PyObject* mapping, const std::string& what, MeshBuffers& out);
+
+// an image as Python holds it: (pixels, width, height[, srgb]) with pixels float32 RGBA, bottom
+// row first (Image.pixels). The size is checked against the image limits before the buffer;
+// the 4th item (srgb) only when `with_srgb`. out.rgba points into `pixels`.
+bool read_image_tuple(PyObject* module, PyObject* value, const std::string& path, bool with_srgb, Buffer& pixels,
+                      strata::ImageView& out);
 
 // optional `progress` argument: None or a strata.Progress. Returns false with TypeError.
 bool parse_progress(PyObject* module, PyObject* object, strata::Progress** out);

@@ -1,131 +1,35 @@
-// _strata.export_print and its lower-level pieces (clip_mesh, rewrite_texture).
-#include <cctype>
-#include <cmath>
+// _strata.export_print: the transparent print export, all or nothing.
 #include <memory>
 
 #include "binding.hpp"
-#include "strata/clip.hpp"
 #include "strata/edge_check.hpp"
 #include "strata/image_io.hpp"
 #include "strata/print_export.hpp"
-#include "strata/texture_rewrite.hpp"
 
 namespace strata::py {
 namespace {
 
-// --- argument helpers (each returns false with strata.Error set, naming the argument)
-
-bool as_double(PyObject* module, PyObject* o, const std::string& name, double& out) {
-  out = PyFloat_AsDouble(o);
-  if (out == -1.0 && PyErr_Occurred()) {
-    PyErr_Clear();
-    raise_error(module, name + " must be a number");
-    return false;
-  }
-  if (!std::isfinite(out)) {
-    raise_error(module, name + " must be a finite number");
-    return false;
-  }
-  return true;
-}
-
-bool as_string(PyObject* module, PyObject* o, const std::string& name, std::string& out) {
-  if (!PyUnicode_Check(o)) {
-    raise_error(module, name + " must be a str");
-    return false;
-  }
-  Py_ssize_t size = 0;
-  const char* text = PyUnicode_AsUTF8AndSize(o, &size);
-  if (!text) return false;
-  out.assign(text, std::size_t(size));
-  return true;
-}
-
-// a path: str, bytes or os.PathLike
-bool as_path(PyObject* module, PyObject* o, const std::string& name, std::string& out) {
-  PyObject* fs = nullptr;
-  if (!PyUnicode_FSConverter(o, &fs)) {
-    PyErr_Clear();
-    raise_error(module, name + " must be a path (str, bytes or os.PathLike)");
-    return false;
-  }
-  char* bytes = nullptr;
-  Py_ssize_t size = 0;
-  const bool ok = PyBytes_AsStringAndSize(fs, &bytes, &size) == 0;
-  if (ok) out.assign(bytes, std::size_t(size));
-  Py_DECREF(fs);
-  if (!ok) raise_error(module, name + " must be a path");
-  return ok;
-}
-
-// `count` numbers from a sequence; a 4x4 nested sequence (mathutils.Matrix) flattens to 16
-bool numbers(PyObject* module, PyObject* o, const std::string& name, std::size_t count, float* out) {
-  if (!PySequence_Check(o) || PyUnicode_Check(o)) {
-    raise_error(module, name + " must be a sequence of " + std::to_string(count) + " numbers");
-    return false;
-  }
-  const Py_ssize_t n = PySequence_Size(o);
-  if (n < 0) return false;
-  if (count == 16 && n == 4) {  // rows
-    for (Py_ssize_t r = 0; r < 4; ++r) {
-      PyObject* row = PySequence_GetItem(o, r);
-      if (!row) return false;
-      const bool ok = numbers(module, row, name + " row " + std::to_string(r), 4, out + r * 4);
-      Py_DECREF(row);
-      if (!ok) return false;
-    }
-    return true;
-  }
-  if (std::size_t(n) != count) {
-    raise_error(module, name + " must have " + std::to_string(count) + " numbers, got " + std::to_string(n));
-    return false;
-  }
-  for (Py_ssize_t i = 0; i < n; ++i) {
-    PyObject* item = PySequence_GetItem(o, i);
+// windows: a list of matrices (16 numbers, 4 rows, or a float32 buffer) or dicts {"name", "matrix"}
+bool parse_windows(PyObject* module, PyObject* value, std::vector<float>& matrices, std::vector<std::string>& names) {
+  if (value == Py_None) return true;
+  std::size_t count = 0;
+  if (!read_list(module, value, "windows", max_windows, count, "matrices or {'name', 'matrix'} dicts")) return false;
+  matrices.resize(count * 16);
+  for (std::size_t i = 0; i < count; ++i) {
+    PyObject* item = PySequence_GetItem(value, Py_ssize_t(i));
     if (!item) return false;
-    const double v = PyFloat_AsDouble(item);
-    Py_DECREF(item);
-    if (v == -1.0 && PyErr_Occurred()) {
-      PyErr_Clear();
-      raise_error(module, name + " item " + std::to_string(i) + " must be a number");
-      return false;
-    }
-    out[i] = float(v);
-  }
-  return true;
-}
-
-// windows: a sequence of 16-number matrices (flat or 4 rows) or dicts {"name", "matrix"}
-bool parse_windows(PyObject* module, PyObject* o, std::vector<float>& matrices, std::vector<std::string>& names) {
-  if (o == Py_None) return true;
-  if (!PySequence_Check(o) || PyUnicode_Check(o)) {
-    raise_error(module, "windows must be a sequence of matrices or {'name', 'matrix'} dicts");
-    return false;
-  }
-  const Py_ssize_t n = PySequence_Size(o);
-  if (n < 0) return false;
-  if (std::size_t(n) > strata::max_windows) {
-    raise_error(module, "windows: at most " + std::to_string(strata::max_windows) + " windows are supported");
-    return false;
-  }
-  matrices.resize(std::size_t(n) * 16);
-  for (Py_ssize_t i = 0; i < n; ++i) {
-    PyObject* item = PySequence_GetItem(o, i);
-    if (!item) return false;
-    const std::string what = "windows[" + std::to_string(i) + "]";
-    std::string name = "window " + std::to_string(i);
+    std::string name = "window " + std::to_string(i), path = item_path("windows", i);
     PyObject* matrix = item;
     bool ok = true;
     if (PyDict_Check(item)) {
-      PyObject* n_obj = PyDict_GetItemString(item, "name");
-      matrix = PyDict_GetItemString(item, "matrix");
-      if (n_obj) ok = as_string(module, n_obj, what + " name", name);
-      if (ok && !matrix) {
-        raise_error(module, what + " has no 'matrix'");
-        ok = false;
-      }
+      DictArgument window;
+      ok = window.open(module, item, path, {"name", "matrix"});
+      if (ok && window.get("name")) ok = read_string(module, window.get("name"), window.path("name"), name);
+      matrix = ok ? window.require("matrix") : nullptr;
+      ok = matrix != nullptr;
+      path = window.path("matrix");
     }
-    ok = ok && numbers(module, matrix, what + " matrix", 16, matrices.data() + i * 16);
+    ok = ok && read_matrix(module, matrix, path, matrices.data() + i * 16);
     Py_DECREF(item);
     if (!ok) return false;
     names.push_back(name);
@@ -133,174 +37,106 @@ bool parse_windows(PyObject* module, PyObject* o, std::vector<float>& matrices, 
   return true;
 }
 
-bool parse_encoding(PyObject* module, const std::string& space, const std::string& what, strata::SourceEncoding& out) {
+// a base colour's colour space by its Blender name
+strata::Status encoding_from_name(const std::string& space, const std::string& path, strata::SourceEncoding& out) {
   if (space.empty() || space == "sRGB") {
     out = strata::SourceEncoding::srgb;
-    return true;
+    return {};
   }
   if (space == "Linear" || space == "Linear Rec.709" || space == "Non-Color" || space == "Raw") {
     out = strata::SourceEncoding::linear;
-    return true;
+    return {};
   }
-  raise_error(module, what + ": unsupported colour space '" + space +
-                          "' for a base colour (use sRGB, Linear Rec.709 or Non-Color)");
-  return false;
+  return strata::Status::invalid(path + ": unsupported colour space '" + space +
+                                 "' for a base colour (use sRGB, Linear Rec.709 or Non-Color)");
 }
-
-const char* const layer_keys[] = {"name", "layer_index", "mesh",           "base_color",        "color_space",
-                                  "source_bits", "source_description", "base_color_factor", "material_colors",
-                                  "material_names"};
 
 // everything one layer owns while the export runs
 struct LayerArgs {
   MeshBuffers mesh;
   Buffer pixels;
-  strata::ImageFile file;  // when base_color is a path
+  std::string image_path;  // when base_color is a file: read (without the GIL) just before the export
+  std::string path;        // "layers[2] ('Core')", for messages
+  std::string color_space;
+  strata::ImageFile file;
   strata::PrintLayerInput input;
 };
 
-bool parse_layer(PyObject* module, PyObject* dict, std::size_t index, LayerArgs& out) {
-  const std::string where = "layers[" + std::to_string(index) + "]";
-  if (!PyDict_Check(dict)) {
-    raise_error(module, where + " must be a dict");
+bool parse_layer(PyObject* module, PyObject* value, std::size_t index, LayerArgs& out) {
+  PyObject* name_item = PyDict_Check(value) ? PyDict_GetItemString(value, "name") : nullptr;
+  const char* name_text = name_item && PyUnicode_Check(name_item) ? PyUnicode_AsUTF8AndSize(name_item, nullptr) : nullptr;
+  PyErr_Clear();
+  DictArgument dict;
+  if (!dict.open(module, value, item_path("layers", index, name_text ? name_text : ""),
+                 {"name", "layer_index", "mesh", "base_color", "color_space", "source_bits", "source_description",
+                  "base_color_factor", "material_colors", "material_names"}))
     return false;
-  }
-  PyObject *key = nullptr, *value = nullptr;
-  Py_ssize_t pos = 0;
-  while (PyDict_Next(dict, &pos, &key, &value)) {
-    bool known = false;
-    for (const char* k : layer_keys) known |= PyUnicode_Check(key) && PyUnicode_CompareWithASCIIString(key, k) == 0;
-    if (!known) {
-      PyObject* text = PyObject_Str(key);
-      const char* k = text ? PyUnicode_AsUTF8AndSize(text, nullptr) : "?";
-      raise_error(module, where + ": unknown key '" + std::string(k ? k : "?") +
-                              "' (expected name, layer_index, mesh, base_color, color_space, source_bits, source_description, "
-                              "base_color_factor, material_colors, material_names)");
-      Py_XDECREF(text);
-      return false;
-    }
-  }
+  out.path = dict.path();
   strata::PrintLayerInput& in = out.input;
-  PyObject* name = PyDict_GetItemString(dict, "name");
   in.name = "layer " + std::to_string(index);
-  if (name && !as_string(module, name, where + " name", in.name)) return false;
-  const std::string what = "layer '" + in.name + "'";
-  PyObject* mesh = PyDict_GetItemString(dict, "mesh");
-  if (!mesh) {
-    raise_error(module, what + " has no 'mesh'");
-    return false;
-  }
-  if (!parse_mesh(module, mesh, what + " mesh", out.mesh)) return false;
+  if (PyObject* name = dict.get("name"))
+    if (!read_string(module, name, dict.path("name"), in.name)) return false;
+  PyObject* mesh = dict.require("mesh");
+  if (!mesh || !parse_mesh(module, mesh, dict.path("mesh"), out.mesh)) return false;
   in.mesh = out.mesh.view;
-
-  std::string space;
-  if (PyObject* cs = PyDict_GetItemString(dict, "color_space"); cs && cs != Py_None)
-    if (!as_string(module, cs, what + " color_space", space)) return false;
-  if (PyObject* bits = PyDict_GetItemString(dict, "source_bits"); bits && bits != Py_None) {
-    const long b = PyLong_AsLong(bits);
-    if (b == -1 && PyErr_Occurred()) {
-      PyErr_Clear();
-      raise_error(module, what + " source_bits must be an integer");
+  if (PyObject* space = dict.get("color_space"))
+    if (!read_string(module, space, dict.path("color_space"), out.color_space)) return false;
+  if (PyObject* bits = dict.get("source_bits"))
+    if (!read_int(module, bits, dict.path("source_bits"), in.source_bits, 1, 64)) return false;
+  if (PyObject* layer_index = dict.get("layer_index"))
+    if (!read_int(module, layer_index, dict.path("layer_index"), in.layer_index, 0, max_render_layers)) return false;
+  if (PyObject* description = dict.get("source_description"))
+    if (!read_string(module, description, dict.path("source_description"), in.source_description)) return false;
+  if (PyObject* factor = dict.get("base_color_factor"))
+    if (!read_numbers(module, factor, dict.path("base_color_factor"), in.base_color_factor.data(), 4, 4)) return false;
+  if (PyObject* colours = dict.get("material_colors")) {
+    std::size_t n = 0;
+    if (!read_list(module, colours, dict.path("material_colors"), std::size_t(max_materials), n, "RGBA colours"))
       return false;
-    }
-    in.source_bits = int(b);
-  }
-  if (PyObject* li = PyDict_GetItemString(dict, "layer_index"); li && li != Py_None) {
-    const long v = PyLong_AsLong(li);
-    if ((v == -1 && PyErr_Occurred()) || v < 0 || v > 100000) {
-      PyErr_Clear();
-      raise_error(module, what + " layer_index must be an integer >= 0");
-      return false;
-    }
-    in.layer_index = int(v);
-  }
-  if (PyObject* d = PyDict_GetItemString(dict, "source_description"); d && d != Py_None)
-    if (!as_string(module, d, what + " source_description", in.source_description)) return false;
-  if (PyObject* f = PyDict_GetItemString(dict, "base_color_factor"); f && f != Py_None)
-    if (!numbers(module, f, what + " base_color_factor", 4, in.base_color_factor.data())) return false;
-  if (PyObject* colours = PyDict_GetItemString(dict, "material_colors"); colours && colours != Py_None) {
-    const Py_ssize_t n = PySequence_Check(colours) ? PySequence_Size(colours) : -1;
-    if (n < 0) {
-      PyErr_Clear();
-      raise_error(module, what + " material_colors must be a sequence of RGBA colours");
-      return false;
-    }
-    for (Py_ssize_t i = 0; i < n; ++i) {
-      PyObject* c = PySequence_GetItem(colours, i);
-      if (!c) return false;
-      std::array<float, 4> rgba{};
-      const bool ok = numbers(module, c, what + " material_colors[" + std::to_string(i) + "]", 4, rgba.data());
-      Py_DECREF(c);
+    in.material_colors.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      PyObject* c = PySequence_GetItem(colours, Py_ssize_t(i));
+      const bool ok = c && read_numbers(module, c, item_path(dict.path("material_colors"), i),
+                                        in.material_colors[i].data(), 4, 4);
+      Py_XDECREF(c);
       if (!ok) return false;
-      in.material_colors.push_back(rgba);
     }
   }
-  if (PyObject* names = PyDict_GetItemString(dict, "material_names"); names && names != Py_None) {
-    const Py_ssize_t n = PySequence_Check(names) ? PySequence_Size(names) : -1;
-    if (n < 0) {
-      PyErr_Clear();
-      raise_error(module, what + " material_names must be a sequence of str");
-      return false;
-    }
-    for (Py_ssize_t i = 0; i < n; ++i) {
-      PyObject* s = PySequence_GetItem(names, i);
-      if (!s) return false;
-      std::string text;
-      const bool ok = as_string(module, s, what + " material_names[" + std::to_string(i) + "]", text);
-      Py_DECREF(s);
+  if (PyObject* names = dict.get("material_names")) {
+    std::size_t n = 0;
+    if (!read_list(module, names, dict.path("material_names"), std::size_t(max_materials), n, "str")) return false;
+    in.material_names.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      PyObject* text = PySequence_GetItem(names, Py_ssize_t(i));
+      const bool ok = text && read_string(module, text, item_path(dict.path("material_names"), i), in.material_names[i]);
+      Py_XDECREF(text);
       if (!ok) return false;
-      in.material_names.push_back(text);
     }
   }
+  PyObject* base = dict.get("base_color");
+  if (!base) return true;
+  if (!PyTuple_Check(base))  // an image file, read through OpenImageIO without the GIL
+    return read_path(module, base, dict.path("base_color"), out.image_path);
+  if (!read_image_tuple(module, base, dict.path("base_color"), /*with_srgb=*/false, out.pixels, in.base_color))
+    return false;
+  const strata::Status encoding = encoding_from_name(out.color_space, dict.path("color_space"), in.encoding);
+  if (!encoding.ok()) raise_status(module, encoding);
+  return encoding.ok();
+}
 
-  PyObject* base = PyDict_GetItemString(dict, "base_color");
-  if (!base || base == Py_None) return true;
-  if (PyUnicode_Check(base) || PyBytes_Check(base) || PyObject_HasAttrString(base, "__fspath__")) {
-    // an image file: read (and checked) through OpenImageIO
-    std::string path;
-    if (!as_path(module, base, what + " base_color", path)) return false;
-    const strata::Status read = strata::read_image(path, out.file);
-    if (!read.ok()) {
-      raise_error(module, what + " base colour: " + read.message());
-      return false;
-    }
-    in.base_color.rgba = out.file.rgba.data();
-    in.base_color.width = out.file.width;
-    in.base_color.height = out.file.height;
-    in.source_bits = out.file.bits_per_channel;
-    if (in.source_description.empty()) in.source_description = out.file.format_name;
-    if (space.empty()) space = out.file.is_float || out.file.color_space == "Linear" ? "Linear" : "sRGB";
-    return parse_encoding(module, space, what + " base colour", in.encoding);
-  }
-  // (pixels, width, height)
-  if (!PyTuple_Check(base) || PyTuple_Size(base) != 3) {
-    raise_error(module, what + " base_color must be None, an image path or (pixels, width, height)");
-    return false;
-  }
-  long width = PyLong_AsLong(PyTuple_GetItem(base, 1)), height = PyLong_AsLong(PyTuple_GetItem(base, 2));
-  if ((width == -1 || height == -1) && PyErr_Occurred()) {
-    PyErr_Clear();
-    raise_error(module, what + " base_color width and height must be integers");
-    return false;
-  }
-  if (width <= 0 || height <= 0 || width > strata::max_image_side || height > strata::max_image_side) {
-    raise_error(module, what + " base_color size " + std::to_string(width) + " x " + std::to_string(height) +
-                            " is empty or too large (file missing or unreadable?)");
-    return false;
-  }
-  if (!out.pixels.acquire(module, PyTuple_GetItem(base, 0), (what + " base_color pixels").c_str(),
-                          Element::float32, 4))
-    return false;
-  if (out.pixels.count() != std::size_t(width) * std::size_t(height)) {
-    raise_error(module, what + " base_color has " + std::to_string(out.pixels.count()) + " RGBA pixels but " +
-                            std::to_string(width) + " x " + std::to_string(height) + " needs " +
-                            std::to_string(std::size_t(width) * std::size_t(height)));
-    return false;
-  }
-  in.base_color.rgba = out.pixels.floats();
-  in.base_color.width = int(width);
-  in.base_color.height = int(height);
-  return parse_encoding(module, space, what + " base colour", in.encoding);
+// a base colour given as a file: read it (called without the GIL) and fill the layer's input
+strata::Status read_base_color_file(LayerArgs& layer) {
+  strata::PrintLayerInput& in = layer.input;
+  const strata::Status read = strata::read_image(layer.image_path, layer.file);
+  if (!read.ok()) return read.prefixed(layer.path + ".base_color: ");
+  in.base_color.rgba = layer.file.rgba.data();
+  in.base_color.width = layer.file.width;
+  in.base_color.height = layer.file.height;
+  in.source_bits = layer.file.bits_per_channel;
+  if (in.source_description.empty()) in.source_description = layer.file.format_name;
+  std::string space = layer.color_space;  // unnamed: what the file says it holds
+  if (space.empty()) space = layer.file.is_float || layer.file.color_space == "Linear" ? "Linear" : "sRGB";
+  return encoding_from_name(space, layer.path + ".color_space", in.encoding);
 }
 
 PyObject* string_list(const std::vector<std::string>& items) {
@@ -390,30 +226,19 @@ PyObject* report_dict(const strata::PrintReport& r) {
   return d;
 }
 
-bool parse_formats(PyObject* module, PyObject* o, strata::PrintExportOptions& opt) {
-  if (!o) return true;
-  if (!PySequence_Check(o) || PyUnicode_Check(o)) {
-    raise_error(module, "formats must be a sequence of 'STL', 'PNG', 'OBJ', '3MF'");
-    return false;
-  }
-  opt.write_stl = opt.write_png = opt.write_obj = opt.write_3mf = false;
-  const Py_ssize_t n = PySequence_Size(o);
-  for (Py_ssize_t i = 0; i < n; ++i) {
-    PyObject* item = PySequence_GetItem(o, i);
-    if (!item) return false;
-    std::string f;
-    const bool ok = as_string(module, item, "formats[" + std::to_string(i) + "]", f);
-    Py_DECREF(item);
+bool parse_formats(PyObject* module, PyObject* value, strata::PrintExportOptions& options) {
+  if (!value) return true;
+  std::size_t count = 0;
+  if (!read_list(module, value, "formats", 4, count, "formats")) return false;
+  options.write_stl = options.write_png = options.write_obj = options.write_3mf = false;
+  for (std::size_t i = 0; i < count; ++i) {
+    PyObject* item = PySequence_GetItem(value, Py_ssize_t(i));
+    int format = 0;
+    const bool ok = item && read_choice(module, item, item_path("formats", i), {"STL", "PNG", "OBJ", "3MF"}, format);
+    Py_XDECREF(item);
     if (!ok) return false;
-    for (char& c : f) c = char(std::toupper(static_cast<unsigned char>(c)));
-    if (f == "STL") opt.write_stl = true;
-    else if (f == "PNG") opt.write_png = true;
-    else if (f == "OBJ") opt.write_obj = true;
-    else if (f == "3MF") opt.write_3mf = true;
-    else {
-      raise_error(module, "formats: unknown format '" + f + "' (expected STL, PNG, OBJ, 3MF)");
-      return false;
-    }
+    bool* flags[] = {&options.write_stl, &options.write_png, &options.write_obj, &options.write_3mf};
+    *flags[format] = true;
   }
   return true;
 }
@@ -421,50 +246,49 @@ bool parse_formats(PyObject* module, PyObject* o, strata::PrintExportOptions& op
 PyDoc_STRVAR(export_print_doc,
              "export_print(layers, windows, directory, *, inset=0.0, unit_scale_mm=1000.0,\n"
              "             formats=('STL', 'PNG', 'OBJ', '3MF'), require_closed=True,\n"
-             "             keep_source_alpha=False, basename='artifact', progress=None) -> dict\n--\n\n"
+             "             keep_source_alpha=False, basename='artifact', threads=0, progress=None) -> dict\n--\n\n"
              "The transparent print export (ARCHITECTURE.md section 5), all or nothing.\n\n"
              "layers: outermost first, each a dict with 'name', 'layer_index' (inset depth; default\n"
              "its position), 'mesh' (a mesh dict as for mesh_check,\n"
-             "world space), optional 'base_color' (None, an image file path, or (pixels, width, height)\n"
-             "with float32 RGBA bottom row first as Image.pixels), 'color_space' ('sRGB', 'Linear\n"
-             "Rec.709', 'Non-Color'), 'source_bits', 'source_description', 'base_color_factor' (linear\n"
-             "RGBA, used without texture), 'material_colors', 'material_names'.\n"
+             "world space), optional 'base_color' (None, an image file path (str or os.PathLike), or\n"
+             "(pixels, width, height) with float32 RGBA bottom row first as Image.pixels), 'color_space'\n"
+             "('sRGB', 'Linear Rec.709', 'Non-Color'), 'source_bits', 'source_description',\n"
+             "'base_color_factor' (linear RGBA, used without texture), 'material_colors', 'material_names'.\n"
              "windows: matrices (16 numbers row-major or 4 rows, cube [-1,1]^3 -> world) or dicts\n"
-             "{'name', 'matrix'}. inset in scene units; unit_scale_mm = millimetres per scene unit.\n"
+             "{'name', 'matrix'}. inset in scene units; unit_scale_mm = millimetres per scene unit;\n"
+             "threads: worker threads, 0 = one per core.\n"
              "Returns the report (also written as report.json). Raises strata.Error naming the bad\n"
-             "argument or the failing file, strata.Cancelled on progress.cancel(); nothing is left\n"
-             "in the folder then.");
+             "argument by its path (\"layers[1] ('Coating').mesh.positions: ...\") or the failing file,\n"
+             "strata.Cancelled on progress.cancel(); nothing is left in the folder then.");
 
 PyObject* export_print(PyObject* module, PyObject* args, PyObject* kwargs) {
   return guarded(module, [&]() -> PyObject* {
     static const char* keywords[] = {"layers",         "windows",          "directory",
                                      "inset",          "unit_scale_mm",    "formats",
                                      "require_closed", "keep_source_alpha", "basename",
-                                     "progress",       nullptr};
+                                     "threads",        "progress",         nullptr};
     PyObject *layers_obj = nullptr, *windows_obj = nullptr, *dir_obj = nullptr, *inset_obj = nullptr,
-             *scale_obj = nullptr, *formats_obj = nullptr, *progress_obj = Py_None, *basename_obj = nullptr;
-    int require_closed = 1, keep_alpha = 0;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOO|$OOOppOO:export_print", const_cast<char**>(keywords),
+             *scale_obj = nullptr, *formats_obj = nullptr, *closed_obj = nullptr, *alpha_obj = nullptr,
+             *basename_obj = nullptr, *threads_obj = nullptr, *progress_obj = Py_None;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOO|$OOOOOOOO:export_print", const_cast<char**>(keywords),
                                      &layers_obj, &windows_obj, &dir_obj, &inset_obj, &scale_obj, &formats_obj,
-                                     &require_closed, &keep_alpha, &basename_obj, &progress_obj))
+                                     &closed_obj, &alpha_obj, &basename_obj, &threads_obj, &progress_obj))
       return nullptr;
     strata::PrintExportOptions options;
-    if (!as_path(module, dir_obj, "directory", options.directory)) return nullptr;
-    if (inset_obj && !as_double(module, inset_obj, "inset", options.inset)) return nullptr;
-    if (scale_obj && !as_double(module, scale_obj, "unit_scale_mm", options.unit_scale_mm)) return nullptr;
-    if (basename_obj && !as_string(module, basename_obj, "basename", options.basename)) return nullptr;
-    if (!parse_formats(module, formats_obj, options)) return nullptr;
-    options.require_closed = require_closed != 0;
-    options.keep_source_alpha = keep_alpha != 0;
+    if (!read_path(module, dir_obj, "directory", options.directory) ||
+        (inset_obj && !read_number(module, inset_obj, "inset", options.inset, 0.0)) ||
+        (scale_obj && !read_number(module, scale_obj, "unit_scale_mm", options.unit_scale_mm)) ||
+        (basename_obj && !read_string(module, basename_obj, "basename", options.basename)) ||
+        (closed_obj && !read_bool(module, closed_obj, "require_closed", options.require_closed)) ||
+        (alpha_obj && !read_bool(module, alpha_obj, "keep_source_alpha", options.keep_source_alpha)) ||
+        (threads_obj && !read_int(module, threads_obj, "threads", options.threads, 0, max_threads)) ||
+        !parse_formats(module, formats_obj, options))
+      return nullptr;
     strata::Progress* progress = nullptr;
     if (!parse_progress(module, progress_obj, &progress)) return nullptr;
 
-    if (!PySequence_Check(layers_obj) || PyUnicode_Check(layers_obj) || PyDict_Check(layers_obj)) {
-      raise_error(module, "layers must be a sequence of layer dicts");
-      return nullptr;
-    }
-    const Py_ssize_t n = PySequence_Size(layers_obj);
-    if (n < 0) return nullptr;
+    std::size_t n = 0;
+    if (!read_list(module, layers_obj, "layers", max_render_layers, n, "layer dicts")) return nullptr;
     std::vector<std::unique_ptr<LayerArgs>> parsed;
     // the layer objects stay referenced while their buffers are borrowed
     std::vector<PyObject*> held;
@@ -474,21 +298,24 @@ PyObject* export_print(PyObject* module, PyObject* args, PyObject* kwargs) {
         for (PyObject* o : items) Py_DECREF(o);
       }
     } release{held};
-    for (Py_ssize_t i = 0; i < n; ++i) {
-      PyObject* item = PySequence_GetItem(layers_obj, i);
+    for (std::size_t i = 0; i < n; ++i) {
+      PyObject* item = PySequence_GetItem(layers_obj, Py_ssize_t(i));
       if (!item) return nullptr;
       held.push_back(item);
       parsed.push_back(std::make_unique<LayerArgs>());
-      if (!parse_layer(module, item, std::size_t(i), *parsed.back())) return nullptr;
+      if (!parse_layer(module, item, i, *parsed.back())) return nullptr;
     }
     std::vector<float> matrices;
     std::vector<std::string> names;
     if (!parse_windows(module, windows_obj, matrices, names)) return nullptr;
-    std::vector<strata::PrintLayerInput> inputs;
-    for (const auto& p : parsed) inputs.push_back(p->input);
 
     strata::PrintReport report;
-    const strata::Status status = run_without_gil(progress_obj == Py_None ? nullptr : progress_obj, [&] {
+    const strata::Status status = run_without_gil(progress_obj == Py_None ? nullptr : progress_obj, [&]() -> Status {
+      std::vector<strata::PrintLayerInput> inputs;
+      for (const auto& p : parsed) {
+        if (!p->image_path.empty()) STRATA_TRY(read_base_color_file(*p));
+        inputs.push_back(p->input);
+      }
       return strata::export_print(inputs, matrices.data(), names.size(), names, options, report, progress);
     });
     if (!status.ok()) {
@@ -499,157 +326,9 @@ PyObject* export_print(PyObject* module, PyObject* args, PyObject* kwargs) {
   });
 }
 
-PyDoc_STRVAR(clip_mesh_doc,
-             "clip_mesh(mesh, windows, *, inset=0.0, layer_index=0) -> dict\n--\n\n"
-             "Clip a mesh dict against windows (each shrunk by layer_index * inset). Returns\n"
-             "positions (array 'f', 3 per vertex), tri_vertices ('i'), corner_uvs ('f', 6 per\n"
-             "triangle, empty without UVs), tri_materials ('i'), tri_inside ('B', 1 = inside a\n"
-             "window), triangles_in, triangles_out, inside_triangles, skipped_windows.");
-
-PyObject* clip_mesh_py(PyObject* module, PyObject* args, PyObject* kwargs) {
-  return guarded(module, [&]() -> PyObject* {
-    static const char* keywords[] = {"mesh", "windows", "inset", "layer_index", nullptr};
-    PyObject *mesh_obj = nullptr, *windows_obj = nullptr;
-    double inset = 0.0;
-    int layer_index = 0;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OO|$di:clip_mesh", const_cast<char**>(keywords), &mesh_obj,
-                                     &windows_obj, &inset, &layer_index))
-      return nullptr;
-    if (!std::isfinite(inset) || inset < 0.0) {
-      raise_error(module, "inset must be a number >= 0");
-      return nullptr;
-    }
-    if (layer_index < 0) {
-      raise_error(module, "layer_index must be >= 0");
-      return nullptr;
-    }
-    MeshBuffers mesh;
-    if (!parse_mesh(module, mesh_obj, "mesh", mesh)) return nullptr;
-    std::vector<float> matrices;
-    std::vector<std::string> names;
-    if (!parse_windows(module, windows_obj, matrices, names)) return nullptr;
-    strata::ClippedMesh out;
-    strata::ClipStats stats;
-    std::vector<std::string> skipped;
-    const strata::Status status = run_without_gil(nullptr, [&]() -> strata::Status {
-      for (std::size_t i = 0; i < mesh.view.vertex_count * 3; ++i)
-        if (!std::isfinite(mesh.view.positions[i]))
-          return strata::Status::invalid("mesh: vertex " + std::to_string(i / 3) + " has a non-finite coordinate");
-      std::vector<strata::ClipWindow> windows, shrunk;
-      STRATA_TRY(strata::make_windows(matrices.data(), names.size(), names, windows));
-      for (const auto& w : windows) {
-        strata::ClipWindow s;
-        if (strata::inset_window(w, layer_index, inset, s)) shrunk.push_back(s);
-        else skipped.push_back(w.name);
-      }
-      return strata::clip_mesh(mesh.view, shrunk, out, stats);
-    });
-    if (!status.ok()) {
-      raise_status(module, status);
-      return nullptr;
-    }
-    std::vector<uint8_t> inside(out.triangle_count());
-    for (std::size_t t = 0; t < inside.size(); ++t) inside[t] = out.inside(t) ? 1 : 0;
-    PyObject* d = PyDict_New();
-    if (!d) return nullptr;
-    const bool ok = set_item(d, "positions", vector_array(out.positions, "f")) &&
-                    set_item(d, "tri_vertices", vector_array(out.tri_vertices, "i")) &&
-                    set_item(d, "corner_uvs", vector_array(out.corner_uvs, "f")) &&
-                    set_item(d, "tri_materials", vector_array(out.tri_materials, "i")) &&
-                    set_item(d, "tri_inside", vector_array(inside, "B")) &&
-                    set_item(d, "triangles_in", PyLong_FromSize_t(stats.triangles_in)) &&
-                    set_item(d, "triangles_out", PyLong_FromSize_t(stats.triangles_out)) &&
-                    set_item(d, "inside_triangles", PyLong_FromSize_t(stats.inside_triangles)) &&
-                    set_item(d, "skipped_windows", string_list(skipped));
-    if (!ok) {
-      Py_DECREF(d);
-      return nullptr;
-    }
-    return d;
-  });
-}
-
-PyDoc_STRVAR(rewrite_texture_doc,
-             "rewrite_texture(pixels, width, height, corner_uvs, tri_inside, *, color_space='sRGB',\n"
-             "                keep_source_alpha=False) -> dict\n--\n\n"
-             "Rewrite a base-colour image for clipped triangles (the texture Rule of ARCHITECTURE.md\n"
-             "section 5). pixels: float32 RGBA, bottom row first; corner_uvs: float32, 6 per triangle;\n"
-             "tri_inside: uint8 per triangle. Returns pixels (array 'B', 8-bit RGBA, bottom row first),\n"
-             "width, height (taller when the tile fallback was used), uvs (the UVs to use),\n"
-             "texels_rewritten, conflict_texels, tile_fallback.");
-
-PyObject* rewrite_texture_py(PyObject* module, PyObject* args, PyObject* kwargs) {
-  return guarded(module, [&]() -> PyObject* {
-    static const char* keywords[] = {"pixels",      "width",           "height", "corner_uvs", "tri_inside",
-                                     "color_space", "keep_source_alpha", nullptr};
-    PyObject *pixels_obj = nullptr, *uvs_obj = nullptr, *inside_obj = nullptr;
-    int width = 0, height = 0, keep_alpha = 0;
-    const char* space = "sRGB";
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OiiOO|$sp:rewrite_texture", const_cast<char**>(keywords),
-                                     &pixels_obj, &width, &height, &uvs_obj, &inside_obj, &space, &keep_alpha))
-      return nullptr;
-    const strata::Status size = strata::check_image_size(width, height, "width x height");
-    if (!size.ok()) {
-      raise_status(module, size);
-      return nullptr;
-    }
-    Buffer pixels, uvs, inside;
-    if (!pixels.acquire(module, pixels_obj, "pixels", Element::float32, 4)) return nullptr;
-    if (pixels.count() != std::size_t(width) * std::size_t(height)) {
-      raise_error(module, "pixels has " + std::to_string(pixels.count()) + " RGBA pixels but width x height is " +
-                              std::to_string(std::size_t(width) * std::size_t(height)));
-      return nullptr;
-    }
-    if (!uvs.acquire(module, uvs_obj, "corner_uvs", Element::float32, 6)) return nullptr;
-    if (!inside.acquire(module, inside_obj, "tri_inside", Element::uint8, 1)) return nullptr;
-    if (inside.count() != uvs.count()) {
-      raise_error(module, "tri_inside has " + std::to_string(inside.count()) + " triangles but corner_uvs has " +
-                              std::to_string(uvs.count()));
-      return nullptr;
-    }
-    strata::SourceEncoding encoding;
-    if (!parse_encoding(module, space, "color_space", encoding)) return nullptr;
-    strata::ImageRGBA8 image;
-    std::vector<float> out_uvs;
-    strata::TextureRewriteStats stats;
-    const strata::Status status = run_without_gil(nullptr, [&]() -> strata::Status {
-      strata::ImageView view;
-      view.rgba = pixels.floats();
-      view.width = width;
-      view.height = height;
-      STRATA_TRY(strata::convert_to_rgba8(view, encoding, keep_alpha == 0, image));
-      std::vector<uint64_t> flags(inside.count());
-      for (std::size_t t = 0; t < flags.size(); ++t) flags[t] = inside.bytes()[t] ? 1 : 0;
-      return strata::rewrite_texture(image, uvs.floats(), flags.data(), flags.size(), out_uvs, stats);
-    });
-    if (!status.ok()) {
-      raise_status(module, status);
-      return nullptr;
-    }
-    PyObject* d = PyDict_New();
-    if (!d) return nullptr;
-    const bool ok = set_item(d, "pixels", vector_array(image.pixels, "B")) &&
-                    set_item(d, "width", PyLong_FromLong(image.width)) &&
-                    set_item(d, "height", PyLong_FromLong(image.height)) &&
-                    set_item(d, "uvs", vector_array(out_uvs, "f")) &&
-                    set_item(d, "texels_rewritten", PyLong_FromSize_t(stats.texels_rewritten)) &&
-                    set_item(d, "conflict_texels", PyLong_FromSize_t(stats.conflict_texels)) &&
-                    set_item(d, "tile_fallback", PyBool_FromLong(stats.tile_fallback));
-    if (!ok) {
-      Py_DECREF(d);
-      return nullptr;
-    }
-    return d;
-  });
-}
-
 PyMethodDef export_methods[] = {
     {"export_print", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(export_print)),
      METH_VARARGS | METH_KEYWORDS, export_print_doc},
-    {"clip_mesh", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(clip_mesh_py)),
-     METH_VARARGS | METH_KEYWORDS, clip_mesh_doc},
-    {"rewrite_texture", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(rewrite_texture_py)),
-     METH_VARARGS | METH_KEYWORDS, rewrite_texture_doc},
     {nullptr, nullptr, 0, nullptr},
 };
 

@@ -36,7 +36,7 @@ PyObject* mesh_check(PyObject* module, PyObject* args, PyObject* kwargs) {
                        PyDict_SetItemString(mapping, "tri_materials", materials) == 0 &&
                        (!material_count || PyDict_SetItemString(mapping, "material_count", material_count) == 0);
     MeshBuffers mesh;
-    const bool parsed = built && parse_mesh(module, mapping, "mesh", mesh);
+    const bool parsed = built && parse_mesh(module, mapping, "", mesh);
     Py_DECREF(mapping);
     if (!parsed) return nullptr;
 
@@ -75,7 +75,8 @@ PyDoc_STRVAR(prepare_mesh_doc,
              "positions/vertex_normals: float32 x 3 per vertex; loop_vertices: int32 per loop;\n"
              "face_loop_starts/totals/materials: int32 per face; face_smooth: uint8/int8 per face;\n"
              "face_normals: float32 x 3 per face; corner_normals: float32 x 3 per loop (Blender's own\n"
-             "split normals; when given they are used as they are); matrix: 16 float32 row-major.\n"
+             "split normals; when given they are used as they are); matrix: 4x4, row by row (16 numbers,\n"
+             "4 rows, a mathutils.Matrix or a float32 buffer).\n"
              "Returns positions, tri_vertices, tri_loops, tri_materials and (normals=True)\n"
              "loop_normals, all world space. Triangles and quads split exactly as Blender's loop\n"
              "triangles; a mirrored matrix keeps the winding counter-clockwise from outside.");
@@ -88,15 +89,22 @@ PyObject* prepare_mesh_entry(PyObject* module, PyObject* args, PyObject* kwargs)
                                      nullptr};
     PyObject *positions = nullptr, *loop_vertices = nullptr, *starts = nullptr, *totals = nullptr;
     PyObject *matrix = Py_None, *materials = Py_None, *smooth = Py_None, *vertex_normals = Py_None,
-             *face_normals = Py_None, *corner_normals = Py_None;
-    int material_count = 1, normals = 1;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOOO|$OOiOOOOp:prepare_mesh", const_cast<char**>(keywords),
+             *face_normals = Py_None, *corner_normals = Py_None, *material_count_object = nullptr,
+             *normals_object = nullptr;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOOO|$OOOOOOOO:prepare_mesh", const_cast<char**>(keywords),
                                      &positions, &loop_vertices, &starts, &totals, &matrix, &materials,
-                                     &material_count, &smooth, &vertex_normals, &face_normals, &corner_normals,
-                                     &normals))
+                                     &material_count_object, &smooth, &vertex_normals, &face_normals,
+                                     &corner_normals, &normals_object))
       return nullptr;
-    Buffer b_positions, b_loops, b_starts, b_totals, b_matrix, b_materials, b_smooth, b_vnormals, b_fnormals,
-        b_cnormals;
+    int material_count = 1;
+    bool normals = true;
+    float world[16];
+    if ((material_count_object &&
+         !read_int(module, material_count_object, "material_count", material_count, 1, max_materials)) ||
+        (normals_object && !read_bool(module, normals_object, "normals", normals)) ||
+        (matrix != Py_None && !read_matrix(module, matrix, "matrix", world)))
+      return nullptr;
+    Buffer b_positions, b_loops, b_starts, b_totals, b_materials, b_smooth, b_vnormals, b_fnormals, b_cnormals;
     if (!b_positions.acquire(module, positions, "positions", Element::float32, 3) ||
         !b_loops.acquire(module, loop_vertices, "loop_vertices", Element::int32, 1) ||
         !b_starts.acquire(module, starts, "face_loop_starts", Element::int32, 1) ||
@@ -112,26 +120,23 @@ PyObject* prepare_mesh_entry(PyObject* module, PyObject* args, PyObject* kwargs)
       std::size_t expected;
     };
     const Optional optional[] = {
-        {matrix, &b_matrix, "matrix", Element::float32, 16, 1},
         {materials, &b_materials, "face_materials", Element::int32, 1, faces},
         {smooth, &b_smooth, "face_smooth", Element::uint8, 1, faces},
         {vertex_normals, &b_vnormals, "vertex_normals", Element::float32, 3, b_positions.count()},
         {face_normals, &b_fnormals, "face_normals", Element::float32, 3, faces},
         {corner_normals, &b_cnormals, "corner_normals", Element::float32, 3, b_loops.count()},
     };
-    if (b_totals.count() != faces) {
-      PyErr_Format(state(module)->error, "face_loop_totals has %zu faces but face_loop_starts has %zu",
-                   b_totals.count(), faces);
-      return nullptr;
-    }
+    if (b_totals.count() != faces)
+      return fail(module, "face_loop_totals", "has " + std::to_string(b_totals.count()) +
+                                                  " faces but face_loop_starts has " + std::to_string(faces)),
+             nullptr;
     for (const Optional& o : optional) {
       if (o.object == Py_None) continue;
       if (!o.buffer->acquire(module, o.object, o.name, o.element, o.components)) return nullptr;
-      if (o.buffer->count() != o.expected) {
-        PyErr_Format(state(module)->error, "%s has %zu elements but %zu are needed", o.name, o.buffer->count(),
-                     o.expected);
-        return nullptr;
-      }
+      if (o.buffer->count() != o.expected)
+        return fail(module, o.name, "has " + std::to_string(o.buffer->count()) + " elements but " +
+                                        std::to_string(o.expected) + " are needed"),
+               nullptr;
     }
     PolygonMeshView view;
     view.positions = b_positions.floats();
@@ -142,7 +147,7 @@ PyObject* prepare_mesh_entry(PyObject* module, PyObject* args, PyObject* kwargs)
     view.face_loop_totals = b_totals.ints();
     view.face_count = faces;
     view.material_count = material_count;
-    if (b_matrix.held()) view.matrix = b_matrix.floats();
+    if (matrix != Py_None) view.matrix = world;
     if (b_materials.held()) view.face_materials = b_materials.ints();
     if (b_smooth.held()) view.face_smooth = b_smooth.bytes();
     if (b_vnormals.held()) view.vertex_normals = b_vnormals.floats();
@@ -150,7 +155,7 @@ PyObject* prepare_mesh_entry(PyObject* module, PyObject* args, PyObject* kwargs)
     if (b_cnormals.held()) view.corner_normals = b_cnormals.floats();
 
     PreparedMesh prepared;
-    const Status status = run_without_gil(nullptr, [&] { return prepare_mesh(view, normals != 0, prepared); });
+    const Status status = run_without_gil(nullptr, [&] { return prepare_mesh(view, normals, prepared); });
     if (!status.ok()) {
       raise_status(module, status);
       return nullptr;

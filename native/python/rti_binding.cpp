@@ -2,9 +2,6 @@
 //
 // An RTI travels between Python and C++ as a dict of plain values and buffers (the keys of
 // rti_read's result), so the add-on keeps it without a native object and the core sees it checked.
-#include <cmath>
-#include <cstring>
-
 #include "binding.hpp"
 #include "strata/rti.hpp"
 
@@ -37,91 +34,47 @@ PyObject* rti_dict(const Rti& rti) {
   return d;
 }
 
-// borrowed item or null with strata.Error naming the key
-PyObject* required(PyObject* module, PyObject* dict, const char* key) {
-  PyObject* item = PyMapping_GetItemString(dict, key);
-  if (!item) {
-    PyErr_Clear();
-    PyErr_Format(state(module)->error, "rti is missing '%s'", key);
-    return nullptr;
-  }
-  Py_DECREF(item);  // the dict still holds it
-  return item;
-}
-
-bool string_item(PyObject* module, PyObject* dict, const char* key, std::string& out) {
-  PyObject* item = required(module, dict, key);
-  if (!item) return false;
-  const char* s = PyUnicode_Check(item) ? PyUnicode_AsUTF8AndSize(item, nullptr) : nullptr;
-  if (!s) {
-    PyErr_Clear();
-    PyErr_Format(state(module)->error, "rti['%s'] must be a string", key);
-    return false;
-  }
-  out = s;
-  return true;
-}
-
-bool int_item(PyObject* module, PyObject* dict, const char* key, int& out) {
-  PyObject* item = required(module, dict, key);
-  if (!item) return false;
-  const long v = PyLong_Check(item) ? PyLong_AsLong(item) : -1;
-  if (!PyLong_Check(item) || (v == -1 && PyErr_Occurred()) || v < 0 || v > 1 << 30) {
-    PyErr_Clear();
-    PyErr_Format(state(module)->error, "rti['%s'] must be a non-negative integer", key);
-    return false;
-  }
-  out = static_cast<int>(v);
-  return true;
-}
-
 // the dict of rti_read -> a checked strata::Rti (coefficients copied)
-bool parse_rti(PyObject* module, PyObject* dict, Rti& out) {
-  if (!PyDict_Check(dict)) {
-    PyErr_SetString(state(module)->error, "rti must be the dict rti_read returns");
+bool parse_rti(PyObject* module, PyObject* value, Rti& out) {
+  DictArgument dict;
+  if (!dict.open(module, value, "rti", {"width", "height", "basis", "color", "terms", "format", "coefficients", "rgb"}))
     return false;
-  }
-  std::string basis, color;
-  if (!int_item(module, dict, "width", out.width) || !int_item(module, dict, "height", out.height) ||
-      !int_item(module, dict, "terms", out.terms) || !string_item(module, dict, "basis", basis) ||
-      !string_item(module, dict, "color", color))
+  PyObject* width = dict.require("width");
+  PyObject* height = width ? dict.require("height") : nullptr;
+  PyObject* terms = height ? dict.require("terms") : nullptr;
+  PyObject* basis = terms ? dict.require("basis") : nullptr;
+  PyObject* color = basis ? dict.require("color") : nullptr;
+  PyObject* coefficients = color ? dict.require("coefficients") : nullptr;
+  int basis_index = 0, color_index = 0;
+  if (!coefficients || !read_int(module, width, dict.path("width"), out.width, 1, max_image_side) ||
+      !read_int(module, height, dict.path("height"), out.height, 1, max_image_side) ||
+      !read_int(module, terms, dict.path("terms"), out.terms, 1, max_rti_planes * 3) ||
+      !read_choice(module, basis, dict.path("basis"), {"PTM", "HSH"}, basis_index) ||
+      !read_choice(module, color, dict.path("color"), {"RGB", "LRGB", "LUM"}, color_index))
     return false;
-  if (basis == "PTM")
-    out.basis = RtiBasis::ptm;
-  else if (basis == "HSH")
-    out.basis = RtiBasis::hsh;
-  else
-    return raise_error(module, "rti['basis'] must be 'PTM' or 'HSH'"), false;
-  if (color == "RGB")
-    out.color = RtiColor::rgb;
-  else if (color == "LRGB")
-    out.color = RtiColor::lrgb;
-  else if (color == "LUM")
-    out.color = RtiColor::lum;
-  else
-    return raise_error(module, "rti['color'] must be 'RGB', 'LRGB' or 'LUM'"), false;
-  if (out.width <= 0 || out.height <= 0 || out.pixel_count() > max_rti_pixels)
-    return raise_error(module, "rti: width and height must be positive and within the RTI size limit"), false;
-  PyObject* coefficients = required(module, dict, "coefficients");
-  if (!coefficients) return false;
+  out.basis = basis_index == 0 ? RtiBasis::ptm : RtiBasis::hsh;
+  out.color = color_index == 0 ? RtiColor::rgb : (color_index == 1 ? RtiColor::lrgb : RtiColor::lum);
+  if (out.pixel_count() > max_rti_pixels)
+    return fail(module, "rti", std::to_string(out.width) + " x " + std::to_string(out.height) +
+                                   " pixels is more than the " + std::to_string(max_rti_pixels >> 20) +
+                                   " Mpixels Strata accepts for an RTI");
   Buffer c;
-  if (!c.acquire(module, coefficients, "rti['coefficients']", Element::float32, 1)) return false;
+  if (!c.acquire(module, coefficients, dict.path("coefficients").c_str(), Element::float32, 1)) return false;
   const std::size_t expected = out.pixel_count() * static_cast<std::size_t>(out.functions() * out.terms);
-  if (c.count() != expected) {
-    PyErr_Format(state(module)->error, "rti['coefficients'] has %zu values; %d x %d pixels of %s %s need %zu", c.count(),
-                 out.width, out.height, basis.c_str(), color.c_str(), expected);
-    return false;
-  }
+  if (c.count() != expected)
+    return fail(module, dict.path("coefficients"),
+                "has " + std::to_string(c.count()) + " values; " + std::to_string(out.width) + " x " +
+                    std::to_string(out.height) + " pixels of " + basis_name(out.basis) + " " + color_name(out.color) +
+                    " need " + std::to_string(expected));
   out.coefficients.assign(c.floats(), c.floats() + c.count());
   if (out.color == RtiColor::lrgb) {
-    PyObject* rgb = required(module, dict, "rgb");
+    PyObject* rgb = dict.require("rgb");
     if (!rgb) return false;
     Buffer r;
-    if (!r.acquire(module, rgb, "rti['rgb']", Element::float32, 3)) return false;
-    if (r.count() != out.pixel_count()) {
-      PyErr_Format(state(module)->error, "rti['rgb'] has %zu colours for %zu pixels", r.count(), out.pixel_count());
-      return false;
-    }
+    if (!r.acquire(module, rgb, dict.path("rgb").c_str(), Element::float32, 3)) return false;
+    if (r.count() != out.pixel_count())
+      return fail(module, dict.path("rgb"), "has " + std::to_string(r.count()) + " colours for " +
+                                                std::to_string(out.pixel_count()) + " pixels");
     out.rgb.assign(r.floats(), r.floats() + r.items());
   }
   const Status valid = out.validate();
@@ -129,59 +82,8 @@ bool parse_rti(PyObject* module, PyObject* dict, Rti& out) {
   return true;
 }
 
-bool parse_vec3(PyObject* module, PyObject* object, const char* name, std::array<float, 3>& out) {
-  if (!PySequence_Check(object) || PySequence_Size(object) != 3) {
-    PyErr_Clear();
-    PyErr_Format(state(module)->error, "%s must be a sequence of 3 numbers", name);
-    return false;
-  }
-  for (Py_ssize_t i = 0; i < 3; ++i) {
-    PyObject* item = PySequence_GetItem(object, i);
-    const double v = item ? PyFloat_AsDouble(item) : -1.0;
-    Py_XDECREF(item);
-    if (PyErr_Occurred() || !std::isfinite(v)) {
-      PyErr_Clear();
-      PyErr_Format(state(module)->error, "%s must hold 3 finite numbers", name);
-      return false;
-    }
-    out[i] = static_cast<float>(v);
-  }
-  return true;
-}
-
-bool parse_matrix(PyObject* module, PyObject* object, const char* name, std::array<float, 16>& out) {
-  Buffer b;
-  if (b.acquire(module, object, name, Element::float32, 1) && b.count() == 16) {
-    std::memcpy(out.data(), b.floats(), 16 * sizeof(float));
-    return true;
-  }
-  PyErr_Clear();
-  // a sequence of 16 numbers (or of 4 rows of 4, as mathutils.Matrix)
-  PyObject* flat = PySequence_Check(object) ? PySequence_List(object) : nullptr;
-  bool ok = flat != nullptr;
-  std::vector<double> values;
-  for (Py_ssize_t i = 0; ok && i < PyList_Size(flat); ++i) {
-    PyObject* item = PyList_GetItem(flat, i);
-    if (PySequence_Check(item) && !PyUnicode_Check(item)) {
-      for (Py_ssize_t j = 0; ok && j < PySequence_Size(item); ++j) {
-        PyObject* x = PySequence_GetItem(item, j);
-        values.push_back(x ? PyFloat_AsDouble(x) : 0.0);
-        Py_XDECREF(x);
-        ok = !PyErr_Occurred();
-      }
-    } else {
-      values.push_back(PyFloat_AsDouble(item));
-      ok = !PyErr_Occurred();
-    }
-  }
-  Py_XDECREF(flat);
-  if (!ok || values.size() != 16) {
-    PyErr_Clear();
-    PyErr_Format(state(module)->error, "%s must be a 4x4 matrix (16 numbers, row by row)", name);
-    return false;
-  }
-  for (int i = 0; i < 16; ++i) out[i] = static_cast<float>(values[i]);
-  return true;
+bool parse_light(PyObject* module, PyObject* value, std::array<float, 3>& out) {
+  return read_numbers(module, value, "light", out.data(), 3, 3);
 }
 
 PyObject* pixels_result(const std::vector<float>& rgba, int width, int height) {
@@ -206,13 +108,13 @@ PyDoc_STRVAR(rti_read_doc,
 PyObject* rti_read_entry(PyObject* module, PyObject* args, PyObject* kwargs) {
   return guarded(module, [&]() -> PyObject* {
     static const char* keywords[] = {"path", "progress", nullptr};
-    const char* path = nullptr;
-    PyObject* progress_object = Py_None;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "s|$O:rti_read", const_cast<char**>(keywords), &path, &progress_object))
+    PyObject *path = nullptr, *progress_object = Py_None;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "O|$O:rti_read", const_cast<char**>(keywords), &path, &progress_object))
       return nullptr;
+    std::string file;
+    if (!read_path(module, path, "path", file)) return nullptr;
     Progress* progress = nullptr;
     if (!parse_progress(module, progress_object, &progress)) return nullptr;
-    const std::string file = path;
     Rti rti;
     const Status status = run_without_gil(progress_object == Py_None ? nullptr : progress_object,
                                           [&] { return read_rti(file, rti); });
@@ -229,17 +131,19 @@ PyDoc_STRVAR(rti_write_doc,
 PyObject* rti_write_entry(PyObject* module, PyObject* args, PyObject* kwargs) {
   return guarded(module, [&]() -> PyObject* {
     static const char* keywords[] = {"path", "rti", "kind", "image_format", nullptr};
-    const char* path = nullptr;
-    PyObject* dict = nullptr;
-    const char* kind = "PTM";
-    const char* image_format = "jpg";
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "sO|$ss:rti_write", const_cast<char**>(keywords), &path, &dict, &kind,
-                                     &image_format))
+    PyObject *path = nullptr, *dict = nullptr, *kind_object = nullptr, *format_object = nullptr;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OO|$OO:rti_write", const_cast<char**>(keywords), &path, &dict,
+                                     &kind_object, &format_object))
+      return nullptr;
+    std::string file;
+    int kind = 0, format = 0;
+    if (!read_path(module, path, "path", file) ||
+        (kind_object && !read_choice(module, kind_object, "kind", {"PTM", "HSH", "RELIGHT"}, kind)) ||
+        (format_object && !read_choice(module, format_object, "image_format", {"jpg", "png"}, format)))
       return nullptr;
     Rti rti;
     if (!parse_rti(module, dict, rti)) return nullptr;
-    const std::string k = kind, file = path, ext = image_format;
-    if (k != "PTM" && k != "HSH" && k != "RELIGHT") return raise_error(module, "kind must be 'PTM', 'HSH' or 'RELIGHT'"), nullptr;
+    const std::string k = kind == 0 ? "PTM" : kind == 1 ? "HSH" : "RELIGHT", ext = format == 0 ? "jpg" : "png";
     const Status status = run_without_gil(nullptr, [&] {
       if (k == "PTM") return write_ptm(file, rti);
       if (k == "HSH") return write_hsh(file, rti);
@@ -250,13 +154,12 @@ PyObject* rti_write_entry(PyObject* module, PyObject* args, PyObject* kwargs) {
   });
 }
 
-bool parse_mode(PyObject* module, const char* mode, RelightMode& out) {
-  const std::string m = mode;
-  if (m == "STANDARD") out = RelightMode::standard;
-  else if (m == "SPECULAR") out = RelightMode::specular_enhancement;
-  else if (m == "DIFFUSE_GAIN") out = RelightMode::diffuse_gain;
-  else if (m == "NORMALS") out = RelightMode::normals;
-  else return raise_error(module, "mode must be 'STANDARD', 'SPECULAR', 'DIFFUSE_GAIN' or 'NORMALS'"), false;
+bool parse_mode(PyObject* module, PyObject* value, RelightMode& out) {
+  static const RelightMode modes[] = {RelightMode::standard, RelightMode::specular_enhancement,
+                                      RelightMode::diffuse_gain, RelightMode::normals};
+  int index = 0;
+  if (!read_choice(module, value, "mode", {"STANDARD", "SPECULAR", "DIFFUSE_GAIN", "NORMALS"}, index)) return false;
+  out = modes[index];
   return true;
 }
 
@@ -271,16 +174,17 @@ PyDoc_STRVAR(rti_relight_doc,
 PyObject* rti_relight_entry(PyObject* module, PyObject* args, PyObject* kwargs) {
   return guarded(module, [&]() -> PyObject* {
     static const char* keywords[] = {"rti", "light", "mode", "kd", "ks", "exponent", "gain", "progress", nullptr};
-    PyObject* dict = nullptr;
-    PyObject* light = nullptr;
-    const char* mode = "STANDARD";
-    RelightParams params;
-    PyObject* progress_object = Py_None;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "O|$OsffffO:rti_relight", const_cast<char**>(keywords), &dict, &light,
-                                     &mode, &params.kd, &params.ks, &params.exponent, &params.gain, &progress_object))
+    PyObject *dict = nullptr, *light = nullptr, *mode = nullptr, *kd = nullptr, *ks = nullptr, *exponent = nullptr,
+             *gain = nullptr, *progress_object = Py_None;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "O|$OOOOOOO:rti_relight", const_cast<char**>(keywords), &dict,
+                                     &light, &mode, &kd, &ks, &exponent, &gain, &progress_object))
       return nullptr;
-    if (light && !parse_vec3(module, light, "light", params.light)) return nullptr;
-    if (!parse_mode(module, mode, params.mode)) return nullptr;
+    RelightParams params;
+    if ((light && !parse_light(module, light, params.light)) || (mode && !parse_mode(module, mode, params.mode)) ||
+        (kd && !read_float(module, kd, "kd", params.kd)) || (ks && !read_float(module, ks, "ks", params.ks)) ||
+        (exponent && !read_float(module, exponent, "exponent", params.exponent)) ||
+        (gain && !read_float(module, gain, "gain", params.gain)))
+      return nullptr;
     Progress* progress = nullptr;
     if (!parse_progress(module, progress_object, &progress)) return nullptr;
     Rti rti;
@@ -315,17 +219,18 @@ PyDoc_STRVAR(rti_weights_doc,
 PyObject* rti_weights_entry(PyObject* module, PyObject* args, PyObject* kwargs) {
   return guarded(module, [&]() -> PyObject* {
     static const char* keywords[] = {"basis", "terms", "light", nullptr};
-    const char* basis = nullptr;
-    int terms = 0;
-    PyObject* light = nullptr;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "siO:rti_weights", const_cast<char**>(keywords), &basis, &terms, &light))
+    PyObject *basis_object = nullptr, *terms_object = nullptr, *light = nullptr;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOO:rti_weights", const_cast<char**>(keywords), &basis_object,
+                                     &terms_object, &light))
       return nullptr;
-    const std::string b = basis;
-    if (b != "PTM" && b != "HSH") return raise_error(module, "basis must be 'PTM' or 'HSH'"), nullptr;
-    if (b == "PTM" ? terms != 6 : (terms != 4 && terms != 9))
-      return raise_error(module, "terms must be 6 for a PTM, 4 or 9 for HSH"), nullptr;
+    int basis = 0, terms = 0;
     RelightParams params;
-    if (!parse_vec3(module, light, "light", params.light)) return nullptr;
+    if (!read_choice(module, basis_object, "basis", {"PTM", "HSH"}, basis) ||
+        !read_int(module, terms_object, "terms", terms, 1, max_rti_planes * 3) || !parse_light(module, light, params.light))
+      return nullptr;
+    if (basis == 0 ? terms != 6 : (terms != 4 && terms != 9))
+      return fail(module, "terms", std::to_string(terms) + " does not fit the basis (PTM: 6, HSH: 4 or 9)"), nullptr;
+    const std::string b = basis == 0 ? "PTM" : "HSH";
     const RtiRelightSetup setup =
         rti_relight_setup(b == "PTM" ? RtiBasis::ptm : RtiBasis::hsh, RtiColor::rgb, terms, params);
     PyObject* weights = float_tuple(setup.weights, 9);
@@ -342,27 +247,28 @@ PyObject* rti_bake_entry(PyObject* module, PyObject* args, PyObject* kwargs) {
   return guarded(module, [&]() -> PyObject* {
     static const char* keywords[] = {"rti", "mesh", "width", "height", "mapping", "view", "projection", "dilate",
                                      "coefficients", "progress", nullptr};
-    PyObject *dict = nullptr, *mesh_object = nullptr, *view = Py_None, *projection = Py_None, *progress_object = Py_None;
-    RtiBakeOptions options;
-    const char* mapping = "UV";
-    int coefficients = 0;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OO|$iisOOipO:rti_bake", const_cast<char**>(keywords), &dict,
-                                     &mesh_object, &options.width, &options.height, &mapping, &view, &projection,
-                                     &options.dilate, &coefficients, &progress_object))
+    PyObject *dict = nullptr, *mesh_object = nullptr, *width = nullptr, *height = nullptr, *mapping = nullptr,
+             *view = Py_None, *projection = Py_None, *dilate = nullptr, *coefficients = nullptr,
+             *progress_object = Py_None;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OO|$OOOOOOOO:rti_bake", const_cast<char**>(keywords), &dict,
+                                     &mesh_object, &width, &height, &mapping, &view, &projection, &dilate,
+                                     &coefficients, &progress_object))
       return nullptr;
-    options.coefficients = coefficients != 0;
-    const std::string m = mapping;
-    if (m == "UV") {
-      options.mapping = RtiMapping::uv;
-    } else if (m == "PROJECTION") {
-      options.mapping = RtiMapping::projection;
+    RtiBakeOptions options;
+    int mapping_index = 0;
+    if ((width && !read_int(module, width, "width", options.width, 0, INT32_MAX)) ||
+        (height && !read_int(module, height, "height", options.height, 0, INT32_MAX)) ||
+        (dilate && !read_int(module, dilate, "dilate", options.dilate, 0, max_image_side)) ||
+        (coefficients && !read_bool(module, coefficients, "coefficients", options.coefficients)) ||
+        (mapping && !read_choice(module, mapping, "mapping", {"UV", "PROJECTION"}, mapping_index)))
+      return nullptr;
+    options.mapping = mapping_index == 0 ? RtiMapping::uv : RtiMapping::projection;
+    if (options.mapping == RtiMapping::projection) {
       if (view == Py_None || projection == Py_None)
-        return raise_error(module, "mapping 'PROJECTION' needs the camera's view and projection matrices"), nullptr;
-      if (!parse_matrix(module, view, "view", options.view) ||
-          !parse_matrix(module, projection, "projection", options.projection))
+        return fail(module, "mapping", "'PROJECTION' needs the camera's view and projection matrices"), nullptr;
+      if (!read_matrix(module, view, "view", options.view.data()) ||
+          !read_matrix(module, projection, "projection", options.projection.data()))
         return nullptr;
-    } else {
-      return raise_error(module, "mapping must be 'UV' or 'PROJECTION'"), nullptr;
     }
     Progress* progress = nullptr;
     if (!parse_progress(module, progress_object, &progress)) return nullptr;

@@ -69,20 +69,14 @@ PyDoc_STRVAR(sample_texture_doc,
 PyObject* sample_texture(PyObject* module, PyObject* args, PyObject* kwargs) {
   return guarded(module, [&]() -> PyObject* {
     static const char* keywords[] = {"kind", "width", "height", nullptr};
-    const char* kind = nullptr;
+    PyObject* kind = nullptr;
     int width = 0, height = 0;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "sii:sample_texture", const_cast<char**>(keywords), &kind, &width,
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "Oii:sample_texture", const_cast<char**>(keywords), &kind, &width,
                                      &height))
       return nullptr;
-    SampleTexture which;
-    if (std::string(kind) == "BASE_COLOR") {
-      which = SampleTexture::base_color;
-    } else if (std::string(kind) == "NORMAL") {
-      which = SampleTexture::normal;
-    } else {
-      raise_error(module, std::string("kind must be 'BASE_COLOR' or 'NORMAL', got '") + kind + "'");
-      return nullptr;
-    }
+    int index = 0;
+    if (!read_choice(module, kind, "kind", {"BASE_COLOR", "NORMAL"}, index)) return nullptr;
+    const SampleTexture which = index == 0 ? SampleTexture::base_color : SampleTexture::normal;
     std::vector<float> rgba;
     const Status status = run_without_gil(nullptr, [&] { return sample_vessel_texture(which, width, height, rgba); });
     if (!status.ok()) return raise_status(module, status), nullptr;

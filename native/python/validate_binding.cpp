@@ -34,24 +34,16 @@ const char* nesting_name(Nesting n) {
   return "UNKNOWN";
 }
 
-// a sequence of mesh dicts -> parsed buffers, named "layer <i>" (or `label` <i>) in messages
-bool parse_mesh_list(PyObject* module, PyObject* sequence, const char* argument, const char* label,
+// a list of mesh dicts -> parsed buffers, each named by its place in the list ("layers[2]")
+bool parse_mesh_list(PyObject* module, PyObject* sequence, const char* argument,
                      std::vector<std::unique_ptr<MeshBuffers>>& out, std::vector<MeshView>& views) {
-  if (!PySequence_Check(sequence) || PyUnicode_Check(sequence) || PyDict_Check(sequence)) {
-    PyErr_Format(state(module)->error, "%s must be a list of mesh dicts", argument);
-    return false;
-  }
-  const Py_ssize_t count = PySequence_Size(sequence);
-  if (count < 0) return false;
-  if (count > 4096) {
-    PyErr_Format(state(module)->error, "%s has %zd meshes; at most 4096 are accepted", argument, count);
-    return false;
-  }
-  for (Py_ssize_t i = 0; i < count; ++i) {
-    PyObject* item = PySequence_GetItem(sequence, i);
+  std::size_t count = 0;
+  if (!read_list(module, sequence, argument, max_render_layers * 64, count, "mesh dicts")) return false;
+  for (std::size_t i = 0; i < count; ++i) {
+    PyObject* item = PySequence_GetItem(sequence, Py_ssize_t(i));
     if (!item) return false;
     auto buffers = std::make_unique<MeshBuffers>();
-    const bool ok = parse_mesh(module, item, std::string(label) + " " + std::to_string(i), *buffers);
+    const bool ok = parse_mesh(module, item, item_path(argument, i), *buffers);
     Py_DECREF(item);  // the buffers hold what they borrow
     if (!ok) return false;
     views.push_back(buffers->view);
@@ -118,7 +110,7 @@ PyObject* list_of(const std::vector<T>& values, F&& convert) {
 }
 
 PyDoc_STRVAR(validate_layers_doc,
-             "validate_layers(layers, *, max_pairs=10000, time_budget=20.0, progress=None) -> dict\n--\n\n"
+             "validate_layers(layers, *, max_pairs=10000, time_budget=20.0, threads=0, progress=None) -> dict\n--\n\n"
              "Validate a layer set, outermost first. `layers` is a list of mesh dicts (the keys of\n"
              "mesh_check: positions, tri_vertices, ...), in world space. Returns {'layers': [...],\n"
              "'pairs': [...], 'ok': bool}. Per layer: vertex_count (welded), triangle_count,\n"
@@ -128,29 +120,29 @@ PyDoc_STRVAR(validate_layers_doc,
              "pair (outer, inner): intersections, intersections_complete, nesting ('INSIDE',\n"
              "'NOT_INSIDE', 'UNKNOWN'), components_outside. Intersection counts stop at `max_pairs` or\n"
              "after `time_budget` seconds each (then *_complete is False). Releases the GIL; pass a\n"
-             "strata.Progress to watch it from another thread and cancel (raises strata.Cancelled).");
+             "strata.Progress to watch it from another thread and cancel (raises strata.Cancelled).\n"
+             "threads: layers (and pairs) checked at once; 0 = one per core.");
 
 PyObject* validate_layers(PyObject* module, PyObject* args, PyObject* kwargs) {
   return guarded(module, [&]() -> PyObject* {
-    static const char* keywords[] = {"layers", "max_pairs", "time_budget", "progress", nullptr};
-    PyObject* sequence = nullptr;
-    PyObject* progress_object = Py_None;
-    Py_ssize_t max_pairs = 10000;
-    double time_budget = 20.0;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "O|$ndO:validate_layers", const_cast<char**>(keywords), &sequence,
-                                     &max_pairs, &time_budget, &progress_object))
+    static const char* keywords[] = {"layers", "max_pairs", "time_budget", "threads", "progress", nullptr};
+    PyObject *sequence = nullptr, *pairs_object = nullptr, *budget_object = nullptr, *threads_object = nullptr,
+             *progress_object = Py_None;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "O|$OOOO:validate_layers", const_cast<char**>(keywords), &sequence,
+                                     &pairs_object, &budget_object, &threads_object, &progress_object))
       return nullptr;
-    if (max_pairs < 1) return raise_error(module, "max_pairs must be at least 1"), nullptr;
-    if (!(time_budget > 0.0) || time_budget > 86400.0)
-      return raise_error(module, "time_budget must be between 0 and 86400 seconds"), nullptr;
+    ValidateOptions options;
+    int threads = 0;
+    if ((pairs_object && !read_int(module, pairs_object, "max_pairs", options.max_pairs, 1, INT32_MAX)) ||
+        (budget_object && !read_number(module, budget_object, "time_budget", options.time_budget_seconds, 0.001, 86400.0)) ||
+        (threads_object && !read_int(module, threads_object, "threads", threads, 0, max_threads)))
+      return nullptr;
+    options.threads = static_cast<unsigned>(threads);
     Progress* progress = nullptr;
     if (!parse_progress(module, progress_object, &progress)) return nullptr;
     std::vector<std::unique_ptr<MeshBuffers>> buffers;
     std::vector<MeshView> views;
-    if (!parse_mesh_list(module, sequence, "layers", "layer", buffers, views)) return nullptr;
-    ValidateOptions options;
-    options.max_pairs = static_cast<std::size_t>(max_pairs);
-    options.time_budget_seconds = time_budget;
+    if (!parse_mesh_list(module, sequence, "layers", buffers, views)) return nullptr;
     ValidationReport report;
     const Status status = run_without_gil(progress_object == Py_None ? nullptr : progress_object, [&] {
       return strata::validate_layers(views.data(), views.size(), options, report, progress);
@@ -188,7 +180,7 @@ PyObject* nesting_order(PyObject* module, PyObject* args, PyObject* kwargs) {
     if (!parse_progress(module, progress_object, &progress)) return nullptr;
     std::vector<std::unique_ptr<MeshBuffers>> buffers;
     std::vector<MeshView> views;
-    if (!parse_mesh_list(module, sequence, "meshes", "mesh", buffers, views)) return nullptr;
+    if (!parse_mesh_list(module, sequence, "meshes", buffers, views)) return nullptr;
     std::vector<std::size_t> order, open;
     const Status status = run_without_gil(progress_object == Py_None ? nullptr : progress_object, [&] {
       return strata::nesting_order(views.data(), views.size(), order, open, progress);
@@ -205,12 +197,19 @@ PyObject* nesting_order(PyObject* module, PyObject* args, PyObject* kwargs) {
   });
 }
 
-bool check_scale(PyObject* module, double value, const char* name) {
-  if (!(value > 0.0) || !std::isfinite(value)) {
-    PyErr_Format(state(module)->error, "%s must be a positive number", name);
-    return false;
-  }
-  return true;
+// size_u, size_v, height_scale, strength of the two height-map entry points
+struct HeightMapScale {
+  double size_u = 0, size_v = 0, height_scale = 1.0, strength = 1.0;
+};
+
+bool parse_height_scale(PyObject* module, PyObject* size_u, PyObject* size_v, PyObject* height_scale,
+                        PyObject* strength, HeightMapScale& out) {
+  constexpr double tiny = 1e-30;  // positive
+  if (!size_u || !size_v) return fail(module, !size_u ? "size_u" : "size_v", "is required");
+  return read_number(module, size_u, "size_u", out.size_u, tiny) &&
+         read_number(module, size_v, "size_v", out.size_v, tiny) &&
+         (!height_scale || read_number(module, height_scale, "height_scale", out.height_scale, tiny)) &&
+         (!strength || read_number(module, strength, "strength", out.strength));
 }
 
 PyObject* normal_result(PyObject* module, const std::vector<float>& rgba, int width, int height) {
@@ -240,30 +239,30 @@ PyObject* height_to_normal_entry(PyObject* module, PyObject* args, PyObject* kwa
   return guarded(module, [&]() -> PyObject* {
     static const char* keywords[] = {"pixels", "width",        "height",   "size_u",
                                      "size_v", "height_scale", "strength", nullptr};
-    PyObject* pixels_object = nullptr;
-    int width = 0, height = 0;
-    double size_u = 0, size_v = 0, height_scale = 1.0, strength = 1.0;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "Oii|$dddd:height_to_normal", const_cast<char**>(keywords),
-                                     &pixels_object, &width, &height, &size_u, &size_v, &height_scale, &strength))
+    PyObject *pixels_object = nullptr, *width_object = nullptr, *height_object = nullptr, *size_u = nullptr,
+             *size_v = nullptr, *height_scale = nullptr, *strength = nullptr;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOO|$OOOO:height_to_normal", const_cast<char**>(keywords),
+                                     &pixels_object, &width_object, &height_object, &size_u, &size_v, &height_scale,
+                                     &strength))
       return nullptr;
-    if (!check_scale(module, size_u, "size_u") || !check_scale(module, size_v, "size_v") ||
-        !check_scale(module, height_scale, "height_scale"))
+    HeightMapScale scale;
+    int width = 0, height = 0;
+    if (!read_int(module, width_object, "width", width, 0, INT32_MAX) ||
+        !read_int(module, height_object, "height", height, 0, INT32_MAX) ||
+        !parse_height_scale(module, size_u, size_v, height_scale, strength, scale))
       return nullptr;
     const Status size = check_image_size(width, height, "height map");
     if (!size.ok()) return raise_status(module, size), nullptr;
     Buffer pixels;
     if (!pixels.acquire(module, pixels_object, "pixels", Element::float32, 4)) return nullptr;
-    if (pixels.count() != static_cast<std::size_t>(width) * static_cast<std::size_t>(height)) {
-      PyErr_Format(state(module)->error, "pixels has %zu RGBA pixels but width x height is %d x %d", pixels.count(),
-                   width, height);
-      return nullptr;
-    }
+    if (pixels.count() != static_cast<std::size_t>(width) * static_cast<std::size_t>(height))
+      return fail(module, "pixels", "has " + std::to_string(pixels.count()) + " RGBA pixels but width x height is " +
+                                        std::to_string(width) + " x " + std::to_string(height)),
+             nullptr;
     std::vector<float> rgba;
     const Status status = run_without_gil(nullptr, [&] {
-      std::vector<float> heights(pixels.count());
-      for (std::size_t i = 0; i < heights.size(); ++i)
-        heights[i] = static_cast<float>(pixels.floats()[4 * i] * height_scale);
-      return strata::height_to_normal(heights.data(), width, height, size_u / width, size_v / height, strength, rgba);
+      return strata::height_image_to_normal(pixels.floats(), width, height, scale.size_u, scale.size_v,
+                                            scale.height_scale, scale.strength, rgba);
     });
     if (!status.ok()) return raise_status(module, status), nullptr;
     return normal_result(module, rgba, width, height);
@@ -280,26 +279,21 @@ PyDoc_STRVAR(height_file_to_normal_doc,
 PyObject* height_file_to_normal(PyObject* module, PyObject* args, PyObject* kwargs) {
   return guarded(module, [&]() -> PyObject* {
     static const char* keywords[] = {"path", "size_u", "size_v", "height_scale", "strength", nullptr};
-    const char* path = nullptr;
-    double size_u = 0, size_v = 0, height_scale = 1.0, strength = 1.0;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "s|$dddd:height_file_to_normal", const_cast<char**>(keywords), &path,
+    PyObject *path = nullptr, *size_u = nullptr, *size_v = nullptr, *height_scale = nullptr, *strength = nullptr;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "O|$OOOO:height_file_to_normal", const_cast<char**>(keywords), &path,
                                      &size_u, &size_v, &height_scale, &strength))
       return nullptr;
-    if (!check_scale(module, size_u, "size_u") || !check_scale(module, size_v, "size_v") ||
-        !check_scale(module, height_scale, "height_scale"))
+    std::string file;
+    HeightMapScale scale;
+    if (!read_path(module, path, "path", file) ||
+        !parse_height_scale(module, size_u, size_v, height_scale, strength, scale))
       return nullptr;
-    const std::string file = path;
     ImageFile image;
     std::vector<float> rgba;
     const Status status = run_without_gil(nullptr, [&]() -> Status {
       STRATA_TRY(read_image(file, image));
-      std::vector<float> heights(static_cast<std::size_t>(image.width) * image.height);
-      for (std::size_t i = 0; i < heights.size(); ++i)
-        heights[i] = static_cast<float>(image.rgba[4 * i] * height_scale);
-      image.rgba.clear();
-      image.rgba.shrink_to_fit();
-      return strata::height_to_normal(heights.data(), image.width, image.height, size_u / image.width,
-                                      size_v / image.height, strength, rgba);
+      return strata::height_image_to_normal(image.rgba.data(), image.width, image.height, scale.size_u, scale.size_v,
+                                            scale.height_scale, scale.strength, rgba);
     });
     if (!status.ok()) return raise_status(module, status), nullptr;
     PyObject* result = normal_result(module, rgba, image.width, image.height);

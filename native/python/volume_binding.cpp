@@ -2,6 +2,7 @@
 // volume_refine_mesh: the same smoothing and decimation for a layer mesh made by Blender (.vdb).
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include "binding.hpp"
 #include "strata/volume.hpp"
@@ -9,36 +10,48 @@
 namespace strata::py {
 namespace {
 
-bool parse_voxel_type(PyObject* module, const std::string& name, VoxelType& out) {
-  static const struct {
-    const char* name;
-    VoxelType type;
-  } types[] = {{"UINT8", VoxelType::u8},   {"INT8", VoxelType::i8},   {"UINT16", VoxelType::u16},
-               {"INT16", VoxelType::i16},  {"UINT32", VoxelType::u32}, {"INT32", VoxelType::i32},
-               {"FLOAT32", VoxelType::f32}, {"FLOAT64", VoxelType::f64}};
-  for (const auto& t : types)
-    if (name == t.name) return out = t.type, true;
-  raise_error(module, "raw_type must be one of UINT8, INT8, UINT16, INT16, UINT32, INT32, FLOAT32, FLOAT64");
-  return false;
+bool parse_voxel_type(PyObject* module, PyObject* value, const char* name, VoxelType& out) {
+  static const VoxelType types[] = {VoxelType::u8,  VoxelType::i8,  VoxelType::u16, VoxelType::i16,
+                                    VoxelType::u32, VoxelType::i32, VoxelType::f32, VoxelType::f64};
+  int index = 0;
+  if (!read_choice(module, value, name, {"UINT8", "INT8", "UINT16", "INT16", "UINT32", "INT32", "FLOAT32", "FLOAT64"},
+                   index))
+    return false;
+  out = types[index];
+  return true;
 }
 
-bool parse_triple(PyObject* module, PyObject* object, const char* name, double out[3], bool positive) {
-  if (!PySequence_Check(object) || PySequence_Size(object) != 3) {
-    PyErr_Clear();
-    PyErr_Format(state(module)->error, "%s must be a sequence of 3 numbers", name);
-    return false;
-  }
-  for (Py_ssize_t i = 0; i < 3; ++i) {
-    PyObject* item = PySequence_GetItem(object, i);
-    out[i] = item ? PyFloat_AsDouble(item) : -1.0;
-    Py_XDECREF(item);
-    if (PyErr_Occurred() || !std::isfinite(out[i]) || (positive && !(out[i] > 0))) {
-      PyErr_Clear();
-      PyErr_Format(state(module)->error, "%s must hold 3 %s numbers", name, positive ? "positive" : "finite");
-      return false;
-    }
+// three finite numbers (positive ones when `positive`)
+bool parse_triple(PyObject* module, PyObject* value, const char* name, double out[3], bool positive) {
+  float values[3];
+  if (!read_numbers(module, value, name, values, 3, 3)) return false;
+  for (int i = 0; i < 3; ++i) {
+    out[i] = values[i];
+    if (positive && !(out[i] > 0))
+      return fail(module, item_path(name, std::size_t(i)), "must be a positive number, got " + std::to_string(out[i]));
   }
   return true;
+}
+
+// raw_dimensions / dimensions: three whole numbers from 1 to the largest side
+bool parse_dimensions(PyObject* module, PyObject* value, const char* name, int out[3]) {
+  std::size_t count = 0;
+  if (!read_list(module, value, name, 3, count, "whole numbers")) return false;
+  if (count != 3) return fail(module, name, "must be 3 whole numbers (x, y, z), got " + std::to_string(count));
+  for (std::size_t i = 0; i < 3; ++i) {
+    PyObject* item = PySequence_GetItem(value, Py_ssize_t(i));
+    const bool ok = item && read_int(module, item, item_path(name, i), out[i], 1, max_volume_side);
+    Py_XDECREF(item);
+    if (!ok) return false;
+  }
+  return true;
+}
+
+// smooth and max_triangles, shared by both mesh-making entry points
+bool parse_refinement(PyObject* module, PyObject* smooth, PyObject* max_triangles, LayerOptions& out) {
+  return (!smooth || read_int(module, smooth, "smooth", out.smooth_iterations, 0, max_smoothing_iterations)) &&
+         (!max_triangles ||
+          read_int(module, max_triangles, "max_triangles", out.max_triangles, 0, std::numeric_limits<int32_t>::max()));
 }
 
 PyObject* triple(const std::array<double, 3>& v) {
@@ -62,59 +75,42 @@ PyObject* volume_layers_entry(PyObject* module, PyObject* args, PyObject* kwargs
   return guarded(module, [&]() -> PyObject* {
     static const char* keywords[] = {"path", "thresholds", "spacing", "raw_dimensions", "raw_type", "raw_big_endian",
                                      "raw_header", "smooth", "max_triangles", "progress", nullptr};
-    const char* path = nullptr;
-    PyObject *thresholds_object = nullptr, *spacing_object = Py_None, *dims_object = Py_None, *progress_object = Py_None;
-    const char* raw_type = "UINT16";
-    int big_endian = 0, smooth = 0;
-    Py_ssize_t raw_header = 0, max_triangles = 0;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "sO|$OOspninO:volume_layers", const_cast<char**>(keywords), &path,
+    PyObject *path = nullptr, *thresholds_object = nullptr, *spacing_object = Py_None, *dims_object = Py_None,
+             *raw_type = nullptr, *big_endian = nullptr, *raw_header = nullptr, *smooth = nullptr,
+             *max_triangles = nullptr, *progress_object = Py_None;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OO|$OOOOOOOO:volume_layers", const_cast<char**>(keywords), &path,
                                      &thresholds_object, &spacing_object, &dims_object, &raw_type, &big_endian,
                                      &raw_header, &smooth, &max_triangles, &progress_object))
       return nullptr;
-    if (!PySequence_Check(thresholds_object) || PyUnicode_Check(thresholds_object))
-      return raise_error(module, "thresholds must be a list of numbers"), nullptr;
-    std::vector<float> thresholds;
-    const Py_ssize_t count = PySequence_Size(thresholds_object);
-    if (count < 0) return nullptr;
-    for (Py_ssize_t i = 0; i < count && i < 1000; ++i) {
-      PyObject* item = PySequence_GetItem(thresholds_object, i);
-      const double v = item ? PyFloat_AsDouble(item) : 0.0;
-      Py_XDECREF(item);
-      if (PyErr_Occurred()) {
-        PyErr_Clear();
-        PyErr_Format(state(module)->error, "thresholds[%zd] is not a number", i);
-        return nullptr;
-      }
-      thresholds.push_back(static_cast<float>(v));
-    }
-    if (smooth < 0 || smooth > 1000) return raise_error(module, "smooth must be 0 to 1000 iterations"), nullptr;
-    if (max_triangles < 0) return raise_error(module, "max_triangles must be >= 0 (0: no limit)"), nullptr;
-    if (raw_header < 0) return raise_error(module, "raw_header must be >= 0"), nullptr;
+    std::string file;
+    if (!read_path(module, path, "path", file)) return nullptr;
+    std::size_t count = 0;
+    if (!read_list(module, thresholds_object, "thresholds", max_render_layers, count, "numbers")) return nullptr;
+    std::vector<float> thresholds(count);
+    if (!read_numbers(module, thresholds_object, "thresholds", thresholds.data(), 0, count)) return nullptr;
+    LayerOptions options;
+    if (!parse_refinement(module, smooth, max_triangles, options)) return nullptr;
     double spacing[3] = {0, 0, 0};
     const bool has_spacing = spacing_object != Py_None;
     if (has_spacing && !parse_triple(module, spacing_object, "spacing", spacing, true)) return nullptr;
     RawLayout layout;
     const bool raw = dims_object != Py_None;
     if (raw) {
-      double dims[3];
-      if (!parse_triple(module, dims_object, "raw_dimensions", dims, true)) return nullptr;
-      if (dims[0] > 65536 || dims[1] > 65536 || dims[2] > 65536 || dims[0] != std::floor(dims[0]) ||
-          dims[1] != std::floor(dims[1]) || dims[2] != std::floor(dims[2]))
-        return raise_error(module, "raw_dimensions must be 3 whole numbers up to 65536"), nullptr;
-      layout.nx = int(dims[0]);
-      layout.ny = int(dims[1]);
-      layout.nz = int(dims[2]);
-      if (!parse_voxel_type(module, raw_type, layout.type)) return nullptr;
-      layout.big_endian = big_endian != 0;
-      layout.header_bytes = static_cast<std::size_t>(raw_header);
+      int dims[3];
+      long long header = 0;
+      if (!parse_dimensions(module, dims_object, "raw_dimensions", dims) ||
+          (raw_type && !parse_voxel_type(module, raw_type, "raw_type", layout.type)) ||
+          (big_endian && !read_bool(module, big_endian, "raw_big_endian", layout.big_endian)) ||
+          (raw_header && !read_integer(module, raw_header, "raw_header", header, 0, max_raw_header_bytes)))
+        return nullptr;
+      layout.nx = dims[0];
+      layout.ny = dims[1];
+      layout.nz = dims[2];
+      layout.header_bytes = static_cast<std::size_t>(header);
       if (has_spacing) layout.spacing = {spacing[0], spacing[1], spacing[2]};
     }
     Progress* progress = nullptr;
     if (!parse_progress(module, progress_object, &progress)) return nullptr;
-    LayerOptions options;
-    options.smooth_iterations = smooth;
-    options.max_triangles = static_cast<std::size_t>(max_triangles);
-    const std::string file = path;
     Volume volume;
     std::vector<VolumeLayer> layers;
     float lo = 0, hi = 0;
@@ -175,19 +171,23 @@ PyDoc_STRVAR(volume_write_doc,
 PyObject* volume_write_entry(PyObject* module, PyObject* args, PyObject* kwargs) {
   return guarded(module, [&]() -> PyObject* {
     static const char* keywords[] = {"path", "values", "dimensions", "spacing", "origin", "voxel_type", nullptr};
-    const char* path = nullptr;
-    PyObject *values_object = nullptr, *dims_object = nullptr, *spacing_object = Py_None, *origin_object = Py_None;
-    const char* type_name = "FLOAT32";
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "sOO|$OOs:volume_write_metaimage", const_cast<char**>(keywords),
-                                     &path, &values_object, &dims_object, &spacing_object, &origin_object, &type_name))
+    PyObject *path = nullptr, *values_object = nullptr, *dims_object = nullptr, *spacing_object = Py_None,
+             *origin_object = Py_None, *type_object = nullptr;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOO|$OOO:volume_write_metaimage", const_cast<char**>(keywords),
+                                     &path, &values_object, &dims_object, &spacing_object, &origin_object, &type_object))
       return nullptr;
-    double dims[3], spacing[3] = {1, 1, 1}, origin[3] = {0, 0, 0};
-    if (!parse_triple(module, dims_object, "dimensions", dims, true)) return nullptr;
-    if (spacing_object != Py_None && !parse_triple(module, spacing_object, "spacing", spacing, true)) return nullptr;
-    if (origin_object != Py_None && !parse_triple(module, origin_object, "origin", origin, false)) return nullptr;
-    VoxelType type;
-    if (!parse_voxel_type(module, type_name, type)) return nullptr;
-    if (dims[0] * dims[1] * dims[2] > double(max_volume_voxels)) return raise_error(module, "dimensions: too many voxels"), nullptr;
+    std::string file;
+    int dims[3];
+    double spacing[3] = {1, 1, 1}, origin[3] = {0, 0, 0};
+    VoxelType type = VoxelType::f32;
+    if (!read_path(module, path, "path", file) || !parse_dimensions(module, dims_object, "dimensions", dims) ||
+        (spacing_object != Py_None && !parse_triple(module, spacing_object, "spacing", spacing, true)) ||
+        (origin_object != Py_None && !parse_triple(module, origin_object, "origin", origin, false)) ||
+        (type_object && !parse_voxel_type(module, type_object, "voxel_type", type)))
+      return nullptr;
+    if (double(dims[0]) * dims[1] * dims[2] > double(max_volume_voxels))
+      return fail(module, "dimensions", "more than the " + std::to_string(max_volume_voxels >> 20) +
+                                            " M voxels Strata accepts"), nullptr;
     Volume volume;
     volume.nx = int(dims[0]);
     volume.ny = int(dims[1]);
@@ -196,12 +196,10 @@ PyObject* volume_write_entry(PyObject* module, PyObject* args, PyObject* kwargs)
     volume.origin = {origin[0], origin[1], origin[2]};
     Buffer values;
     if (!values.acquire(module, values_object, "values", Element::float32, 1)) return nullptr;
-    if (values.count() != volume.voxel_count()) {
-      PyErr_Format(state(module)->error, "values has %zu voxels but dimensions give %zu", values.count(), volume.voxel_count());
-      return nullptr;
-    }
+    if (values.count() != volume.voxel_count())
+      return fail(module, "values", "has " + std::to_string(values.count()) + " voxels but dimensions give " +
+                                        std::to_string(volume.voxel_count())), nullptr;
     volume.values.assign(values.floats(), values.floats() + values.count());
-    const std::string file = path;
     const Status status = run_without_gil(nullptr, [&] { return write_metaimage(file, volume, type); });
     if (!status.ok()) return raise_status(module, status), nullptr;
     Py_RETURN_NONE;
@@ -219,14 +217,14 @@ PyDoc_STRVAR(volume_refine_doc,
 PyObject* volume_refine_entry(PyObject* module, PyObject* args, PyObject* kwargs) {
   return guarded(module, [&]() -> PyObject* {
     static const char* keywords[] = {"mesh", "smooth", "max_triangles", "progress", nullptr};
-    PyObject *mesh_object = nullptr, *progress_object = Py_None;
-    int smooth = 0;
-    Py_ssize_t max_triangles = 0;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "O|$inO:volume_refine_mesh", const_cast<char**>(keywords),
-                                     &mesh_object, &smooth, &max_triangles, &progress_object))
+    PyObject *mesh_object = nullptr, *smooth_object = nullptr, *max_object = nullptr, *progress_object = Py_None;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "O|$OOO:volume_refine_mesh", const_cast<char**>(keywords),
+                                     &mesh_object, &smooth_object, &max_object, &progress_object))
       return nullptr;
-    if (smooth < 0 || smooth > 1000) return raise_error(module, "smooth must be 0 to 1000 iterations"), nullptr;
-    if (max_triangles < 0) return raise_error(module, "max_triangles must be >= 0 (0: no limit)"), nullptr;
+    LayerOptions options;
+    if (!parse_refinement(module, smooth_object, max_object, options)) return nullptr;
+    const int smooth = options.smooth_iterations;
+    const std::size_t max_triangles = options.max_triangles;
     MeshBuffers buffers;
     if (!parse_mesh(module, mesh_object, "mesh", buffers)) return nullptr;
     Progress* progress = nullptr;
@@ -237,8 +235,8 @@ PyObject* volume_refine_entry(PyObject* module, PyObject* args, PyObject* kwargs
     mesh.triangles.assign(view.tri_vertices, view.tri_vertices + view.triangle_count * 3);
     const Status status = run_without_gil(progress_object == Py_None ? nullptr : progress_object, [&]() -> Status {
       if (smooth > 0) STRATA_TRY(smooth_taubin(mesh, smooth));
-      if (max_triangles > 0 && mesh.triangle_count() > std::size_t(max_triangles))
-        STRATA_TRY(decimate(mesh, std::size_t(max_triangles), progress));
+      if (max_triangles > 0 && mesh.triangle_count() > max_triangles)
+        STRATA_TRY(decimate(mesh, max_triangles, progress));
       return {};
     });
     if (!status.ok()) return raise_status(module, status), nullptr;

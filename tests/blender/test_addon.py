@@ -209,14 +209,14 @@ class MeshCheckBoundaryTest(unittest.TestCase):
         self.assertIsInstance(caught.exception, ValueError)
 
     def test_wrong_dtype_names_the_argument(self):
-        self.assert_error("positions must hold float32", array("d", [0.0] * 9), self.triangles)
-        self.assert_error("tri_vertices must hold int32", self.positions, array("q", [0, 1, 2]))
+        self.assert_error("positions: must hold float32", array("d", [0.0] * 9), self.triangles)
+        self.assert_error("tri_vertices: must hold int32", self.positions, array("q", [0, 1, 2]))
 
     def test_wrong_length_and_out_of_range_index_are_refused(self):
         self.assert_error("not a whole number of 3-value elements", array("f", [0.0] * 7), self.triangles)
         self.assert_error("uses vertex 3", self.positions, array("i", [0, 1, 3]))
         self.assert_error("uses vertex -1", self.positions, array("i", [0, -1, 2]))
-        self.assert_error("loop_normals has 3 corners but loop_uvs has 2", self.positions, self.triangles, loop_uvs=array("f", [0.0] * 4),
+        self.assert_error("loop_normals: has 3 corners but loop_uvs has 2", self.positions, self.triangles, loop_uvs=array("f", [0.0] * 4),
                           loop_normals=array("f", [0.0] * 9))
 
     def test_non_buffers_and_unknown_arguments_are_refused(self):

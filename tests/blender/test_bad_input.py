@@ -36,33 +36,33 @@ CASES = [
     ("negative_index", "mesh_check with a triangle using vertex -1", "uses vertex -1"),
     ("huge_index_2_31", "mesh_check with vertex index 2^31 - 1", "uses vertex 2147483647"),
     ("huge_face_2_31", "prepare_mesh with a face of 2^31 - 1 corners", "face 0 has loops 0..2147483647"),
-    ("huge_count_2_31_size", "rewrite_texture asked for a 2^31 x 1 image (Python's int conversion refuses it)",
-     "signed integer is greater than maximum"),
+    ("huge_count_2_31_size", "export_print with a base colour of 2^31 x 1 pixels",
+     "layers[0] ('Layer').base_color[1]: must be a whole number from 0 to 2147483647, got 2147483648"),
     ("ragged_buffer", "positions with 4 floats (not a multiple of 3)", "not a whole number of 3-value elements"),
     ("nan_vertex_export", "export of a layer with a NaN vertex", "non-finite coordinate"),
     ("inf_vertex_render", "render of a layer with an infinite vertex", "non-finite coordinate"),
-    ("nan_vertex_clip", "clip_mesh with a NaN vertex", "non-finite coordinate"),
+    ("nan_vertex_native_export", "export_print of a mesh with a NaN vertex", "non-finite coordinate"),
     ("open_layer_export", "export of an open (non-closed) layer", "is not closed"),
     ("no_layers_export", "Export Transparent Print with no layers in the scene", "There are no layers"),
     # windows
     ("zero_scale_window", "export with a window empty of scale 0 on one axis", "flat or has zero scale"),
-    ("nan_window_matrix", "clip_mesh with a NaN window matrix", "non-finite value"),
-    ("projective_window", "clip_mesh with a window whose bottom row is not 0 0 0 1", "not affine"),
-    ("too_many_windows", "clip_mesh with 65 windows", "at most 64 windows"),
-    ("too_many_render_layers", "render of 65 layers", "at most 64 can be rendered"),
-    ("nan_view_matrix", "render with a NaN view matrix", "view_matrix has a non-finite value"),
+    ("nan_window_matrix", "export_print with a NaN window matrix", "windows[0][0]: must be a finite number, got nan"),
+    ("projective_window", "export_print with a window whose bottom row is not 0 0 0 1", "not affine"),
+    ("too_many_windows", "export_print with 65 windows", "windows: holds 65"),
+    ("too_many_render_layers", "render of 65 layers", "layers: holds 65 layer dicts; at most 64 are supported"),
+    ("nan_view_matrix", "render with a NaN view matrix", "view_matrix[0]: must be a finite number, got nan"),
     # textures and images
-    ("texture_0x0", "rewrite_texture of a 0 x 0 image", "is empty"),
-    ("texture_1x1", "rewrite_texture of a 1 x 1 image (valid)", OK),
-    ("texture_65536_rewrite", "rewrite_texture asked for 65536 x 65536 (tiny buffer)", "16.0 GiB"),
+    ("texture_0x0", "export_print with a 0 x 0 base colour", "is empty"),
+    ("texture_1x1", "export_print with a 1 x 1 base colour (valid)", OK),
+    ("texture_65536_export", "export_print with a base colour claiming 65536 x 65536 (tiny buffer)", "16.0 GiB"),
     ("texture_65536_render", "render asked for 65536 x 65536 pixels", "16.0 GiB"),
     ("texture_65536_height", "height_to_normal asked for 65536 x 65536", "GiB"),
     ("render_over_pixel_limit", "render of 16384 x 16385 pixels (each side allowed, 2^28 pixels exceeded)", "256 Mpixels"),
     ("render_operator_no_camera", "Render Layer View (camera) in a scene without a camera", "has no active camera"),
-    ("texture_buffer_short", "rewrite_texture with fewer pixels than width x height", "but width x height is"),
-    ("texture_nan_uv", "rewrite_texture with a NaN UV", "not a finite value"),
+    ("texture_buffer_short", "export_print with fewer base-colour pixels than width x height", "but 2 x 2 needs 4"),
+    ("texture_nan_uv", "export_print of a mesh with a NaN UV", "not a finite value"),
     ("texture_nan_texels", "export of a layer whose base-colour image has NaN texels (valid: written as 0)", OK),
-    ("uv_out_of_range", "rewrite_texture with UVs of 1e6 (valid: they repeat)", OK),
+    ("uv_out_of_range", "export_print of a mesh with UVs of 1e6 (valid: they repeat)", OK),
     ("truncated_png", "height_file_to_normal of a PNG cut in half", "cannot read image"),
     ("truncated_jpeg", "height_file_to_normal of a JPEG cut in half", "cannot read image"),
     ("truncated_exr", "height_file_to_normal of an EXR cut in half", "cannot read image"),
@@ -88,6 +88,7 @@ CASES = [
 ]
 
 IDENTITY = [1.0, 0, 0, 0, 0, 1.0, 0, 0, 0, 0, 1.0, 0, 0, 0, 0, 1.0]
+HALF_WINDOW = [1.0, 0, 0, 1.0, 0, 1.0, 0, 0, 0, 0, 1.0, 0, 0, 0, 0, 1.0]  # x from 0 to 2: half of cube_mesh()
 
 
 def f32(*values):
@@ -107,6 +108,16 @@ def cube_mesh():
     quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
     t = i32(*[i for a, b, c, d in quads for i in (a, b, c, a, c, d)])
     return {"positions": p, "tri_vertices": t}
+
+
+def uv_cube_mesh():
+    """cube_mesh() with one UV per triangle corner (each face a unit square)."""
+    mesh = cube_mesh()
+    corners = len(mesh["tri_vertices"])
+    square = [(0, 0), (1, 0), (1, 1), (0, 0), (1, 1), (0, 1)]
+    mesh["tri_loops"] = i32(*range(corners))
+    mesh["loop_uvs"] = f32(*[c for i in range(corners) for c in square[i % 6]])
+    return mesh
 
 
 def scene_fingerprint():
@@ -232,9 +243,15 @@ class BadInputMatrix(unittest.TestCase):
     def case_huge_face_2_31(self):
         return (lambda: _strata.prepare_mesh(TRIANGLE["positions"], i32(0, 1, 2), i32(0), i32(2**31 - 1)))
 
+    def native_export(self, mesh=None, windows=None, base_color=None):
+        """_strata.export_print of one layer (the unit cube unless `mesh`) into self.out."""
+        layer = {"name": "Layer", "mesh": mesh or cube_mesh()}
+        if base_color is not None:
+            layer["base_color"] = base_color
+        return lambda: _strata.export_print([layer], [HALF_WINDOW] if windows is None else windows, self.out)
+
     def case_huge_count_2_31_size(self):
-        return (lambda: _strata.rewrite_texture(f32(0, 0, 0, 0), 2**31, 1, f32(0, 0, 1, 0, 0, 1),
-                                                          array.array("B", [1])))
+        return self.native_export(base_color=(f32(0, 0, 0, 0), 2**31, 1))
 
     def case_ragged_buffer(self):
         return (lambda: _strata.mesh_check(f32(0, 0, 0, 1), i32()))
@@ -247,9 +264,10 @@ class BadInputMatrix(unittest.TestCase):
         mesh = {"positions": f32(math.inf, 0, 0, 1, 0, 0, 0, 1, 0), "tri_vertices": i32(0, 1, 2)}
         return (lambda: _strata.render([{"mesh": mesh}], IDENTITY, IDENTITY, 4, 4))
 
-    def case_nan_vertex_clip(self):
-        mesh = {"positions": f32(math.nan, 0, 0, 1, 0, 0, 0, 1, 0), "tri_vertices": i32(0, 1, 2)}
-        return (lambda: _strata.clip_mesh(mesh, [IDENTITY]))
+    def case_nan_vertex_native_export(self):
+        mesh = cube_mesh()
+        mesh["positions"][0] = math.nan
+        return self.native_export(mesh)
 
     def case_open_layer_export(self):
         cube = add_cube("Open", layer_index=0)
@@ -274,13 +292,13 @@ class BadInputMatrix(unittest.TestCase):
         return self.export_op()
 
     def case_nan_window_matrix(self):
-        return (lambda: _strata.clip_mesh(TRIANGLE, [[math.nan] + IDENTITY[1:]]))
+        return self.native_export(windows=[[math.nan] + IDENTITY[1:]])
 
     def case_projective_window(self):
-        return (lambda: _strata.clip_mesh(TRIANGLE, [IDENTITY[:12] + [0.5, 0, 0, 1]]))
+        return self.native_export(windows=[IDENTITY[:12] + [0.5, 0, 0, 1]])
 
     def case_too_many_windows(self):
-        return (lambda: _strata.clip_mesh(TRIANGLE, [IDENTITY] * 65))
+        return self.native_export(windows=[IDENTITY] * 65)
 
     def case_too_many_render_layers(self):
         return (lambda: _strata.render([{"mesh": TRIANGLE}] * 65, IDENTITY, IDENTITY, 4, 4))
@@ -290,18 +308,18 @@ class BadInputMatrix(unittest.TestCase):
 
     # --- textures and images
     def case_texture_0x0(self):
-        return (lambda: _strata.rewrite_texture(f32(), 0, 0, f32(0, 0, 1, 0, 0, 1), array.array("B", [1])))
+        return self.native_export(base_color=(f32(), 0, 0))
 
     def case_texture_1x1(self):
         def action():
-            result = _strata.rewrite_texture(f32(0.5, 0.5, 0.5, 1), 1, 1, f32(0, 0, 1, 0, 0, 1), array.array("B", [1]))
-            self.assertEqual(list(result["pixels"]), [255, 255, 255, 0])  # the one texel is inside the window
+            report = self.native_export(uv_cube_mesh(), base_color=(f32(0.5, 0.5, 0.5, 1), 1, 1))()
+            self.assertEqual(report["layers"][0]["texture_size"][0], 1)
+            shutil.rmtree(self.out)
 
         return action
 
-    def case_texture_65536_rewrite(self):
-        return (lambda: _strata.rewrite_texture(f32(0, 0, 0, 0), 65536, 65536, f32(0, 0, 1, 0, 0, 1),
-                                                          array.array("B", [1])))
+    def case_texture_65536_export(self):
+        return self.native_export(base_color=(f32(0, 0, 0, 0), 65536, 65536))
 
     def case_texture_65536_render(self):
         return (lambda: _strata.render([{"mesh": TRIANGLE}], IDENTITY, IDENTITY, 65536, 65536))
@@ -319,12 +337,12 @@ class BadInputMatrix(unittest.TestCase):
         return lambda: bpy.ops.strata.render_layer_view(use_camera=True, width=64, height=64)
 
     def case_texture_buffer_short(self):
-        return (lambda: _strata.rewrite_texture(f32(0, 0, 0, 0), 2, 2, f32(0, 0, 1, 0, 0, 1),
-                                                          array.array("B", [1])))
+        return self.native_export(base_color=(f32(0, 0, 0, 0), 2, 2))
 
     def case_texture_nan_uv(self):
-        return (lambda: _strata.rewrite_texture(f32(1, 1, 1, 1), 1, 1, f32(math.nan, 0, 1, 0, 0, 1),
-                                                          array.array("B", [1])))
+        mesh = uv_cube_mesh()
+        mesh["loop_uvs"][0] = math.nan
+        return self.native_export(mesh, base_color=(f32(1, 1, 1, 1), 1, 1))
 
     def case_texture_nan_texels(self):
         cube = add_cube("Layer", layer_index=0)
@@ -347,9 +365,11 @@ class BadInputMatrix(unittest.TestCase):
 
     def case_uv_out_of_range(self):
         def action():
-            result = _strata.rewrite_texture(f32(1, 1, 1, 1) * 4, 2, 2, f32(0, 0, 1e6, 0, 0, 1e6),
-                                             array.array("B", [0]))
-            self.assertEqual(result["width"], 2)
+            mesh = uv_cube_mesh()
+            mesh["loop_uvs"] = f32(*[1e6 * (i % 2) for i in range(len(mesh["loop_uvs"]))])
+            report = self.native_export(mesh, base_color=(f32(1, 1, 1, 1) * 4, 2, 2))()
+            self.assertEqual(report["layers"][0]["texture_size"][0], 2)
+            shutil.rmtree(self.out)
 
         return action
 

@@ -227,14 +227,14 @@ class BindingArgumentTest(unittest.TestCase):
 
         good = {"positions": array("f", [0, 0, 0, 1, 0, 0, 0, 1, 0]), "tri_vertices": array("i", [0, 1, 2])}
         cases = [
-            (lambda: _strata.validate_layers("not a list"), "layers must be a list"),
-            (lambda: _strata.validate_layers([good, 5]), "layer 1 must be a dict"),
-            (lambda: _strata.validate_layers([{"positions": good["positions"]}]), "layer 0 tri_vertices is missing"),
-            (lambda: _strata.validate_layers([{**good, "tri_vertices": array("i", [0, 1, 7])}]), "layer 0"),
+            (lambda: _strata.validate_layers("not a list"), "layers: must be a list of mesh dicts, got a str"),
+            (lambda: _strata.validate_layers([good, 5]), "layers[1]: must be a dict, got an int"),
+            (lambda: _strata.validate_layers([{"positions": good["positions"]}]), "layers[0].tri_vertices: is required"),
+            (lambda: _strata.validate_layers([{**good, "tri_vertices": array("i", [0, 1, 7])}]), "layers[0]: triangle 0 uses vertex 7"),
             (lambda: _strata.validate_layers([good], max_pairs=0), "max_pairs"),
             (lambda: _strata.validate_layers([good], time_budget=-1.0), "time_budget"),
-            (lambda: _strata.nesting_order([{**good, "positions": array("d", [0.0] * 9)}]), "mesh 0 positions"),
-            (lambda: _strata.height_to_normal(array("f", [0.0] * 8), 2, 2, size_u=1.0, size_v=1.0), "pixels has 2"),
+            (lambda: _strata.nesting_order([{**good, "positions": array("d", [0.0] * 9)}]), "meshes[0].positions: must hold float32"),
+            (lambda: _strata.height_to_normal(array("f", [0.0] * 8), 2, 2, size_u=1.0, size_v=1.0), "pixels: has 2 RGBA pixels"),
             (lambda: _strata.height_to_normal(array("f", [0.0] * 16), 2, 2, size_u=0.0, size_v=1.0), "size_u"),
             (lambda: _strata.height_file_to_normal("/nonexistent/height.png", size_u=1.0, size_v=1.0), "height.png"),
         ]

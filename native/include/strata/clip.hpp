@@ -24,14 +24,13 @@
 #include <string>
 #include <vector>
 
+#include "strata/limits.hpp"
 #include "strata/mesh.hpp"
 #include "strata/progress.hpp"
 #include "strata/status.hpp"
 
 namespace strata {
 
-// at most this many windows per export (the inside flags are one bit per window)
-constexpr std::size_t max_windows = 64;
 
 // a window ready for clipping: world <-> local affine maps, in double precision
 struct ClipWindow {

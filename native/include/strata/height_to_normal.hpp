@@ -15,4 +15,10 @@ namespace strata {
 Status height_to_normal(const float* height, int width, int height_px, double texel_size_u, double texel_size_v,
                         double strength, std::vector<float>& rgba_out);
 
+// A height map as an image holds it: `rgba` width * height RGBA floats (bottom row first), the
+// red channel a height of `height_scale` units per 1.0; the map spans size_u x size_v units on
+// the surface. The same normal map as height_to_normal.
+Status height_image_to_normal(const float* rgba, int width, int height_px, double size_u, double size_v,
+                              double height_scale, double strength, std::vector<float>& rgba_out);
+
 }  // namespace strata

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "strata/limits.hpp"
 #include "strata/status.hpp"
 
 namespace strata {
@@ -40,9 +41,6 @@ struct ImageRGBA8 {
   }
 };
 
-// largest image side and pixel count Strata accepts (checked before allocating)
-constexpr int max_image_side = 32768;
-constexpr std::size_t max_image_pixels = std::size_t(1) << 28;  // 268M pixels = 1 GiB at RGBA8
 
 // refuses sizes <= 0 or beyond the limits with a message naming `what` and the memory needed
 Status check_image_size(int width, int height, const std::string& what);

@@ -37,6 +37,7 @@
 #include <vector>
 
 #include "strata/image.hpp"
+#include "strata/limits.hpp"
 #include "strata/mesh.hpp"
 #include "strata/progress.hpp"
 #include "strata/rti.hpp"
@@ -106,8 +107,6 @@ struct RenderSettings {
   int threads = 0;           // 0: one per hardware thread
 };
 
-// most layers one render takes (a per-pixel presence mask is 64 bits)
-constexpr std::size_t max_render_layers = 64;
 
 struct RenderResult {
   int width = 0, height = 0;

@@ -27,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "strata/limits.hpp"
 #include "strata/mesh.hpp"
 #include "strata/progress.hpp"
 #include "strata/status.hpp"
@@ -58,8 +59,6 @@ struct Rti {
   Status validate() const;
 };
 
-// largest RTI accepted (pixels), checked before allocating: 64 M pixels
-constexpr std::size_t max_rti_pixels = std::size_t(1) << 26;
 
 Status read_ptm(const std::string& path, Rti& out);
 Status read_hsh(const std::string& path, Rti& out);
@@ -151,7 +150,6 @@ enum class RtiMapping {
 // texel in plane k / 3, channel k % 3.
 int rti_texel_floats(RtiColor color, int terms);
 inline int rti_coefficient_planes(RtiColor color, int terms) { return (rti_texel_floats(color, terms) + 2) / 3; }
-constexpr int max_rti_planes = 10;  // rgb HSH 3rd order: 27 + 3
 
 struct RtiBakeOptions {
   RtiMapping mapping = RtiMapping::uv;

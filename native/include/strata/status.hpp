@@ -31,6 +31,8 @@ public:
   explicit operator bool() const { return ok(); }
   StatusCode code() const { return code_; }
   const std::string& message() const { return message_; }
+  // the same failure with `context` in front of its message ("layers[1] ('Coating').base_color: ")
+  Status prefixed(const std::string& context) const { return ok() ? *this : Status(code_, context + message_); }
 
 private:
   Status(StatusCode code, std::string message) : code_(code), message_(std::move(message)) {}

@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "strata/limits.hpp"
 #include "strata/progress.hpp"
 #include "strata/status.hpp"
 
@@ -46,8 +47,6 @@ struct Volume {
   }
 };
 
-// 512^3 voxels (2 GiB of float32): the largest volume accepted
-constexpr std::size_t max_volume_voxels = std::size_t(1) << 29;
 
 enum class VoxelType { u8, i8, u16, i16, u32, i32, f32, f64 };
 

@@ -38,4 +38,15 @@ Status height_to_normal(const float* height, int width, int height_px, double te
   return {};
 }
 
+Status height_image_to_normal(const float* rgba, int width, int height_px, double size_u, double size_v,
+                              double height_scale, double strength, std::vector<float>& rgba_out) {
+  STRATA_TRY(check_image_size(width, height_px, "height map"));
+  if (!(size_u > 0.0) || !(size_v > 0.0) || !(height_scale > 0.0) || !std::isfinite(size_u) ||
+      !std::isfinite(size_v) || !std::isfinite(height_scale))
+    return Status::invalid("height map: size_u, size_v and height_scale must be positive numbers");
+  std::vector<float> heights(static_cast<std::size_t>(width) * static_cast<std::size_t>(height_px));
+  for (std::size_t i = 0; i < heights.size(); ++i) heights[i] = static_cast<float>(rgba[4 * i] * height_scale);
+  return height_to_normal(heights.data(), width, height_px, size_u / width, size_v / height_px, strength, rgba_out);
+}
+
 }  // namespace strata

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <limits>
 
+#include "strata/limits.hpp"
+
 namespace strata {
 namespace {
 
@@ -40,7 +42,6 @@ Status expand_corners(const MeshView& mesh, CornerMesh& out) {
 
   // material of each triangle, clamped to the slots; counting sort keeps source order per material
   // one counter per slot is allocated: an index near 2^31 must not ask for gigabytes (or overflow)
-  constexpr int32_t max_materials = 32767;  // Blender's limit of material slots
   int32_t materials = std::max<int32_t>(mesh.material_count, 1);
   if (mesh.material_count <= 0 && mesh.tri_materials)
     for (std::size_t t = 0; t < tris; ++t) materials = std::max(materials, std::min(mesh.tri_materials[t], max_materials) + 1);
