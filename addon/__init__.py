@@ -12,10 +12,17 @@ bl_info = {
     "category": "3D View",
 }
 
-if "bpy" in locals():  # script reload: reload submodules in dependency order
+# Every submodule, each after the ones it imports. A script reload (Reload Scripts, or the add-on
+# disabled and enabled again) re-runs all of them in this order, so none keeps a reference to an
+# old copy of another (tests/blender/test_addon.py checks that the list is complete).
+SUBMODULES = ("layers", "manifest", "materials", "registration", "rti_light", "gpu_shaders", "vdb_file", "jobs",
+              "bridge", "properties", "aging", "validation", "operators", "sample", "rti", "viewport", "ui",
+              "render", "export", "importer", "volume", "cli")
+
+if "bpy" in locals():  # a script reload: this package's namespace still holds the old submodules
     import importlib
 
-    for _name in ("layers", "properties", "bridge", "materials", "operators", "sample", "gpu_shaders", "viewport", "ui"):
+    for _name in SUBMODULES:
         if _name in locals():
             importlib.reload(locals()[_name])
 

@@ -1,6 +1,10 @@
 """The add-on registers cleanly, its settings exist with their documented names, and the
 layer model operators do what the panel promises."""
 
+import importlib
+import inspect
+import os
+import sys
 import unittest
 from array import array
 
@@ -21,6 +25,39 @@ class RegistrationTest(unittest.TestCase):
         addon_utils.enable("strata", default_set=True)
         self.assertTrue(hasattr(bpy.types, "STRATA_PT_main"))
         self.assertTrue(hasattr(bpy.types.Object, "strata"))
+
+    def test_a_script_reload_reruns_every_submodule_in_an_order_that_leaves_nothing_stale(self):
+        package = sys.modules["strata"]
+        folder = os.path.dirname(package.__file__)
+        on_disk = sorted(os.path.splitext(n)[0] for n in os.listdir(folder) if n.endswith(".py") and n != "__init__.py")
+        self.assertEqual(sorted(package.SUBMODULES), on_disk)
+
+        def defined(module):
+            return [v for v in vars(module).values()
+                    if (inspect.isfunction(v) or inspect.isclass(v)) and v.__module__ == module.__name__]
+
+        # (a submodule imported only when first needed, gpu_shaders in the background, is simply loaded anew)
+        loaded = [name for name in package.SUBMODULES if f"strata.{name}" in sys.modules]
+        self.assertGreater(len(loaded), 15)
+        old = {name: defined(sys.modules[f"strata.{name}"]) for name in loaded}
+        package.unregister()  # what Reload Scripts does with an enabled add-on
+        importlib.reload(package)
+        package.register()
+        for name in loaded:
+            module = sys.modules[f"strata.{name}"]
+            fresh = defined(module)
+            self.assertTrue(fresh, name)
+            self.assertFalse({id(v) for v in fresh} & {id(v) for v in old[name]}, f"{name} was not reloaded")
+            # what it took from another submodule (names, base classes) is that module's new copy
+            used = [v for v in vars(module).values() if inspect.isfunction(v) or inspect.isclass(v)]
+            used += [base for cls in fresh if inspect.isclass(cls) for base in cls.__mro__]
+            for value in used:
+                owner = getattr(value, "__module__", "") or ""
+                top_level = "." not in getattr(value, "__qualname__", ".")  # not a closure or nested class
+                if top_level and owner.startswith("strata.") and owner != "strata._strata":
+                    self.assertIs(getattr(sys.modules[owner], value.__name__, None), value,
+                                  f"{name} holds an old {owner}.{value.__name__}")
+        self.assertIs(bpy.types.STRATA_OT_export_print, sys.modules["strata.export"].STRATA_OT_export_print)
 
     def test_documented_settings_exist_with_their_defaults(self):
         scene = helpers.reset_scene()
