@@ -3,9 +3,12 @@
 
 ``strata.export_print`` gathers the layers (evaluated world-space meshes, base-colour images)
 and the windows, and runs the native ``_strata.export_print`` on a worker thread; a modal
-timer moves Blender's progress bar and Esc cancels. Run from a script or in ``--background``
-it works synchronously. It never changes the scene or the user's images: everything it writes
-goes into the export folder, all or nothing.
+timer moves Blender's progress bar and Esc cancels. From File > Export and the panel's Export
+button it first opens a folder browser, as Blender's exporters do, starting in the last export's
+folder (``Scene.strata.last_export_dir``); Quick Export (``quick=True``) writes into the scene's
+Export Folder at once. Run from a script or in ``--background`` it works synchronously. It never
+changes the layers or the user's images: everything it writes goes into the export folder, all
+or nothing, and the scene only records where (``last_export_dir``, so undo covers it).
 
 Command line (any Blender the add-on supports)::
 
@@ -13,8 +16,8 @@ Command line (any Blender the add-on supports)::
         "import bpy; bpy.ops.strata.export_print(directory='out/print')"
 
 (the add-on must be enabled in that Blender; a failed export raises RuntimeError, so
-``--python-exit-code 1`` makes Blender exit with 1). ``cli_export(argv)`` below is the same
-thing as a function for command-line front ends.
+``--python-exit-code 1`` makes Blender exit with 1). ``blender --command strata export`` (cli.py)
+calls the same operator.
 """
 
 import os
@@ -25,7 +28,7 @@ from bpy.props import BoolProperty, StringProperty
 from . import _strata, bridge, jobs, materials
 from .registration import StrataSubPanel, class_registration
 
-# the last export's summary per scene name (kept outside the scene: exporting changes nothing)
+# the last export's summary per scene name, for the panel (a session's state, not saved)
 _last_summary = {}
 
 FORMATS = (("export_stl", "STL"), ("export_png", "PNG"), ("export_obj", "OBJ"), ("export_3mf", "3MF"))
@@ -164,7 +167,8 @@ class STRATA_OT_export_print(jobs.NativeJobOperator, bpy.types.Operator):
 
     bl_idname = "strata.export_print"
     bl_label = "Export Transparent Print"
-    bl_options = {"REGISTER"}
+    # UNDO: a finished export records its folder in the scene (last_export_dir)
+    bl_options = {"REGISTER", "UNDO"}
 
     directory: StringProperty(
         name="Folder",
@@ -172,6 +176,14 @@ class STRATA_OT_export_print(jobs.NativeJobOperator, bpy.types.Operator):
         default="",
         subtype="DIR_PATH",
     )
+    quick: BoolProperty(
+        name="Quick Export",
+        description="Write into the scene's Export Folder (or the given folder) without opening a file browser",
+        default=False,
+        options={"SKIP_SAVE"},
+    )
+    # the file browser shows folders only
+    filter_folder: BoolProperty(default=True, options={"HIDDEN", "SKIP_SAVE"})
 
     job_title = "Print export"
     job_cancelled_message = "Print export cancelled: nothing was written"
@@ -179,9 +191,28 @@ class STRATA_OT_export_print(jobs.NativeJobOperator, bpy.types.Operator):
     job_thread_name = "strata-export"
     job_pass_events = True
 
+    _browsed = False
+
     @classmethod
     def poll(cls, context):
         return context.scene is not None
+
+    def invoke(self, context, event):
+        """A folder browser (File > Export, the panel's Export button) that starts in the last
+        export's folder; Quick Export and background runs export at once."""
+        if self.quick or bpy.app.background:
+            return super().invoke(context, event)
+        if not self.directory:
+            self.directory = browser_start_folder(context.scene)
+        self._browsed = True
+        context.window_manager.fileselect_add(self)
+        return {"RUNNING_MODAL"}
+
+    def execute(self, context):
+        if self._browsed:  # the browser's Export button: run on the worker thread (progress, Esc)
+            self._browsed = False
+            return super().invoke(context, None)
+        return super().execute(context)
 
     def run_now(self, context):
         return self.job_done(context, run_export(context, self.directory))
@@ -192,9 +223,21 @@ class STRATA_OT_export_print(jobs.NativeJobOperator, bpy.types.Operator):
     def job_done(self, context, report):
         summary = summary_of(report)
         _last_summary[context.scene.name] = summary
+        context.scene.strata.last_export_dir = summary["directory"]
         level = {"INFO"} if summary["watertight"] else {"WARNING"}
         self.report(level, f"Print export: {summary['text']} -> {summary['directory']}")
         return {"FINISHED"}
+
+
+def browser_start_folder(scene):
+    """Where the export's folder browser opens: the last export's folder, else the scene's Export
+    Folder (when it can be resolved), else Blender's default (empty)."""
+    if scene.strata.last_export_dir:
+        return scene.strata.last_export_dir
+    try:
+        return export_directory(scene) + os.sep
+    except ExportError:
+        return ""
 
 
 def preview_collection_name(scene):
@@ -284,18 +327,6 @@ def show_alpha(material):
         material.shadow_method = "HASHED"
 
 
-def cli_export(argv):
-    """``[folder]``: exports the open file's scene; prints the summary, returns 0 or 1."""
-    directory = argv[0] if argv else ""
-    try:
-        report = run_export(bpy.context, directory)
-    except (ExportError, _strata.Error, ValueError) as error:
-        print(f"strata export: failed: {error}")
-        return 1
-    print(f"strata export: {summary_of(report)['text']} -> {report['directory']}")
-    return 0
-
-
 # --- UI
 
 
@@ -316,7 +347,11 @@ class STRATA_PT_export(StrataSubPanel, bpy.types.Panel):
         windows = bridge.window_objects(scene)
         if not windows:
             layout.label(text="No window: add one (Add Window) to make an opening", icon="INFO")
-        layout.operator(STRATA_OT_export_print.bl_idname, icon="EXPORT")
+        column = layout.column(align=True)
+        # like File > Export: a folder browser; Quick Export writes into the Export Folder above at once
+        column.operator(STRATA_OT_export_print.bl_idname, text="Export Transparent Print...", icon="EXPORT")
+        column.operator(STRATA_OT_export_print.bl_idname, text="Quick Export to Export Folder",
+                        icon="FILE_FOLDER").quick = True
         summary = _last_summary.get(scene.name)
         if summary:
             box = layout.box()

@@ -148,6 +148,13 @@ class StrataSceneSettings(PropertyGroup):
         default="//print/",
         subtype="DIR_PATH",
     )
+    last_export_dir: StringProperty(
+        name="Last Export Folder",
+        description="Absolute folder of the last successful print export (where Preview Print looks, and "
+        "where the export's folder browser opens)",
+        default="",
+        subtype="DIR_PATH",
+    )
     inset: FloatProperty(
         name="Inset per Layer",
         description="Each inner layer's window is smaller by this much on every side, so the print shows a stepped opening",

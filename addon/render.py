@@ -198,7 +198,7 @@ class STRATA_OT_render_layer_view(jobs.NativeJobOperator, bpy.types.Operator):
 
     bl_idname = "strata.render_layer_view"
     bl_label = "Render Layer View"
-    bl_options = {"REGISTER"}
+    bl_options = {"REGISTER", "UNDO"}  # makes or overwrites the image "Strata Layer View"
 
     filepath: StringProperty(
         name="File",

@@ -325,6 +325,14 @@ class STRATA_OT_import_rti(Operator, ImportHelper):
     size: IntProperty(name="Map Size", description="Width and height of the baked maps in pixels", default=1024,
                       min=16, max=16384)
 
+    @classmethod
+    def poll(cls, context):
+        obj = context.active_object
+        if obj is None or obj.type != "MESH":
+            cls.poll_message_set("Select the layer mesh to attach the RTI to")
+            return False
+        return True
+
     def execute(self, context):
         path = bpy.path.abspath(self.filepath)
         camera = None
@@ -347,7 +355,7 @@ class STRATA_OT_rti_relight_preview(Operator):
 
     bl_idname = "strata.rti_relight_preview"
     bl_label = "Relight Preview"
-    bl_options = {"REGISTER"}
+    bl_options = {"REGISTER", "UNDO"}  # makes or overwrites the image "<layer> RTI Relit"
 
     def execute(self, context):
         obj = context.active_object
@@ -541,7 +549,12 @@ classes = (StrataRtiPlane, StrataRtiSettings, STRATA_OT_import_rti, STRATA_OT_rt
            STRATA_OT_rti_drag_light, STRATA_PT_rti)
 
 
-_register_classes, _unregister_classes = class_registration(classes)
+def _menu_import(self, _context):
+    self.layout.operator(STRATA_OT_import_rti.bl_idname, text="Strata RTI (.ptm/.rti/info.json)")
+
+
+_register_classes, _unregister_classes = class_registration(classes, menu_entries=(("TOPBAR_MT_file_import",
+                                                                                   _menu_import),))
 
 
 def register():

@@ -162,7 +162,7 @@ class STRATA_OT_validate_layers(jobs.NativeJobOperator, bpy.types.Operator):
 
     bl_idname = "strata.validate_layers"
     bl_label = "Validate Layers"
-    bl_options = {"REGISTER"}
+    bl_options = {"REGISTER", "UNDO"}  # stores its report on the scene
 
     job_title = "Validation"
     job_cancelled_message = "Validation cancelled"

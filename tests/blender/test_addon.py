@@ -65,7 +65,8 @@ class RegistrationTest(unittest.TestCase):
         self.assertEqual(settings.view_mode, "LAYERS")
         self.assertEqual(settings.shading, "PBR")
         self.assertAlmostEqual(settings.v_alpha, 0.5)
-        for name in ("epoch", "export_dir", "inset", "export_stl", "export_png", "export_obj", "export_3mf"):
+        for name in ("epoch", "export_dir", "last_export_dir", "inset", "export_stl", "export_png", "export_obj",
+                     "export_3mf"):
             self.assertTrue(hasattr(settings, name), name)
         obj = helpers.add_cube("Probe")
         for name in ("is_layer", "layer_index", "highlight", "tint", "tint_strength", "is_window"):
