@@ -23,7 +23,7 @@ calls the same operator.
 import os
 
 import bpy
-from bpy.props import BoolProperty, StringProperty
+from bpy.props import BoolProperty, IntProperty, StringProperty
 
 from . import _strata, bridge, jobs, materials
 from .registration import StrataSubPanel, class_registration
@@ -113,8 +113,9 @@ def gather_windows(scene):
             for obj in bridge.window_objects(scene)]
 
 
-def export_arguments(context, directory=""):
-    """Everything the native export needs, read from the scene on the main thread."""
+def export_arguments(context, directory="", threads=0):
+    """Everything the native export needs, read from the scene on the main thread (``threads``
+    0: Blender's count, ``scene.render.threads``, which is the command line's ``-t`` when given)."""
     scene = context.scene
     settings = scene.strata
     formats = tuple(name for prop, name in FORMATS if getattr(settings, prop))
@@ -128,6 +129,7 @@ def export_arguments(context, directory=""):
         "inset": float(settings.inset),
         "unit_scale_mm": float(scene.unit_settings.scale_length) * 1000.0,
         "formats": formats,
+        "threads": int(threads or scene.render.threads),
     }
 
 
@@ -154,9 +156,9 @@ def summary_of(report):
     }
 
 
-def run_export(context, directory="", progress=None):
+def run_export(context, directory="", progress=None, threads=0):
     """Synchronous export: returns the report dict. Raises ExportError or _strata.Error."""
-    return _strata.export_print(**export_arguments(context, directory), progress=progress)
+    return _strata.export_print(**export_arguments(context, directory, threads), progress=progress)
 
 
 # --- operators
@@ -180,6 +182,14 @@ class STRATA_OT_export_print(jobs.NativeJobOperator, bpy.types.Operator):
         name="Quick Export",
         description="Write into the scene's Export Folder (or the given folder) without opening a file browser",
         default=False,
+        options={"SKIP_SAVE"},
+    )
+    threads: IntProperty(
+        name="Threads",
+        description="CPU threads of the export (0: Blender's count, from -t or the scene's render settings)",
+        default=0,
+        min=0,
+        max=1024,
         options={"SKIP_SAVE"},
     )
     # the file browser shows folders only
@@ -215,10 +225,10 @@ class STRATA_OT_export_print(jobs.NativeJobOperator, bpy.types.Operator):
         return super().execute(context)
 
     def run_now(self, context):
-        return self.job_done(context, run_export(context, self.directory))
+        return self.job_done(context, run_export(context, self.directory, threads=self.threads))
 
     def job_call(self, context):
-        return _strata.export_print, export_arguments(context, self.directory)
+        return _strata.export_print, export_arguments(context, self.directory, threads=self.threads)
 
     def job_done(self, context, report):
         summary = summary_of(report)

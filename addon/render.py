@@ -121,8 +121,10 @@ def camera_matrices(context, depsgraph, use_camera, width, height):
     return bridge.matrix_rows(view), bridge.matrix_rows(projection), width, height
 
 
-def render_arguments(context, *, use_camera=True, width=0, height=0, method="PER_LAYER", diagnostics=False):
-    """Everything _strata.render needs for the scene as it is now (keyword arguments)."""
+def render_arguments(context, *, use_camera=True, width=0, height=0, method="PER_LAYER", diagnostics=False,
+                     threads=0):
+    """Everything _strata.render needs for the scene as it is now (keyword arguments). ``threads``
+    0: Blender's count, ``scene.render.threads`` (the command line's ``-t`` when given)."""
     depsgraph = context.evaluated_depsgraph_get()
     view, projection, width, height = camera_matrices(context, depsgraph, use_camera, width, height)
     settings = context.scene.strata
@@ -139,6 +141,7 @@ def render_arguments(context, *, use_camera=True, width=0, height=0, method="PER
         "diagnostics": diagnostics,
         # the panel's Blend Opacity, as the GPU layer view uses it, so both show the same image
         "blend_opacity": float(settings.blend_opacity) if settings.view_mode == "ALPHA_BLEND" else None,
+        "threads": int(threads or context.scene.render.threads),
     }
 
 
@@ -181,10 +184,10 @@ def save_image(result, filepath):
     return path
 
 
-def render_to_image(context, *, filepath="", use_camera=True, width=0, height=0, method="PER_LAYER"):
+def render_to_image(context, *, filepath="", use_camera=True, width=0, height=0, method="PER_LAYER", threads=0):
     """The operator's work, synchronously: render, store in the image, save; returns (image, path)."""
     result = _strata.render(**render_arguments(context, use_camera=use_camera, width=width, height=height,
-                                               method=method))
+                                               method=method, threads=threads))
     image = store_image(result, context=context)
     path = save_image(result, filepath) if filepath else None
     return image, path
@@ -234,6 +237,14 @@ class STRATA_OT_render_layer_view(jobs.NativeJobOperator, bpy.types.Operator):
         ),
         default="PER_LAYER",
     )
+    threads: IntProperty(
+        name="Threads",
+        description="CPU threads of the render (0: Blender's count, from -t or the scene's render settings)",
+        default=0,
+        min=0,
+        max=1024,
+        options={"SKIP_SAVE"},
+    )
 
     job_title = "Render Layer View"
     job_cancelled_message = "Render Layer View cancelled"
@@ -245,7 +256,8 @@ class STRATA_OT_render_layer_view(jobs.NativeJobOperator, bpy.types.Operator):
         return context.scene is not None
 
     def _options(self):
-        return {"use_camera": self.use_camera, "width": self.width, "height": self.height, "method": self.method}
+        return {"use_camera": self.use_camera, "width": self.width, "height": self.height, "method": self.method,
+                "threads": self.threads}
 
     def run_now(self, context):
         image, path = render_to_image(context, filepath=self.filepath, **self._options())

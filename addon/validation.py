@@ -18,6 +18,7 @@ import time
 from array import array
 
 import bpy
+from bpy.props import IntProperty
 
 from . import _strata, bridge, jobs, layers
 from .registration import StrataSubPanel, class_registration
@@ -78,12 +79,13 @@ def last_report(scene):
         return None
 
 
-def validate_scene(scene, depsgraph, progress=None):
+def validate_scene(scene, depsgraph, progress=None, threads=0):
     """Validate the scene's layers now (on the calling thread; the GIL is released while the
-    native code runs), store the report on the scene and return it."""
+    native code runs), store the report on the scene and return it. ``threads`` 0: Blender's
+    count, ``scene.render.threads`` (the command line's ``-t`` when given)."""
     started = time.perf_counter()
     names, object_groups, meshes = gather(scene, depsgraph)
-    native = _strata.validate_layers(meshes, progress=progress)
+    native = _strata.validate_layers(meshes, progress=progress, threads=int(threads or scene.render.threads))
     report = _report(names, object_groups, native, scene, time.perf_counter() - started)
     store(scene, report)
     return report
@@ -164,6 +166,15 @@ class STRATA_OT_validate_layers(jobs.NativeJobOperator, bpy.types.Operator):
     bl_label = "Validate Layers"
     bl_options = {"REGISTER", "UNDO"}  # stores its report on the scene
 
+    threads: IntProperty(
+        name="Threads",
+        description="CPU threads of the validation (0: Blender's count, from -t or the scene's render settings)",
+        default=0,
+        min=0,
+        max=1024,
+        options={"SKIP_SAVE"},
+    )
+
     job_title = "Validation"
     job_cancelled_message = "Validation cancelled"
     job_errors = (_strata.Error,)
@@ -175,13 +186,13 @@ class STRATA_OT_validate_layers(jobs.NativeJobOperator, bpy.types.Operator):
 
     def run_now(self, context):
         # scripts and --background: synchronous (the native part still releases the GIL)
-        self._report_result(validate_scene(context.scene, context.evaluated_depsgraph_get()))
+        self._report_result(validate_scene(context.scene, context.evaluated_depsgraph_get(), threads=self.threads))
         return {"FINISHED"}
 
     def job_call(self, context):
         self._names, self._groups, meshes = gather(context.scene, context.evaluated_depsgraph_get())
         self._started = time.perf_counter()
-        return _strata.validate_layers, {"layers": meshes}
+        return _strata.validate_layers, {"layers": meshes, "threads": int(self.threads or context.scene.render.threads)}
 
     def job_done(self, context, result):
         report = _report(self._names, self._groups, result, context.scene, time.perf_counter() - self._started)

@@ -420,7 +420,7 @@ bool parse_formats(PyObject* module, PyObject* o, strata::PrintExportOptions& op
 PyDoc_STRVAR(export_print_doc,
              "export_print(layers, windows, directory, *, inset=0.0, unit_scale_mm=1000.0,\n"
              "             formats=('STL', 'PNG', 'OBJ', '3MF'), require_closed=True,\n"
-             "             keep_source_alpha=False, basename='artifact', progress=None) -> dict\n--\n\n"
+             "             keep_source_alpha=False, basename='artifact', threads=0, progress=None) -> dict\n--\n\n"
              "The transparent print export (ARCHITECTURE.md section 5), all or nothing.\n\n"
              "layers: outermost first, each a dict with 'name', 'layer_index' (inset depth; default\n"
              "its position), 'mesh' (a mesh dict as for mesh_check,\n"
@@ -429,7 +429,8 @@ PyDoc_STRVAR(export_print_doc,
              "Rec.709', 'Non-Color'), 'source_bits', 'source_description', 'base_color_factor' (linear\n"
              "RGBA, used without texture), 'material_colors', 'material_names'.\n"
              "windows: matrices (16 numbers row-major or 4 rows, cube [-1,1]^3 -> world) or dicts\n"
-             "{'name', 'matrix'}. inset in scene units; unit_scale_mm = millimetres per scene unit.\n"
+             "{'name', 'matrix'}. inset in scene units; unit_scale_mm = millimetres per scene unit;\n"
+             "threads: worker threads, 0 = one per core.\n"
              "Returns the report (also written as report.json). Raises strata.Error naming the bad\n"
              "argument or the failing file, strata.Cancelled on progress.cancel(); nothing is left\n"
              "in the folder then.");
@@ -439,15 +440,17 @@ PyObject* export_print(PyObject* module, PyObject* args, PyObject* kwargs) {
     static const char* keywords[] = {"layers",         "windows",          "directory",
                                      "inset",          "unit_scale_mm",    "formats",
                                      "require_closed", "keep_source_alpha", "basename",
-                                     "progress",       nullptr};
+                                     "threads",        "progress",         nullptr};
     PyObject *layers_obj = nullptr, *windows_obj = nullptr, *dir_obj = nullptr, *inset_obj = nullptr,
              *scale_obj = nullptr, *formats_obj = nullptr, *progress_obj = Py_None, *basename_obj = nullptr;
-    int require_closed = 1, keep_alpha = 0;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOO|$OOOppOO:export_print", const_cast<char**>(keywords),
+    int require_closed = 1, keep_alpha = 0, threads = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOO|$OOOppOiO:export_print", const_cast<char**>(keywords),
                                      &layers_obj, &windows_obj, &dir_obj, &inset_obj, &scale_obj, &formats_obj,
-                                     &require_closed, &keep_alpha, &basename_obj, &progress_obj))
+                                     &require_closed, &keep_alpha, &basename_obj, &threads, &progress_obj))
       return nullptr;
+    if (threads < 0) return raise_error(module, "threads must be 0 (all cores) or more"), nullptr;
     strata::PrintExportOptions options;
+    options.threads = threads;
     if (!as_path(module, dir_obj, "directory", options.directory)) return nullptr;
     if (inset_obj && !as_double(module, inset_obj, "inset", options.inset)) return nullptr;
     if (scale_obj && !as_double(module, scale_obj, "unit_scale_mm", options.unit_scale_mm)) return nullptr;

@@ -118,7 +118,7 @@ PyObject* list_of(const std::vector<T>& values, F&& convert) {
 }
 
 PyDoc_STRVAR(validate_layers_doc,
-             "validate_layers(layers, *, max_pairs=10000, time_budget=20.0, progress=None) -> dict\n--\n\n"
+             "validate_layers(layers, *, max_pairs=10000, time_budget=20.0, threads=0, progress=None) -> dict\n--\n\n"
              "Validate a layer set, outermost first. `layers` is a list of mesh dicts (the keys of\n"
              "mesh_check: positions, tri_vertices, ...), in world space. Returns {'layers': [...],\n"
              "'pairs': [...], 'ok': bool}. Per layer: vertex_count (welded), triangle_count,\n"
@@ -128,18 +128,21 @@ PyDoc_STRVAR(validate_layers_doc,
              "pair (outer, inner): intersections, intersections_complete, nesting ('INSIDE',\n"
              "'NOT_INSIDE', 'UNKNOWN'), components_outside. Intersection counts stop at `max_pairs` or\n"
              "after `time_budget` seconds each (then *_complete is False). Releases the GIL; pass a\n"
-             "strata.Progress to watch it from another thread and cancel (raises strata.Cancelled).");
+             "strata.Progress to watch it from another thread and cancel (raises strata.Cancelled).\n"
+             "threads: layers (and pairs) checked at once; 0 = one per core.");
 
 PyObject* validate_layers(PyObject* module, PyObject* args, PyObject* kwargs) {
   return guarded(module, [&]() -> PyObject* {
-    static const char* keywords[] = {"layers", "max_pairs", "time_budget", "progress", nullptr};
+    static const char* keywords[] = {"layers", "max_pairs", "time_budget", "threads", "progress", nullptr};
     PyObject* sequence = nullptr;
     PyObject* progress_object = Py_None;
     Py_ssize_t max_pairs = 10000;
     double time_budget = 20.0;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "O|$ndO:validate_layers", const_cast<char**>(keywords), &sequence,
-                                     &max_pairs, &time_budget, &progress_object))
+    int threads = 0;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "O|$ndiO:validate_layers", const_cast<char**>(keywords), &sequence,
+                                     &max_pairs, &time_budget, &threads, &progress_object))
       return nullptr;
+    if (threads < 0) return raise_error(module, "threads must be 0 (all cores) or more"), nullptr;
     if (max_pairs < 1) return raise_error(module, "max_pairs must be at least 1"), nullptr;
     if (!(time_budget > 0.0) || time_budget > 86400.0)
       return raise_error(module, "time_budget must be between 0 and 86400 seconds"), nullptr;
@@ -151,6 +154,7 @@ PyObject* validate_layers(PyObject* module, PyObject* args, PyObject* kwargs) {
     ValidateOptions options;
     options.max_pairs = static_cast<std::size_t>(max_pairs);
     options.time_budget_seconds = time_budget;
+    options.threads = static_cast<unsigned>(threads);
     ValidationReport report;
     const Status status = run_without_gil(progress_object == Py_None ? nullptr : progress_object, [&] {
       return strata::validate_layers(views.data(), views.size(), options, report, progress);

@@ -4,6 +4,7 @@ validate), its exit statuses, and that Blender 4.2+ registers it with the add-on
 import os
 import unittest
 from array import array
+from contextlib import contextmanager
 
 import bpy
 
@@ -22,6 +23,40 @@ def two_nested_cubes_with_a_camera(path):
     scene.collection.objects.link(camera)
     scene.camera = camera
     bpy.ops.wm.save_as_mainfile(filepath=path)
+
+
+@contextmanager
+def native_calls_recorded():
+    """The native module of render, export and validation, wrapped so that every render,
+    export_print and validate_layers call is recorded as (name, threads) in the list yielded."""
+    from strata import export, render, validation
+
+    seen = []
+
+    class Recorder:
+        def __init__(self, real):
+            self._real = real
+
+        def __getattr__(self, name):
+            attribute = getattr(self._real, name)
+            if name not in ("render", "export_print", "validate_layers"):
+                return attribute
+
+            def call(*args, **kwargs):
+                seen.append((name, kwargs.get("threads")))
+                return attribute(*args, **kwargs)
+
+            return call
+
+    modules = (render, export, validation)
+    saved = [m._strata for m in modules]
+    try:
+        for module in modules:
+            module._strata = Recorder(module._strata)
+        yield seen
+    finally:
+        for module, real in zip(modules, saved):
+            module._strata = real
 
 
 class CommandLineTest(unittest.TestCase):
@@ -62,6 +97,16 @@ class CommandLineTest(unittest.TestCase):
         report = os.path.join(self.folder, "validation.json")
         self.assertEqual(self.cli.run(["validate", self.blend, "--report", report]), 0)
         self.assertTrue(os.path.getsize(report) > 0)
+
+    def test_the_operators_pass_their_threads_and_default_to_blenders_count(self):
+        bpy.ops.wm.open_mainfile(filepath=self.blend)
+        with native_calls_recorded() as seen:
+            bpy.ops.strata.render_layer_view(width=40, height=30, threads=2)
+            bpy.ops.strata.render_layer_view(width=40, height=30)
+            bpy.ops.strata.export_print(directory=os.path.join(self.folder, "op_threads"), threads=1)
+            bpy.ops.strata.validate_layers(threads=1)
+        blenders = bpy.context.scene.render.threads
+        self.assertEqual(seen, [("render", 2), ("render", blenders), ("export_print", 1), ("validate_layers", 1)])
 
     def test_a_missing_file_fails_with_status_1(self):
         self.assertEqual(self.cli.run(["render", os.path.join(self.folder, "nope.blend"), "--output", "x.png"]), 1)
