@@ -170,7 +170,8 @@ def store_image(result, show=True, context=None):
 
 
 def save_image(result, filepath):
-    """Writes the render to a .png or .exr file (the folder is made if needed); returns the path."""
+    """Writes the render to a .png or .exr file (the folder is made if needed), whole or not at
+    all; returns the path."""
     path = bpy.path.abspath(filepath)
     if os.path.splitext(path)[1].lower() not in (".png", ".exr"):
         raise RenderError(f"'{filepath}': the file name must end in .png or .exr")
@@ -180,7 +181,20 @@ def save_image(result, filepath):
             os.makedirs(folder, exist_ok=True)
         except OSError as error:  # not writable, or a file in the way
             raise RenderError(f"cannot make the folder '{folder}' for '{filepath}': {error.strerror}") from None
-    _strata.write_render(path, result["pixels"], result["width"], result["height"])
+    # written under a temporary name (same extension: it picks the format) and renamed, so a
+    # failure (a full disk, a killed farm job) never leaves a partial image under the real name
+    stem, extension = os.path.splitext(path)
+    temporary = f"{stem}.{os.getpid()}.partial{extension}"
+    try:
+        _strata.write_render(temporary, result["pixels"], result["width"], result["height"])
+        os.replace(temporary, path)
+    except _strata.Error as error:  # its message names the file: the user's name, not ours
+        raise RenderError(str(error).replace(temporary, path)) from None
+    except OSError as error:
+        raise RenderError(f"cannot write image '{path}': {error.strerror}") from None
+    finally:
+        if os.path.exists(temporary):
+            os.remove(temporary)
     return path
 
 
