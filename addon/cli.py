@@ -391,6 +391,10 @@ def _run(args, progress):
     check_blend_file(blend)
     bpy.ops.wm.open_mainfile(filepath=blend)
     scene = _use_scene(args.scene) if args.scene else bpy.context.scene
+    from . import bridge
+
+    if not bridge.layer_objects(scene):  # else each operator fails (validate: only "poll() failed")
+        raise CommandError(f"the scene '{scene.name}' has no layers (make them with Make Layers and save)")
     if getattr(args, "camera", ""):
         _use_camera(scene, args.camera)
     _check_epochs(scene, [e for _, e in items if e is not None])

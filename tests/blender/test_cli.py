@@ -223,6 +223,12 @@ class CommandLineTest(CommandLineCase):
         self.assertEqual(err.strip().count("\n"), 0, err)
         self.assertFalse(os.path.exists(self.path("corrupt_out")))
 
+    def test_an_operator_that_cancels_without_an_error_gives_status_1(self):
+        # none of Strata's operators does so in the background today; Blender's may (a poll, a job)
+        with self.assertRaises(self.cli.CommandError):
+            self.cli._operator_result({"CANCELLED"}, "Validate Layers")
+        self.cli._operator_result({"FINISHED"}, "Validate Layers")
+
     def test_a_camera_that_is_not_one_gives_status_1(self):
         status, _out, err = self.run_cli("render", self.blend, "--camera", "Inner", "--output", self.path("x.png"))
         self.assertEqual(status, 1)
@@ -310,9 +316,10 @@ class CommandLineAgingTest(CommandLineCase):
         width, height, covered = covered_pixels(self.path("side.png"))
         # from the side camera (ortho scale 6) the size-2 outer cube covers a third of each side
         self.assertAlmostEqual(covered / (SIDE * SIDE), (2.0 / 6.0) ** 2, delta=0.03)
-        status, _out, err = self.run_cli("render", self.blend, "--scene", "Empty", "--output",
-                                         self.path("empty.png"))
-        self.assertEqual(status, 1)  # that scene has no layers: the operator fails
+        for action in (["render", "--output", self.path("empty.png")], ["export"], ["validate"]):
+            status, _out, err = self.run_cli(action[0], self.blend, "--scene", "Empty", *action[1:])
+            self.assertEqual(status, 1)
+            self.assertIn("the scene 'Empty' has no layers", err)
         self.assertFalse(os.path.exists(self.path("empty.png")))
         status, _out, err = self.run_cli("render", self.blend, "--scene", "Nowhere", "--output", self.path("n.png"))
         self.assertEqual(status, 1)
