@@ -172,11 +172,14 @@ class STRATA_OT_export_print(jobs.NativeJobOperator, bpy.types.Operator):
     # UNDO: a finished export records its folder in the scene (last_export_dir)
     bl_options = {"REGISTER", "UNDO"}
 
+    # SKIP_SAVE: Blender would reuse the last browsed folder for the next call, Quick Export
+    # included; the browser starts in the scene's last_export_dir instead
     directory: StringProperty(
         name="Folder",
         description="Folder to write into (empty: the scene's Export Folder)",
         default="",
         subtype="DIR_PATH",
+        options={"SKIP_SAVE"},
     )
     quick: BoolProperty(
         name="Quick Export",
@@ -250,6 +253,16 @@ def browser_start_folder(scene):
         return ""
 
 
+def preview_folder(scene, directory=""):
+    """Where Preview Print looks: the given folder, else the last export's (wherever the browser
+    sent it), else the scene's Export Folder."""
+    if directory:
+        return export_directory(scene, directory)
+    if scene.strata.last_export_dir:
+        return os.path.normpath(bpy.path.abspath(scene.strata.last_export_dir))
+    return export_directory(scene)
+
+
 def preview_collection_name(scene):
     return f"Print Preview ({scene.name})"
 
@@ -261,15 +274,16 @@ class STRATA_OT_preview_print(bpy.types.Operator):
     bl_label = "Preview Print"
     bl_options = {"REGISTER", "UNDO"}
 
-    directory: StringProperty(name="Folder", description="Export folder (empty: the scene's)", default="",
-                              subtype="DIR_PATH")
+    directory: StringProperty(name="Folder",
+                              description="Export folder (empty: the last export's, else the scene's Export Folder)",
+                              default="", subtype="DIR_PATH")
     hide_layers: BoolProperty(name="Hide Layers", description="Hide the layer objects while previewing",
                               default=False)
 
     def execute(self, context):
         scene = context.scene
         try:
-            folder = export_directory(scene, self.directory)
+            folder = preview_folder(scene, self.directory)
         except ExportError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}

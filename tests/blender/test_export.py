@@ -196,6 +196,27 @@ class ExportTest(unittest.TestCase):
         outer = max(collection.objects, key=lambda o: o.dimensions.x)
         self.assertAlmostEqual(outer.dimensions.x, 2.0, places=3)
 
+    def test_preview_print_loads_the_last_export_wherever_it_went(self):
+        scene, *_ = two_layer_scene()
+        # the scene's own Export Folder has nothing; the export went elsewhere (File > Export's browser)
+        empty = temp_dir("export_folder")
+        self.addCleanup(shutil.rmtree, empty, True)
+        self.addCleanup(setattr, scene.strata, "export_dir", scene.strata.export_dir)
+        scene.strata.export_dir = empty
+        scene.strata.last_export_dir = ""
+        with self.assertRaises(RuntimeError) as caught:  # nothing exported yet: it says where it looked
+            bpy.ops.strata.preview_print()
+        self.assertIn(f"No exported OBJ at {os.path.join(os.path.normpath(empty), 'artifact.obj')}",
+                      str(caught.exception))
+        self.assertFalse(any(c.name.startswith("Print Preview") for c in bpy.data.collections))
+        export(self.out)
+        self.assertEqual(scene.strata.last_export_dir, os.path.normpath(self.out))
+        result = bpy.ops.strata.preview_print()
+        self.assertEqual(result, {"FINISHED"})
+        collection = next(c for c in bpy.data.collections if c.name.startswith("Print Preview"))
+        self.assertEqual(len(collection.objects), 2)
+        self.assertEqual(os.listdir(empty), [])
+
     def test_inner_layer_window_shrinks_by_the_inset_and_can_vanish(self):
         scene, *_ = two_layer_scene()
         scene.strata.inset = 0.6  # the window's x half-extent is 0.5: layer 1 loses it

@@ -1,7 +1,9 @@
 """File > Export > Strata Transparent Print as a user goes through it in a real window: the folder
 browser opens in the last export's folder, the Export button of the browser runs the export (on
 its worker thread, with Blender's progress bar), the files land in the chosen folder and the scene
-records it as the last export's folder, and Ctrl+Z takes that record back.
+records it as the last export's folder, Preview Print loads that export (not the Export Folder),
+Ctrl+Z takes the preview and the record back, and Quick Export then writes into the Export
+Folder (not into the folder browsed last).
 
 The browser's button sends an event that only Blender's event loop handles, so the steps run in
 a second Blender (same display) from a timer that returns to the loop between them."""
@@ -20,6 +22,7 @@ sys.path.insert(0, os.environ["STRATA_BUILD_DIR"])
 addon_utils.enable("strata", default_set=True)
 folder = sys.argv[sys.argv.index("--") + 1]
 last, chosen = os.path.join(folder, "last"), os.path.join(folder, "chosen")
+export_folder = os.path.join(folder, "export_folder")
 os.makedirs(last), os.makedirs(chosen)
 state = {"step": 0, "waited": 0.0}
 
@@ -72,6 +75,7 @@ def _step():
                 bpy.ops.strata.make_layers()
             scene.strata.export_3mf = False  # the browser's flow is the point here, not the writers
             scene.strata.last_export_dir = last  # as if the last export went there
+            scene.strata.export_dir = export_folder
             bpy.ops.ed.undo_push(message="before the export")
             # what File > Export > Strata Transparent Print calls
             bpy.ops.strata.export_print("INVOKE_DEFAULT")
@@ -105,9 +109,36 @@ def _step():
         if os.listdir(last):
             fail(f"the export also wrote into the browser's first folder: {os.listdir(last)}")
         with bpy.context.temp_override(window=window, area=area, region=region):
-            bpy.ops.ed.undo()
+            # the panel's Preview Print: the export just made, not the Export Folder (still empty)
+            bpy.ops.strata.preview_print()
+        preview_name = f"Print Preview ({scene.name})"
+        preview = bpy.data.collections.get(preview_name)
+        layers = [o for o in scene.objects if o.type == "MESH" and o.strata.is_layer]
+        if preview is None or len(preview.objects) != len(layers):
+            fail(f"Preview Print loaded {0 if preview is None else len(preview.objects)} objects for "
+                 f"{len(layers)} layers")
+        with bpy.context.temp_override(window=window, area=area, region=region):
+            bpy.ops.ed.undo()  # the preview
+            bpy.ops.ed.undo()  # the export's record of its folder
+        if bpy.data.collections.get(preview_name) is not None:
+            fail("Ctrl+Z left the print preview")
         if bpy.context.scene.strata.last_export_dir != last:
             fail(f"after Ctrl+Z the last export folder is {bpy.context.scene.strata.last_export_dir!r}")
+        state["chosen"] = os.stat(os.path.join(chosen, "report.json")).st_mtime_ns
+        with bpy.context.temp_override(window=window, area=area, region=region):
+            # the panel's Quick Export: the Export Folder, not the folder browsed last
+            bpy.ops.strata.export_print("INVOKE_DEFAULT", quick=True)
+        state["step"], state["waited"] = 4, 0.0
+        return 0.5
+    if state["step"] == 4:
+        if not os.path.isfile(os.path.join(export_folder, "report.json")):
+            state["waited"] += 0.5
+            if state["waited"] > 120:
+                fail(f"Quick Export wrote nothing into the Export Folder in 120 s; the browsed folder's report "
+                     f"changed: {os.stat(os.path.join(chosen, 'report.json')).st_mtime_ns != state['chosen']}")
+            return 0.5
+        if os.stat(os.path.join(chosen, "report.json")).st_mtime_ns != state["chosen"]:
+            fail("Quick Export also wrote into the folder browsed last")
         print("BROWSER_OK", sorted(os.listdir(chosen)), flush=True)
         os._exit(0)
 
@@ -118,7 +149,7 @@ bpy.app.timers.register(step, first_interval=1.0)
 
 
 class ExportBrowserTest(unittest.TestCase):
-    def test_file_export_browses_from_the_last_folder_exports_there_and_undo_takes_the_record_back(self):
+    def test_file_export_browses_from_the_last_folder_exports_there_preview_loads_it_and_undo_takes_it_back(self):
         folder = tempfile.mkdtemp(prefix="strata_browser_")
         script = os.path.join(folder, "steps.py")
         with open(script, "w", encoding="utf-8") as handle:

@@ -64,6 +64,14 @@ def sample_layers():
         bpy.ops.strata.make_layers()
 
 
+def sample_layers_exported():
+    """The sample layers, exported (OBJ only) to a folder that the scene records as its last export's."""
+    sample_layers()
+    settings = bpy.context.scene.strata
+    settings.export_stl = settings.export_3mf = False
+    bpy.ops.strata.export_print(directory=export_folder(), quick=True)
+
+
 def sample_layers_and_camera():
     sample_layers()
     data = bpy.data.cameras.new("Undo Camera")
@@ -135,6 +143,7 @@ CASES = (
     ("validate_layers", sample_layers, dict),
     ("render_layer_view", sample_layers_and_camera, lambda: {"width": 32, "height": 32, "use_camera": True}),
     ("export_print", sample_layers, lambda: {"directory": export_folder(), "quick": True}),
+    ("preview_print", sample_layers_exported, dict),
     ("import_artifact", empty_scene, lambda: {"filepath": MANIFEST}),
     ("height_to_normal", a_plane_layer, lambda: {"filepath": HEIGHT_MAP}),
     ("import_rti", a_plane_layer, lambda: {"filepath": rti_file(), "size": 16}),
