@@ -185,7 +185,7 @@ class STRATA_OT_export_print(jobs.NativeJobOperator, bpy.types.Operator):
         name="Quick Export",
         description="Write into the scene's Export Folder (or the given folder) without opening a file browser",
         default=False,
-        options={"SKIP_SAVE"},
+        options={"HIDDEN", "SKIP_SAVE"},  # set by the panel's button; the browser shows only Threads
     )
     threads: IntProperty(
         name="Threads",
@@ -195,8 +195,10 @@ class STRATA_OT_export_print(jobs.NativeJobOperator, bpy.types.Operator):
         max=1024,
         options={"SKIP_SAVE"},
     )
-    # the file browser shows folders only
+    # the file browser shows folders and the files an export writes, so a folder that already
+    # holds an export (which a new one replaces) can be told from an empty one
     filter_folder: BoolProperty(default=True, options={"HIDDEN", "SKIP_SAVE"})
+    filter_glob: StringProperty(default="*.stl;*.png;*.obj;*.mtl;*.3mf;*.json", options={"HIDDEN", "SKIP_SAVE"})
 
     job_title = "Print export"
     job_cancelled_message = "Print export cancelled: nothing was written"

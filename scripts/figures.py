@@ -5,7 +5,8 @@
 
 Runs in a real Blender window (screenshots need one): the paper's Figures 1-3 from the native
 renderer, Figure 4 (the print preview with its stepped transparent window, in Blender's own
-Material Preview), and screenshots of the Strata tab with the live layer view on. The Figure 5
+Material Preview), screenshots of the Strata tab with the live layer view on and of the print
+export's folder browser (File > Export > Strata Transparent Print). The Figure 5
 plots come from BENCHMARKS.md through scripts/plot_benchmarks.py (run by `make figures`).
 Every step is driven from a timer, so Blender draws between steps as it would for a user.
 """
@@ -178,6 +179,61 @@ def print_preview():
     print(f"figures: wrote {screenshot_view('figure4_print_preview.png')}")
 
 
+def export_browser():
+    """File > Export > Strata Transparent Print: the folder browser that opens in the last export's
+    folder (the one print_preview() wrote), with the export's options and its button. Cropped to
+    the listing, the options and the buttons: the path bar and the Recent list would show this
+    machine's temporary folders."""
+    import bpy
+
+    window, area, region = blender_window.largest_view3d()
+    with bpy.context.temp_override(window=window, area=area, region=region):
+        bpy.ops.strata.export_print("INVOKE_DEFAULT")
+    for _ in range(4):  # the browser opens in a window of its own, adds its regions and lists the folder
+        yield 1.0
+    browser = next(w for w in bpy.context.window_manager.windows
+                   if any(a.type == "FILE_BROWSER" for a in w.screen.areas))
+    browser_area = next(a for a in browser.screen.areas if a.type == "FILE_BROWSER")
+    regions = {r.type: r for r in browser_area.regions}
+    with tempfile.TemporaryDirectory(prefix="strata_figures_") as folder:
+        whole = os.path.join(folder, "browser.png")
+        with bpy.context.temp_override(window=browser):
+            bpy.ops.wm.redraw_timer(type="DRAW_WIN_SWAP", iterations=2)
+            bpy.ops.screen.screenshot(filepath=whole)
+        x0 = regions["TOOLS"].width  # right of the sidebar (Volumes, System, Bookmarks, Recent)
+        y1 = regions["UI"].y  # below the path bar
+        path = crop_png(whole, "screen_export_browser.png", x0, 0, browser.width, y1)
+    print(f"figures: wrote {path}")
+    with bpy.context.temp_override(window=browser, area=browser_area):
+        bpy.ops.file.cancel()
+    yield 0.5
+
+
+def crop_png(source, name, x0, y0, x1, y1):
+    """docs/figures/<name>: the part [x0, x1) x [y0, y1) (pixels from the bottom left) of a PNG."""
+    from array import array
+
+    import bpy
+
+    image = bpy.data.images.load(source, check_existing=False)
+    width, height = image.size
+    pixels = array("f", [0.0]) * (width * height * 4)
+    image.pixels.foreach_get(pixels)
+    bpy.data.images.remove(image)
+    x1, y1 = min(x1, width), min(y1, height)
+    cropped = array("f")
+    for y in range(y0, y1):
+        cropped.extend(pixels[(y * width + x0) * 4 : (y * width + x1) * 4])
+    out = bpy.data.images.new("strata crop", width=x1 - x0, height=y1 - y0, alpha=True)
+    out.pixels.foreach_set(cropped)
+    path = os.path.join(OUT, name)
+    out.filepath_raw = path
+    out.file_format = "PNG"
+    out.save()
+    bpy.data.images.remove(out)
+    return path
+
+
 def steps():
     setup()
     yield 1.0
@@ -189,6 +245,7 @@ def steps():
     screenshots_layer_view()
     yield 0.5
     yield from print_preview()
+    yield from export_browser()
 
 
 RUNNING = steps()
