@@ -4,7 +4,8 @@
 and nothing from before it is lost.
 
 Operators are called with ``undo=True`` (the third argument of a ``bpy.ops`` call): Blender then
-pushes a step exactly as for a click, and only for an operator whose type asks for one."""
+pushes a step exactly as for a click, and only for an operator whose type asks for one. Drag
+Light, which only a real mouse drives, has its own test (test_drag_light_undo.py)."""
 
 import math
 import os
