@@ -3,9 +3,12 @@
 
 ``strata.export_print`` gathers the layers (evaluated world-space meshes, base-colour images)
 and the windows, and runs the native ``_strata.export_print`` on a worker thread; a modal
-timer moves Blender's progress bar and Esc cancels. Run from a script or in ``--background``
-it works synchronously. It never changes the scene or the user's images: everything it writes
-goes into the export folder, all or nothing.
+timer moves Blender's progress bar and Esc cancels. From File > Export and the panel's Export
+button it first opens a folder browser, as Blender's exporters do, starting in the last export's
+folder (``Scene.strata.last_export_dir``); Quick Export (``quick=True``) writes into the scene's
+Export Folder at once. Run from a script or in ``--background`` it works synchronously. It never
+changes the layers or the user's images: everything it writes goes into the export folder, all
+or nothing, and the scene only records where (``last_export_dir``, so undo covers it).
 
 Command line (any Blender the add-on supports)::
 
@@ -13,19 +16,19 @@ Command line (any Blender the add-on supports)::
         "import bpy; bpy.ops.strata.export_print(directory='out/print')"
 
 (the add-on must be enabled in that Blender; a failed export raises RuntimeError, so
-``--python-exit-code 1`` makes Blender exit with 1). ``cli_export(argv)`` below is the same
-thing as a function for command-line front ends.
+``--python-exit-code 1`` makes Blender exit with 1). ``blender --command strata export`` (cli.py)
+calls the same operator.
 """
 
 import os
 
 import bpy
-from bpy.props import BoolProperty, StringProperty
+from bpy.props import BoolProperty, IntProperty, StringProperty
 
 from . import _strata, bridge, jobs, materials
 from .registration import StrataSubPanel, class_registration
 
-# the last export's summary per scene name (kept outside the scene: exporting changes nothing)
+# the last export's summary per scene name, for the panel (a session's state, not saved)
 _last_summary = {}
 
 FORMATS = (("export_stl", "STL"), ("export_png", "PNG"), ("export_obj", "OBJ"), ("export_3mf", "3MF"))
@@ -110,8 +113,9 @@ def gather_windows(scene):
             for obj in bridge.window_objects(scene)]
 
 
-def export_arguments(context, directory=""):
-    """Everything the native export needs, read from the scene on the main thread."""
+def export_arguments(context, directory="", threads=0):
+    """Everything the native export needs, read from the scene on the main thread (``threads``
+    0: Blender's count, ``scene.render.threads``, which is the command line's ``-t`` when given)."""
     scene = context.scene
     settings = scene.strata
     formats = tuple(name for prop, name in FORMATS if getattr(settings, prop))
@@ -125,6 +129,7 @@ def export_arguments(context, directory=""):
         "inset": float(settings.inset),
         "unit_scale_mm": float(scene.unit_settings.scale_length) * 1000.0,
         "formats": formats,
+        "threads": int(threads or scene.render.threads),
     }
 
 
@@ -151,9 +156,9 @@ def summary_of(report):
     }
 
 
-def run_export(context, directory="", progress=None):
+def run_export(context, directory="", progress=None, threads=0):
     """Synchronous export: returns the report dict. Raises ExportError or _strata.Error."""
-    return _strata.export_print(**export_arguments(context, directory), progress=progress)
+    return _strata.export_print(**export_arguments(context, directory, threads), progress=progress)
 
 
 # --- operators
@@ -164,14 +169,36 @@ class STRATA_OT_export_print(jobs.NativeJobOperator, bpy.types.Operator):
 
     bl_idname = "strata.export_print"
     bl_label = "Export Transparent Print"
-    bl_options = {"REGISTER"}
+    # UNDO: a finished export records its folder in the scene (last_export_dir)
+    bl_options = {"REGISTER", "UNDO"}
 
+    # SKIP_SAVE: Blender would reuse the last browsed folder for the next call, Quick Export
+    # included; the browser starts in the scene's last_export_dir instead
     directory: StringProperty(
         name="Folder",
         description="Folder to write into (empty: the scene's Export Folder)",
         default="",
         subtype="DIR_PATH",
+        options={"SKIP_SAVE"},
     )
+    quick: BoolProperty(
+        name="Quick Export",
+        description="Write into the scene's Export Folder (or the given folder) without opening a file browser",
+        default=False,
+        options={"HIDDEN", "SKIP_SAVE"},  # set by the panel's button; the browser shows only Threads
+    )
+    threads: IntProperty(
+        name="Threads",
+        description="CPU threads of the export (0: Blender's count, from -t or the scene's render settings)",
+        default=0,
+        min=0,
+        max=1024,
+        options={"SKIP_SAVE"},
+    )
+    # the file browser shows folders and the files an export writes, so a folder that already
+    # holds an export (which a new one replaces) can be told from an empty one
+    filter_folder: BoolProperty(default=True, options={"HIDDEN", "SKIP_SAVE"})
+    filter_glob: StringProperty(default="*.stl;*.png;*.obj;*.mtl;*.3mf;*.json", options={"HIDDEN", "SKIP_SAVE"})
 
     job_title = "Print export"
     job_cancelled_message = "Print export cancelled: nothing was written"
@@ -179,22 +206,63 @@ class STRATA_OT_export_print(jobs.NativeJobOperator, bpy.types.Operator):
     job_thread_name = "strata-export"
     job_pass_events = True
 
+    _browsed = False
+
     @classmethod
     def poll(cls, context):
         return context.scene is not None
 
+    def invoke(self, context, event):
+        """A folder browser (File > Export, the panel's Export button) that starts in the last
+        export's folder; Quick Export and background runs export at once."""
+        if self.quick or bpy.app.background:
+            return super().invoke(context, event)
+        if not self.directory:
+            self.directory = browser_start_folder(context.scene)
+        self._browsed = True
+        context.window_manager.fileselect_add(self)
+        return {"RUNNING_MODAL"}
+
+    def execute(self, context):
+        if self._browsed:  # the browser's Export button: run on the worker thread (progress, Esc)
+            self._browsed = False
+            return super().invoke(context, None)
+        return super().execute(context)
+
     def run_now(self, context):
-        return self.job_done(context, run_export(context, self.directory))
+        return self.job_done(context, run_export(context, self.directory, threads=self.threads))
 
     def job_call(self, context):
-        return _strata.export_print, export_arguments(context, self.directory)
+        return _strata.export_print, export_arguments(context, self.directory, threads=self.threads)
 
     def job_done(self, context, report):
         summary = summary_of(report)
         _last_summary[context.scene.name] = summary
+        context.scene.strata.last_export_dir = summary["directory"]
         level = {"INFO"} if summary["watertight"] else {"WARNING"}
         self.report(level, f"Print export: {summary['text']} -> {summary['directory']}")
         return {"FINISHED"}
+
+
+def browser_start_folder(scene):
+    """Where the export's folder browser opens: the last export's folder, else the scene's Export
+    Folder (when it can be resolved), else Blender's default (empty)."""
+    if scene.strata.last_export_dir:
+        return scene.strata.last_export_dir
+    try:
+        return export_directory(scene) + os.sep
+    except ExportError:
+        return ""
+
+
+def preview_folder(scene, directory=""):
+    """Where Preview Print looks: the given folder, else the last export's (wherever the browser
+    sent it), else the scene's Export Folder."""
+    if directory:
+        return export_directory(scene, directory)
+    if scene.strata.last_export_dir:
+        return os.path.normpath(bpy.path.abspath(scene.strata.last_export_dir))
+    return export_directory(scene)
 
 
 def preview_collection_name(scene):
@@ -208,15 +276,16 @@ class STRATA_OT_preview_print(bpy.types.Operator):
     bl_label = "Preview Print"
     bl_options = {"REGISTER", "UNDO"}
 
-    directory: StringProperty(name="Folder", description="Export folder (empty: the scene's)", default="",
-                              subtype="DIR_PATH")
+    directory: StringProperty(name="Folder",
+                              description="Export folder (empty: the last export's, else the scene's Export Folder)",
+                              default="", subtype="DIR_PATH")
     hide_layers: BoolProperty(name="Hide Layers", description="Hide the layer objects while previewing",
                               default=False)
 
     def execute(self, context):
         scene = context.scene
         try:
-            folder = export_directory(scene, self.directory)
+            folder = preview_folder(scene, self.directory)
         except ExportError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
@@ -284,18 +353,6 @@ def show_alpha(material):
         material.shadow_method = "HASHED"
 
 
-def cli_export(argv):
-    """``[folder]``: exports the open file's scene; prints the summary, returns 0 or 1."""
-    directory = argv[0] if argv else ""
-    try:
-        report = run_export(bpy.context, directory)
-    except (ExportError, _strata.Error, ValueError) as error:
-        print(f"strata export: failed: {error}")
-        return 1
-    print(f"strata export: {summary_of(report)['text']} -> {report['directory']}")
-    return 0
-
-
 # --- UI
 
 
@@ -316,7 +373,11 @@ class STRATA_PT_export(StrataSubPanel, bpy.types.Panel):
         windows = bridge.window_objects(scene)
         if not windows:
             layout.label(text="No window: add one (Add Window) to make an opening", icon="INFO")
-        layout.operator(STRATA_OT_export_print.bl_idname, icon="EXPORT")
+        column = layout.column(align=True)
+        # like File > Export: a folder browser; Quick Export writes into the Export Folder above at once
+        column.operator(STRATA_OT_export_print.bl_idname, text="Export Transparent Print...", icon="EXPORT")
+        column.operator(STRATA_OT_export_print.bl_idname, text="Quick Export to Export Folder",
+                        icon="FILE_FOLDER").quick = True
         summary = _last_summary.get(scene.name)
         if summary:
             box = layout.box()

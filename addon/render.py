@@ -121,8 +121,10 @@ def camera_matrices(context, depsgraph, use_camera, width, height):
     return bridge.matrix_rows(view), bridge.matrix_rows(projection), width, height
 
 
-def render_arguments(context, *, use_camera=True, width=0, height=0, method="PER_LAYER", diagnostics=False):
-    """Everything _strata.render needs for the scene as it is now (keyword arguments)."""
+def render_arguments(context, *, use_camera=True, width=0, height=0, method="PER_LAYER", diagnostics=False,
+                     threads=0):
+    """Everything _strata.render needs for the scene as it is now (keyword arguments). ``threads``
+    0: Blender's count, ``scene.render.threads`` (the command line's ``-t`` when given)."""
     depsgraph = context.evaluated_depsgraph_get()
     view, projection, width, height = camera_matrices(context, depsgraph, use_camera, width, height)
     settings = context.scene.strata
@@ -139,6 +141,7 @@ def render_arguments(context, *, use_camera=True, width=0, height=0, method="PER
         "diagnostics": diagnostics,
         # the panel's Blend Opacity, as the GPU layer view uses it, so both show the same image
         "blend_opacity": float(settings.blend_opacity) if settings.view_mode == "ALPHA_BLEND" else None,
+        "threads": int(threads or context.scene.render.threads),
     }
 
 
@@ -167,7 +170,8 @@ def store_image(result, show=True, context=None):
 
 
 def save_image(result, filepath):
-    """Writes the render to a .png or .exr file (the folder is made if needed); returns the path."""
+    """Writes the render to a .png or .exr file (the folder is made if needed), whole or not at
+    all; returns the path."""
     path = bpy.path.abspath(filepath)
     if os.path.splitext(path)[1].lower() not in (".png", ".exr"):
         raise RenderError(f"'{filepath}': the file name must end in .png or .exr")
@@ -177,14 +181,27 @@ def save_image(result, filepath):
             os.makedirs(folder, exist_ok=True)
         except OSError as error:  # not writable, or a file in the way
             raise RenderError(f"cannot make the folder '{folder}' for '{filepath}': {error.strerror}") from None
-    _strata.write_render(path, result["pixels"], result["width"], result["height"])
+    # written under a temporary name (same extension: it picks the format) and renamed, so a
+    # failure (a full disk, a killed farm job) never leaves a partial image under the real name
+    stem, extension = os.path.splitext(path)
+    temporary = f"{stem}.{os.getpid()}.partial{extension}"
+    try:
+        _strata.write_render(temporary, result["pixels"], result["width"], result["height"])
+        os.replace(temporary, path)
+    except _strata.Error as error:  # its message names the file: the user's name, not ours
+        raise RenderError(str(error).replace(temporary, path)) from None
+    except OSError as error:
+        raise RenderError(f"cannot write image '{path}': {error.strerror}") from None
+    finally:
+        if os.path.exists(temporary):
+            os.remove(temporary)
     return path
 
 
-def render_to_image(context, *, filepath="", use_camera=True, width=0, height=0, method="PER_LAYER"):
+def render_to_image(context, *, filepath="", use_camera=True, width=0, height=0, method="PER_LAYER", threads=0):
     """The operator's work, synchronously: render, store in the image, save; returns (image, path)."""
     result = _strata.render(**render_arguments(context, use_camera=use_camera, width=width, height=height,
-                                               method=method))
+                                               method=method, threads=threads))
     image = store_image(result, context=context)
     path = save_image(result, filepath) if filepath else None
     return image, path
@@ -198,7 +215,7 @@ class STRATA_OT_render_layer_view(jobs.NativeJobOperator, bpy.types.Operator):
 
     bl_idname = "strata.render_layer_view"
     bl_label = "Render Layer View"
-    bl_options = {"REGISTER"}
+    bl_options = {"REGISTER", "UNDO"}  # makes or overwrites the image "Strata Layer View"
 
     filepath: StringProperty(
         name="File",
@@ -234,6 +251,14 @@ class STRATA_OT_render_layer_view(jobs.NativeJobOperator, bpy.types.Operator):
         ),
         default="PER_LAYER",
     )
+    threads: IntProperty(
+        name="Threads",
+        description="CPU threads of the render (0: Blender's count, from -t or the scene's render settings)",
+        default=0,
+        min=0,
+        max=1024,
+        options={"SKIP_SAVE"},
+    )
 
     job_title = "Render Layer View"
     job_cancelled_message = "Render Layer View cancelled"
@@ -245,7 +270,8 @@ class STRATA_OT_render_layer_view(jobs.NativeJobOperator, bpy.types.Operator):
         return context.scene is not None
 
     def _options(self):
-        return {"use_camera": self.use_camera, "width": self.width, "height": self.height, "method": self.method}
+        return {"use_camera": self.use_camera, "width": self.width, "height": self.height, "method": self.method,
+                "threads": self.threads}
 
     def run_now(self, context):
         image, path = render_to_image(context, filepath=self.filepath, **self._options())
