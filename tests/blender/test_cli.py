@@ -37,6 +37,7 @@ def two_nested_cubes_with_a_camera(path, *, aging=False):
         side.data.ortho_scale = 6.0
         bpy.data.scenes.new("Empty")
     scene.camera = scene.objects["Top"]
+    scene.strata.epoch = 0.0  # an earlier test in this Blender may have left the scene at another epoch
     scene.frame_set(1)
     bpy.ops.wm.save_as_mainfile(filepath=path)
 
