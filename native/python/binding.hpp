@@ -127,5 +127,6 @@ int add_sample_functions(PyObject* module);
 int add_validate_functions(PyObject* module);
 int add_viewport_functions(PyObject* module);
 int add_export_functions(PyObject* module);
+int add_measure_functions(PyObject* module);
 
 }  // namespace strata::py

@@ -1,0 +1,125 @@
+// Internals of native/src/measure/: the surface measured to (a CGAL AABB tree over its
+// triangles, with the pseudo-normals that give a closest point its side), the measured mesh's
+// vertex normals, and the chunked worker loop both measures run on.
+#pragma once
+
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/AABB_triangle_primitive.h>
+#include <CGAL/Simple_cartesian.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <new>
+#include <string>
+#include <system_error>
+#include <thread>
+#include <vector>
+
+#include "strata/measure.hpp"
+
+namespace strata::measure {
+
+// plain doubles: the tree's queries are constructions (points, distances), which exact
+// predicates would not make more exact, only slower
+using Kernel = CGAL::Simple_cartesian<double>;
+using Point = Kernel::Point_3;
+using Vector = Kernel::Vector_3;
+using Triangle = Kernel::Triangle_3;
+using Primitive = CGAL::AABB_triangle_primitive<Kernel, std::vector<Triangle>::const_iterator>;
+using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
+
+// refuses a mesh without vertices or with a non-finite position, naming it
+Status check_positions(const MeshView& mesh, const std::string& what);
+
+// per vertex, the index of the first vertex at a bit-identical position (Blender splits
+// vertices at seams and sharp edges of imported meshes; the surface is one across them)
+std::vector<uint32_t> weld_vertices(const MeshView& mesh);
+
+// angle-weighted vertex normals (not normalized; zero for a vertex of no triangle of non-zero
+// area) summed over welded vertices, indexed by vertex
+std::vector<Vector> vertex_normals(const MeshView& mesh, const std::vector<uint32_t>& weld);
+
+// the surface measured to
+struct Surface {
+  std::vector<Triangle> triangles;  // non-degenerate triangles only, in the tree
+  Tree tree;
+  // with pseudo-normals (for a signed distance), per kept triangle: the unit face normal, the
+  // three edge pseudo-normals (edge i runs from corner i to corner i + 1) and the three corners'
+  // vertex pseudo-normals
+  std::vector<Vector> face_normal;
+  std::vector<std::array<Vector, 3>> edge_normal, corner_normal;
+};
+
+// builds the tree (and the pseudo-normals when `signed_side`); refuses a mesh without a
+// triangle of non-zero area, naming it
+Status build_surface(const MeshView& mesh, const std::string& what, bool signed_side, Surface& out);
+
+// the feature of a triangle a closest point lies on
+enum class Feature : uint8_t { face, vertex0, vertex1, vertex2, edge01, edge12, edge20 };
+
+struct ClosestPoint {
+  Point point;
+  std::size_t triangle = 0;  // index into Surface::triangles
+  Feature feature = Feature::face;
+  double squared_distance = 0.0;
+};
+
+// the nearest point of the surface to `query`; `hint` (a point of the surface near the answer,
+// e.g. the previous vertex's) bounds the search from the start. The tree's traversal visits the
+// nearer child box first and prunes boxes beyond the best distance so far; the point-triangle
+// distance is Ericson's (Real-Time Collision Detection, 5.1.5), which also names the feature.
+ClosestPoint closest_point(const Surface& surface, const Point& query, const ClosestPoint* hint);
+
+// the distance along the unit direction `direction` from `origin` to the first triangle it hits
+// (t >= 0; Moeller-Trumbore), or a negative value when it hits none. A ray in a triangle's plane
+// does not hit that triangle (its neighbours across the edges it runs into do).
+double first_hit(const Surface& surface, const Point& origin, const Vector& direction);
+
+// the side of `query` against its closest point: the pseudo-normal of the feature the point lies
+// on (face, edge or vertex), dotted with the offset; negative inside
+double side(const Surface& surface, const ClosestPoint& closest, const Point& query);
+
+// runs body(first, last) over [0, count) in chunks on worker threads; no exception leaves a
+// worker (out of memory becomes Status::memory); a cancel stops the chunks not yet started
+template <class Body>
+Status for_chunks(std::size_t count, unsigned threads, Progress* progress, Body&& body) {
+  constexpr std::size_t chunk = 2048;
+  const std::size_t chunks = (count + chunk - 1) / chunk;
+  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  const std::size_t workers = std::min<std::size_t>(threads, chunks);
+  std::atomic<std::size_t> next{0}, done{0};
+  std::atomic<bool> stop{false};
+  std::vector<Status> errors(std::max<std::size_t>(workers, 1));
+  auto work = [&](std::size_t worker) {
+    try {
+      for (std::size_t c; !stop.load(std::memory_order_relaxed) && (c = next.fetch_add(1)) < chunks;) {
+        body(c * chunk, std::min(count, (c + 1) * chunk));
+        const std::size_t finished = done.fetch_add(1) + 1;
+        if (!Progress::step(progress, double(finished) / double(chunks))) stop = true;
+      }
+    } catch (const std::bad_alloc&) {
+      errors[worker] = Status::memory("out of memory while measuring");
+      stop = true;
+    } catch (const std::exception& e) {
+      errors[worker] = Status::invalid(std::string("internal error while measuring: ") + e.what());
+      stop = true;
+    }
+  };
+  std::vector<std::thread> pool;
+  try {
+    for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(work, w);
+  } catch (const std::system_error&) {
+    // fewer threads than asked for: the ones started and this one share the chunks
+  }
+  work(0);
+  for (std::thread& t : pool) t.join();
+  for (const Status& s : errors)
+    if (!s.ok()) return s;
+  if (Progress::cancelled(progress)) return Status::cancelled();
+  return {};
+}
+
+}  // namespace strata::measure
