@@ -110,9 +110,40 @@ class StrataSceneSettings(PropertyGroup):
             ("GEOMETRY", "Geometry", "Base colour lit by the headlight, geometric normals only"),
             ("NORMAL", "Normal Map", "Geometry plus the material's normal map"),
             ("PBR", "PBR", "Full metallic-roughness shading with every texture map"),
+            ("MEASURE", "Measure", "Each layer coloured by its measured thickness or change (Measure panel)"),
         ),
         default="PBR",
         update=_redraw_views,
+    )
+    measure: EnumProperty(
+        name="Measure",
+        description="Which measurement the Measure shading shows",
+        items=(
+            ("THICKNESS", "Thickness", "Distance of each layer to the next inner one (strata_thickness), viridis"),
+            ("CHANGE", "Change", "Signed distance to a reference survey (strata_change), red where material was lost"),
+        ),
+        default="THICKNESS",
+        update=_redraw_views,
+    )
+    measure_range_auto: BoolProperty(
+        name="Automatic Range",
+        description="Colour range from the last measurement's statistics (5th to 95th percentile; symmetric for change)",
+        default=True,
+        update=_redraw_views,
+    )
+    measure_range: FloatVectorProperty(
+        name="Range",
+        description="Values at the colour map's two ends (scene units), used when the range is not automatic",
+        size=2,
+        default=(0.0, 0.01),
+        subtype="NONE",
+        unit="LENGTH",
+        update=_redraw_views,
+    )
+    measure_legend: BoolProperty(
+        name="Legend on Renders",
+        description="Render Layer View draws the Measure shading's legend (colours, values in mm) into its image",
+        default=True,
     )
     v_alpha: FloatProperty(
         name="v\u03b1",

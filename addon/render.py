@@ -23,7 +23,7 @@ import os
 import bpy
 from bpy.props import BoolProperty, EnumProperty, IntProperty, StringProperty
 
-from . import _strata, bridge, jobs, materials, rti, viewport
+from . import _strata, bridge, jobs, materials, measure_ops, rti, viewport
 from .registration import StrataSubPanel, class_registration
 
 IMAGE_NAME = "Strata Layer View"
@@ -59,9 +59,12 @@ def gather_layers(context, depsgraph):
         raise RenderError("No visible layers: make layers from the selected meshes first (Make Layers)")
     cache = {}
     out = []
+    scene = context.scene
+    measured = measure_ops.shading_active(scene)
     for obj in objects:
         try:
-            maps = [material_dict(m, cache) for m in materials.layer_materials(obj)]
+            layer_maps = measure_ops.shaded_materials(obj, scene) if measured else materials.layer_materials(obj)
+            maps = [material_dict(m, cache) for m in layer_maps]
         except ValueError as error:
             raise RenderError(f"layer '{obj.name}': {error}") from error
         layer = {
@@ -78,6 +81,8 @@ def gather_layers(context, depsgraph):
             raise RenderError(str(error)) from error
         if relit is not None:
             layer["rti"] = relit
+        if measured:
+            measure_ops.apply_shading(layer, obj, depsgraph, scene)
         out.append(layer)
     return out
 
@@ -133,7 +138,7 @@ def render_arguments(context, *, use_camera=True, width=0, height=0, method="PER
         "width": width,
         "height": height,
         "mode": settings.view_mode,
-        "shading": settings.shading,
+        "shading": measure_ops.native_shading(settings.shading),
         "v_alpha": float(settings.v_alpha),
         "path": method,
         "diagnostics": diagnostics,
@@ -147,7 +152,10 @@ def render_arguments(context, *, use_camera=True, width=0, height=0, method="PER
 
 def store_image(result, show=True, context=None):
     """Writes the render into the image "Strata Layer View" (made or resized as needed) and shows
-    it in the open Image Editors; returns the image."""
+    it in the open Image Editors; returns the image. The Measure shading's legend is drawn into
+    the result first when the scene asks for it (so a saved file carries it too)."""
+    if context is not None:
+        measure_ops.add_legend(result, context.scene)
     width, height = result["width"], result["height"]
     image = bpy.data.images.get(IMAGE_NAME)
     if image is None:

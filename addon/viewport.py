@@ -27,7 +27,7 @@ from array import array
 import bpy
 from bpy.app.handlers import persistent
 
-from . import bridge, layers, materials, rti
+from . import bridge, layers, materials, measure_ops, rti
 from .registration import class_registration
 
 SHADING_MODES = {"GEOMETRY": 0, "NORMAL": 1, "PBR": 2}
@@ -237,7 +237,9 @@ class Renderer:
 
     def _material_params(self, obj):
         params = []
-        for maps in materials.layer_materials(obj):
+        scene = bpy.context.scene
+        layer_maps = measure_ops.shaded_materials(obj, scene) if measure_ops.shading_active(scene) else None
+        for maps in layer_maps or materials.layer_materials(obj):
             flags = 0
             textures = {}
             for bit, name, sampler in (
@@ -267,6 +269,8 @@ class Renderer:
 
         gpu = self.gpu
         mesh = bridge.mesh_arrays(obj, depsgraph, uvs=True, normals=True)  # as the CPU renderer reads it
+        if measure_ops.shading_active(bpy.context.scene):
+            mesh["loop_uvs"] = measure_ops.shaded_uvs(obj, depsgraph, bpy.context.scene)
         corners = _strata.viewport_corners(mesh)
         draws = []
         for first, count in corners["materials"]:
@@ -368,7 +372,8 @@ class Renderer:
 
     def _draw_layer(self, shader, layer, obj, opacity):
         settings = obj.strata
-        tint = tuple(settings.tint) + (float(settings.tint_strength),)
+        measured = measure_ops.shading_active(bpy.context.scene)  # the colour map alone: no tint, no RTI
+        tint = tuple(settings.tint) + (0.0 if measured else float(settings.tint_strength),)
         for batch, params in zip(layer.draws, layer.material_params + [layer.material_params[-1]] * len(layer.draws)):
             if batch is None:
                 continue
@@ -379,7 +384,7 @@ class Renderer:
             shader.uniform_float("tint", tint)
             for sampler, tex in params["textures"].items():
                 shader.uniform_sampler(sampler, tex)
-            has_rti = layer.rti_texture is not None
+            has_rti = layer.rti_texture is not None and not measured
             shader.uniform_block("strata_rti", layer.rti_ubo if has_rti else self.no_rti_ubo)
             shader.uniform_sampler("rti_coefficients_tx", layer.rti_texture if has_rti else self.dummy_rti)
             batch.draw(shader)
@@ -393,6 +398,10 @@ class Renderer:
         region_data = context.region_data
         depsgraph = context.evaluated_depsgraph_get()
         self.forget_missing({_key(o) for o in objects})
+        measure_key = measure_ops.view_key(scene)
+        if measure_key != getattr(self, "measure_key", None):  # the colours' UVs and maps change
+            self.mark_dirty(geometry=True, material=True)
+            self.measure_key = measure_key
         gpus = [self.layer_gpu(o, depsgraph) for o in objects]
         k = len(objects)
         weights = layers.weights([o.strata.highlight for o in objects], settings.v_alpha)
@@ -503,8 +512,11 @@ def native_layers(objects, depsgraph):
     """The layers as ``_strata.render`` takes them, read exactly as the GPU path reads them
     (same meshes, same images and sRGB flags, same factors, same tint rule)."""
     out = []
+    scene = bpy.context.scene
+    measured = measure_ops.shading_active(scene)
     for obj in objects:
-        mats = [materials.native_material(maps, _readable_image) for maps in materials.layer_materials(obj)]
+        layer_maps = measure_ops.shaded_materials(obj, scene) if measured else materials.layer_materials(obj)
+        mats = [materials.native_material(maps, _readable_image) for maps in layer_maps]
         layer = {
             "mesh": bridge.mesh_arrays(obj, depsgraph, uvs=True, normals=True),
             "materials": mats,
@@ -520,6 +532,8 @@ def native_layers(objects, depsgraph):
             relit = None  # the GPU path shades an unreadable RTI normally too
         if relit is not None:
             layer["rti"] = relit
+        if measured:
+            measure_ops.apply_shading(layer, obj, depsgraph, scene)
         out.append(layer)
     return out
 
@@ -539,7 +553,7 @@ def native_image(context, objects, width, height):
         width,
         height,
         mode=settings.view_mode,
-        shading=settings.shading,
+        shading=measure_ops.native_shading(settings.shading),
         v_alpha=float(settings.v_alpha),
         blend_opacity=float(settings.blend_opacity) if settings.view_mode == "ALPHA_BLEND" else None,
     )
@@ -565,7 +579,7 @@ class _Fallback:
         key = (
             tuple(v for row in context.region_data.perspective_matrix for v in row),
             width, height, settings.view_mode, settings.shading, round(settings.v_alpha, 6),
-            round(settings.blend_opacity, 6), _scene_generation,
+            round(settings.blend_opacity, 6), _scene_generation, measure_ops.view_key(context.scene),
             tuple((o.name, o.strata.highlight, tuple(o.strata.tint), o.strata.tint_strength) for o in objects),
             tuple(tuple(rti.shading_parameters(o).values()) for o in objects if rti.has_coefficients(o)),
         )

@@ -3,8 +3,8 @@
     xvfb-run -a -s "-screen 0 1280x1024x24" blender --factory-startup --python scripts/figures.py -- \
         [--build build] [--out docs/figures] [--size 768]
 
-Runs in a real Blender window (screenshots need one): the paper's Figures 1-3 from the native
-renderer, Figure 4 (the print preview with its stepped transparent window, in Blender's own
+Runs in a real Blender window (screenshots need one): the paper's Figures 1-3 and Figure 6 (the
+Measure shading) from the native renderer, Figure 4 (the print preview with its stepped transparent window, in Blender's own
 Material Preview), and screenshots of the Strata tab with the live layer view on. The Figure 5
 plots come from BENCHMARKS.md through scripts/plot_benchmarks.py (run by `make figures`).
 Every step is driven from a timer, so Blender draws between steps as it would for a user.
@@ -108,6 +108,11 @@ def renders():
 
     for path in render.render_figures(bpy.context, OUT, width=ARGS.size, height=ARGS.size):
         print(f"figures: wrote {path}")
+    from strata import measure_ops
+
+    path = measure_ops.render_measure_figure(bpy.context, os.path.join(OUT, "figure6_thickness.png"),
+                                             width=ARGS.size, height=ARGS.size)
+    print(f"figures: wrote {path}")
 
 
 def click_strata_tab():

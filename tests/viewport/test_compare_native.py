@@ -264,6 +264,27 @@ class CompareWithNativeRendererTest(unittest.TestCase):
         self.assertEqual(self.viewport.renderer().stats["texture_uploads"], uploads)
         self.assertNotEqual(before, after)
 
+    def test_vessel_measure_shading_shows_the_coatings_thickness_through_the_paint(self):
+        self.new_scene("VESSEL")
+        self.set_view((math.radians(80), 0.0, math.radians(15)))
+        self.assertEqual(bpy.ops.strata.measure_thickness(), {"FINISHED"})
+        settings = bpy.context.scene.strata
+        settings.shading, settings.v_alpha = "MEASURE", 0.8
+        settings.measure_range_auto = False
+        settings.measure_range = (0.0035, 0.0055)  # the sample's 4 mm paint and 5 mm coating
+        self.layers[1].strata.highlight = True
+        try:
+            measured = self.check("vessel_measure_thickness")
+            gpu_pixels, width, height = self.viewport.renderer().read_composite(self.space.as_pointer())
+            image = numpy.frombuffer(gpu_pixels, dtype=numpy.float32).reshape(height, width, 4)
+            covered = image[image[..., 3] > 0]
+            # viridis near its top end (the coating's 5 mm, 80 % of the weight): green over blue
+            self.assertGreater(float(numpy.median(covered[:, 1])), float(numpy.median(covered[:, 2])))
+            self.assertGreater(measured["covered"], 1000)
+        finally:
+            self.layers[1].strata.highlight = False
+            settings.measure_range_auto = True
+
     def test_hole_in_the_outer_layer_shows_the_core_like_the_cpu_renderer(self):
         self.new_scene("HOLE")
         self.set_view((math.radians(30), 0.0, 0.0))
