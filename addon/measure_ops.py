@@ -347,6 +347,7 @@ def add_legend(result, scene):
 
 
 _legend_handler = None
+_legend_textures = {}  # measure kind -> GPUTexture of its colour map, made on first draw
 
 
 def _draw_legend():
@@ -363,12 +364,13 @@ def _draw_legend():
     from gpu_extras.presets import draw_texture_2d
 
     kind = scene.strata.measure
-    colors = measure.color_map(kind, 64)
-    data = gpu.types.Buffer("FLOAT", 64 * 4, [c / 255.0 if i < 3 else 1.0 for color in colors
-                                              for i, c in enumerate(color + (255,))])
-    texture = gpu.types.GPUTexture((1, 64), format="SRGB8_A8", data=data)
+    texture = _legend_textures.get(kind)
+    if texture is None:
+        colors = measure.color_map(kind, 64)
+        data = gpu.types.Buffer("FLOAT", 64 * 4, [c / 255.0 for color in colors for c in color + (255,)])
+        texture = _legend_textures[kind] = gpu.types.GPUTexture((1, 64), format="SRGB8_A8", data=data)
     region = context.region
-    x, top, height = region.width - 150, region.height - 40, 160
+    x, top, height = region.width - 200, region.height - 40, 160  # left of the navigation gizmo
     gpu.state.blend_set("ALPHA")
     draw_texture_2d(texture, (x, top - height), 16, height)
     scale = unit_scale_mm(scene)
@@ -448,6 +450,7 @@ def unregister():
     if _legend_handler is not None:
         bpy.types.SpaceView3D.draw_handler_remove(_legend_handler, "WINDOW")
         _legend_handler = None
+    _legend_textures.clear()
     _unregister_classes()
 
 
