@@ -9,8 +9,10 @@ and plate 1 over plate 2 (detail 2: 248,160 triangles per plate, 744,480 in all)
 is the median of --repeat runs of one call per pair, the tree built in each call. The peers get
 each pair's outer vertices as a point cloud and the inner plate as a mesh (binary PLY written
 here, their loading included in the wall time; CloudCompare's own log gives its computing time);
-their values are compared vertex by vertex with Strata's closest distances. A peer that is not
-installed is reported as skipped.
+their signed values are compared vertex by vertex with Strata's change: within CloudCompare's
+reported precision, and where not, whose distance is the smaller (a nearer point of the surface
+found). The same comparison with CloudCompare on nested icospheres (well-shaped triangles). A
+peer that is not installed is reported as skipped (BENCHMARKS.md says how to install them).
 """
 
 import argparse
@@ -239,7 +241,6 @@ def main():
     parser.add_argument("--build", default="build")
     parser.add_argument("--detail", type=int, default=2)
     parser.add_argument("--repeat", type=int, default=5)
-    parser.add_argument("--threads-note", default="")
     parser.add_argument("--cloudcompare", default=shutil.which("CloudCompare") or shutil.which("cloudcompare"))
     parser.add_argument("--pymeshlab-python", default=None)
     args = parser.parse_args()

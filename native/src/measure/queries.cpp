@@ -137,20 +137,18 @@ private:
 }  // namespace
 
 ClosestPoint closest_point(const Surface& surface, const Point& query, const ClosestPoint* hint) {
-  // the nearest of the surface's vertices (the tree's kd-tree of its triangles' first corners) and
-  // the previous answer: a point of the surface, so the answer is at most that far; the tighter
-  // this bound, the fewer boxes the traversal opens
-  const auto nearest = surface.tree.best_hint(query);
-  ClosestPoint start{nearest.first, static_cast<std::size_t>(nearest.second - surface.triangles.cbegin()),
-                     Feature::vertex0, 0.0};
-  if (hint && CGAL::squared_distance(query, hint->point) < CGAL::squared_distance(query, start.point)) start = *hint;
+  // the starting bound, a point of the surface, so the answer is at most that far: the previous
+  // vertex's answer where there is one (neighbouring vertices are close, so it is tight and costs
+  // no search), else a corner of the first triangle; the traversal opens the nearest boxes first,
+  // so even a loose start tightens within a few triangles
+  ClosestPoint start = hint ? *hint : ClosestPoint{surface.triangles.front()[0], 0, Feature::vertex0, 0.0};
   const V offset = v(query) - v(start.point);
   start.squared_distance = dot(offset, offset) * (1.0 + 1e-12) + 1e-300;
   ClosestTraits traits(surface, v(query), start);
   surface.tree.traversal_with_priority(query, traits);
   ClosestPoint best = traits.best();
   if (best.squared_distance >= start.squared_distance) {
-    // nothing nearer than the hint: the hint's own triangle and feature stand, at its distance
+    // nothing nearer than the start: its own triangle and feature stand, at its distance
     best.squared_distance = dot(offset, offset);
   }
   return best;

@@ -86,10 +86,10 @@ Status build_surface(const MeshView& mesh, const std::string& what, bool signed_
   if (out.triangles.empty())
     return Status::invalid(what + " has no triangle of non-zero area: there is no surface to measure to");
   out.tree.rebuild(out.triangles.begin(), out.triangles.end());
-  // both now, not lazily under a lock in the first worker's query: the tree, and its kd-tree of
-  // the triangles' first corners that gives each closest-point query its starting bound
+  // now, not lazily under a lock in the first worker's query; no kd-tree of vertices for starting
+  // bounds (CGAL's accelerate_distance_queries): each query starts from the previous vertex's
+  // answer, and building it cost more than it saved
   out.tree.build();
-  out.tree.accelerate_distance_queries();
   if (!signed_side) return {};
 
   const std::vector<uint32_t> weld = weld_vertices(mesh);
