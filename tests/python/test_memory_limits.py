@@ -80,6 +80,9 @@ elif entry == "volume":
     path = os.path.join(workdir, "sphere.mhd")
     _strata.volume_write_metaimage(path, values, (n, n, n))
     call = lambda: _strata.volume_layers(path, [0.5], smooth=2)
+elif entry == "measure":
+    outer, inner, _core = plates(1)
+    call = lambda: (_strata.measure_thickness(outer, inner), _strata.measure_change(inner, outer))
 else:
     raise SystemExit("unknown entry " + entry)
 
@@ -140,6 +143,9 @@ class MemoryLimitTest(unittest.TestCase):
 
     def test_volume_mesher_finishes_or_raises_under_any_memory_limit(self):
         self.sweep("volume")
+
+    def test_measures_finish_or_raise_under_any_memory_limit(self):
+        self.sweep("measure")
 
 
 if __name__ == "__main__":
