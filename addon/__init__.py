@@ -15,9 +15,9 @@ bl_info = {
 # Every submodule, each after the ones it imports. A script reload (Reload Scripts, or the add-on
 # disabled and enabled again) re-runs all of them in this order, so none keeps a reference to an
 # old copy of another (tests/blender/test_addon.py checks that the list is complete).
-SUBMODULES = ("layers", "manifest", "materials", "registration", "rti_light", "gpu_shaders", "vdb_file", "jobs",
-              "bridge", "properties", "aging", "validation", "operators", "sample", "rti", "viewport", "ui",
-              "render", "export", "importer", "volume", "cli")
+SUBMODULES = ("layers", "manifest", "materials", "registration", "rti_light", "gpu_shaders", "vdb_file", "measure",
+              "jobs", "bridge", "properties", "aging", "validation", "operators", "sample", "rti", "measure_ops",
+              "viewport", "ui", "render", "export", "importer", "volume", "cli")
 
 if "bpy" in locals():  # a script reload: this package's namespace still holds the old submodules
     import importlib
