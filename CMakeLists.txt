@@ -50,20 +50,63 @@ endfunction()
 find_package(Threads REQUIRED)
 find_package(Python3 3.11 COMPONENTS Interpreter Development.Module)
 strata_require(Python3_Development.Module_FOUND "the CPython 3.11+ headers" "python3-dev")
-# Debian's OpenImageIOConfig.cmake points at OpenCV and PyImath files that the -dev packages do
-# not pull in, so the library is located directly (headers + the two shared libraries)
-find_path(OpenImageIO_INCLUDE_DIR OpenImageIO/imageio.h)
-find_library(OpenImageIO_LIBRARY OpenImageIO)
-find_library(OpenImageIO_Util_LIBRARY OpenImageIO_Util)
+# OpenImageIO: the library of its PyPI wheel, unmodified, shipped in the add-on's lib/ (it is
+# self-contained: manylinux_2_28, its codecs linked in, its symbols in OpenImageIO::v3_2, apart
+# from the OpenImageIO 3.0 that Blender bundles), compiled against the same release's headers from
+# its source distribution. scripts/setup.sh unpacks both into .deps/ (docs/packaging.md).
+set(STRATA_OIIO_VERSION 3.2.2.0)
+set(STRATA_OIIO_DIR "${CMAKE_CURRENT_SOURCE_DIR}/.deps/openimageio-${STRATA_OIIO_VERSION}" CACHE PATH
+    "OpenImageIO's unpacked wheel (wheel/) and source distribution (src/)")
+string(REGEX MATCH "^[0-9]+\\.[0-9]+\\.[0-9]+" STRATA_OIIO_SOVERSION "${STRATA_OIIO_VERSION}")  # 3.2.2
+set(STRATA_OIIO_LIBRARIES "${STRATA_OIIO_DIR}/wheel/OpenImageIO/lib/libOpenImageIO.so.${STRATA_OIIO_SOVERSION}"
+                          "${STRATA_OIIO_DIR}/wheel/OpenImageIO/lib/libOpenImageIO_Util.so.${STRATA_OIIO_SOVERSION}")
+set(_oiio_headers "${STRATA_OIIO_DIR}/src/src/include")
 find_path(Imath_INCLUDE_DIR Imath/half.h)
-if(OpenImageIO_INCLUDE_DIR AND OpenImageIO_LIBRARY AND OpenImageIO_Util_LIBRARY AND Imath_INCLUDE_DIR)
-  set(OpenImageIO_FOUND TRUE)
+find_path(fmt_INCLUDE_DIR fmt/format.h)
+set(OpenImageIO_FOUND TRUE)
+foreach(_file ${STRATA_OIIO_LIBRARIES} "${_oiio_headers}/OpenImageIO/oiioversion.h.in")
+  if(NOT EXISTS "${_file}")
+    set(OpenImageIO_FOUND FALSE)
+  endif()
+endforeach()
+if(NOT OpenImageIO_FOUND)
+  message(FATAL_ERROR "Strata needs OpenImageIO ${STRATA_OIIO_VERSION}'s wheel and source distribution in "
+                      "${STRATA_OIIO_DIR}: run scripts/setup.sh, which fetches and unpacks them")
 endif()
-strata_require(OpenImageIO_FOUND "OpenImageIO" "libopenimageio-dev")
+strata_require(Imath_INCLUDE_DIR "Imath" "libimath-dev")
+strata_require(fmt_INCLUDE_DIR "fmt (OpenImageIO's headers use it, header-only)" "libfmt-dev")
+# the two headers OpenImageIO's own build generates: oiioversion.h (its version and namespaces, as
+# the wheel was built: header-only fmt, inner namespace v<major>_<minor>) and detail/fmt/ (the fmt
+# headers it copies in)
+set(_oiio_generated "${CMAKE_BINARY_DIR}/openimageio-include")
+function(strata_oiio_version_header template output)  # a function: its PROJECT_* names stay local
+  string(REPLACE "." ";" parts "${STRATA_OIIO_VERSION}")
+  list(GET parts 0 PROJECT_VERSION_MAJOR)
+  list(GET parts 1 PROJECT_VERSION_MINOR)
+  list(GET parts 2 PROJECT_VERSION_PATCH)
+  list(GET parts 3 PROJECT_VERSION_TWEAK)
+  set(PROJECT_VERSION_RELEASE_TYPE "")
+  set(OIIO_USE_COMPILED_FMT_VALUE 0)
+  set(PROJ_NAMESPACE OpenImageIO)
+  set(PROJ_VERSION_NAMESPACE "v${PROJECT_VERSION_MAJOR}_${PROJECT_VERSION_MINOR}")
+  file(STRINGS "${Imath_INCLUDE_DIR}/Imath/ImathConfig.h" imath REGEX "define IMATH_VERSION_(MAJOR|MINOR) ")
+  string(REGEX REPLACE ".*IMATH_VERSION_MAJOR ([0-9]+).*" "\\1" Imath_VERSION_MAJOR "${imath}")
+  string(REGEX REPLACE ".*IMATH_VERSION_MINOR ([0-9]+).*" "\\1" Imath_VERSION_MINOR "${imath}")
+  configure_file("${template}" "${output}" @ONLY)
+endfunction()
+strata_oiio_version_header("${_oiio_headers}/OpenImageIO/oiioversion.h.in" "${_oiio_generated}/OpenImageIO/oiioversion.h")
+file(GLOB _fmt_headers "${fmt_INCLUDE_DIR}/fmt/*.h")
+file(COPY ${_fmt_headers} DESTINATION "${_oiio_generated}/OpenImageIO/detail/fmt")
 add_library(strata_oiio INTERFACE)
-target_include_directories(strata_oiio INTERFACE "${OpenImageIO_INCLUDE_DIR}" "${Imath_INCLUDE_DIR}"
-                                                 "${Imath_INCLUDE_DIR}/Imath")
-target_link_libraries(strata_oiio INTERFACE "${OpenImageIO_LIBRARY}" "${OpenImageIO_Util_LIBRARY}")
+target_include_directories(strata_oiio SYSTEM INTERFACE "${_oiio_generated}" "${_oiio_headers}" "${Imath_INCLUDE_DIR}"
+                                                        "${Imath_INCLUDE_DIR}/Imath")
+target_link_libraries(strata_oiio INTERFACE ${STRATA_OIIO_LIBRARIES})
+# GMP (CGAL's exact numbers) ships too, as Debian's libgmp.so.10 in lib/: its libgmp.a is not
+# position-independent (memory.o's stderr relocation), so it cannot be linked into the module.
+# MPFR is linked by CGAL's target but never called, so the module needs none.
+find_library(STRATA_GMP_RUNTIME NAMES libgmp.so.10)
+strata_require(STRATA_GMP_RUNTIME "GMP" "libgmp-dev")
+list(APPEND STRATA_SHIPPED_LIBRARIES ${STRATA_OIIO_LIBRARIES} "${STRATA_GMP_RUNTIME}")
 find_package(glm CONFIG QUIET)
 strata_require(glm_FOUND "GLM" "libglm-dev")
 find_package(CGAL CONFIG QUIET)
@@ -113,18 +156,48 @@ target_link_libraries(_strata PRIVATE strata_core)
 set_target_properties(_strata PROPERTIES PREFIX "" OUTPUT_NAME "_strata" SUFFIX ".abi3.so")
 target_link_options(_strata PRIVATE -Wl,--exclude-libs,ALL -Wl,--no-undefined
                                     -Wl,--unresolved-symbols=ignore-in-object-files)
+# the libraries it ships beside itself (OpenImageIO's, in lib/ of the staged add-on) are found
+# through its own folder, never through an absolute path of the build machine
+set_target_properties(_strata PROPERTIES SKIP_BUILD_RPATH TRUE)
+target_link_options(_strata PRIVATE "-Wl,-rpath,\$ORIGIN/lib" -Wl,--enable-new-dtags
+                                    "-Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/native/compat/module.map")
+set_property(TARGET _strata APPEND PROPERTY LINK_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/native/compat/module.map")
+# its glibc floor is Blender's, 2.28: the references the build machine's newer glibc binds above
+# it go through native/compat/glibc_floor.c to the old versions (the sanitizer build keeps the
+# newest: the ASan runtime intercepts some of them)
+set(STRATA_GLIBC_WRAPPED hypot log pow stat pthread_cond_clockwait __libc_single_threaded)
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND NOT STRATA_SANITIZE)
+  target_sources(_strata PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/native/compat/glibc_floor.c")
+  foreach(_symbol ${STRATA_GLIBC_WRAPPED})
+    target_link_options(_strata PRIVATE "-Wl,--wrap=${_symbol}")
+  endforeach()
+endif()
 
-# --- the staged add-on: build/strata/ and build/strata-<version>.zip
+# --- the staged add-on: build/strata/ and build/strata-<version>-linux_x64.zip, the zip made and
+# validated by Blender's own extension tool, which every bpy module ships (setup.sh's .venv has one)
 set(STRATA_STAGE_DIR "${CMAKE_BINARY_DIR}/strata")
-set(STRATA_ZIP "${CMAKE_BINARY_DIR}/strata-${STRATA_VERSION}.zip")
+set(STRATA_ZIP "${CMAKE_BINARY_DIR}/strata-${STRATA_VERSION}-linux_x64.zip")
+if(NOT STRATA_BLENDER_EXT)
+  file(GLOB _strata_blender_ext
+       "${CMAKE_CURRENT_SOURCE_DIR}/.venv/lib/python3*/site-packages/bpy/*/scripts/addons_core/bl_pkg/cli/blender_ext.py")
+  list(SORT _strata_blender_ext)
+  list(POP_BACK _strata_blender_ext STRATA_BLENDER_EXT)
+endif()
+set(STRATA_BLENDER_EXT "${STRATA_BLENDER_EXT}" CACHE FILEPATH "Blender's extension tool, bl_pkg/cli/blender_ext.py")
+if(NOT EXISTS "${STRATA_BLENDER_EXT}")
+  message(FATAL_ERROR "Strata's zip is built by Blender's extension tool (bl_pkg/cli/blender_ext.py of the bpy "
+                      "module): run scripts/setup.sh, which installs bpy into .venv, or pass -DSTRATA_BLENDER_EXT=")
+endif()
 file(GLOB_RECURSE STRATA_ADDON_FILES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/addon/*.py")
 file(GLOB STRATA_SHADER_FILES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/shaders/*.glsl")
 add_custom_command(
   OUTPUT "${STRATA_ZIP}"
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR} -DSTAGE_DIR=${STRATA_STAGE_DIR}
           -DMODULE=$<TARGET_FILE:_strata> -DZIP=${STRATA_ZIP}
+          -DPYTHON=${Python3_EXECUTABLE} -DBLENDER_EXT=${STRATA_BLENDER_EXT}
+          "-DLIBRARIES=${STRATA_SHIPPED_LIBRARIES}" -DLIBRARY_NOTICES=${STRATA_OIIO_DIR}/wheel/openimageio-${STRATA_OIIO_VERSION}.dist-info/licenses
           -P "${CMAKE_CURRENT_SOURCE_DIR}/scripts/stage.cmake"
-  DEPENDS _strata ${STRATA_ADDON_FILES} ${STRATA_SHADER_FILES}
+  DEPENDS _strata ${STRATA_ADDON_FILES} ${STRATA_SHADER_FILES} ${STRATA_SHIPPED_LIBRARIES}
           "${CMAKE_CURRENT_SOURCE_DIR}/blender_manifest.toml" "${CMAKE_CURRENT_SOURCE_DIR}/scripts/stage.cmake"
   COMMENT "Staging the add-on into ${STRATA_STAGE_DIR} and ${STRATA_ZIP}"
   VERBATIM)

@@ -21,11 +21,22 @@ if "bpy" in locals():  # script reload: reload submodules in dependency order
 
 import bpy  # noqa: E402
 
-from . import bridge, layers, materials, operators, properties, sample, ui, viewport  # noqa: E402
-from . import aging, export, importer, manifest, render, validation  # noqa: E402
-from . import cli, rti, volume  # noqa: E402
+# The compiled core loads first: where it cannot (another platform, a Python older than 3.11, a
+# missing library), only unavailable.py registers, a panel that says what is wrong and what to do
+try:
+    from . import _strata  # noqa: E402, F401
+except (ImportError, OSError) as _core_error:
+    from . import unavailable  # noqa: E402
 
-_modules = (properties, operators, sample, viewport, ui, aging, importer, validation, export, render, rti, volume, cli)
+    unavailable.note_failure(_core_error)
+    _modules = (unavailable,)
+else:
+    from . import bridge, layers, materials, operators, properties, sample, ui, viewport  # noqa: E402
+    from . import aging, export, importer, manifest, render, validation  # noqa: E402
+    from . import cli, rti, volume  # noqa: E402
+
+    _modules = (properties, operators, sample, viewport, ui, aging, importer, validation, export, render, rti,
+                volume, cli)
 
 
 def register():

@@ -2,11 +2,12 @@
 """Strata's whole test suite: every runner, one summary line.
 
 1. C++ unit tests (GoogleTest through CTest)
-2. tests/blender/ in Debian's Blender 3.4 (--background --factory-startup)
-3. tests/blender/ in the bpy 4.5 LTS module (.venv)
-4. tests/viewport/ in a real Blender 3.4 window under xvfb-run
-5. tests/python/ (code and files that need no Blender: docs, figures) with the venv's Python
-6. the C++ unit tests again, built with ASan + UBSan (scripts/sanitize.sh --blender, build-asan/),
+2. Blender's own validator (blender_ext.py validate) on the extension zip
+3. tests/blender/ in Debian's Blender 3.4 (--background --factory-startup)
+4. tests/blender/ in the bpy 4.5 LTS module (.venv)
+5. tests/viewport/ in a real Blender 3.4 window under xvfb-run
+6. tests/python/ (code and files that need no Blender: docs, figures, the zip's ELF files)
+7. the C++ unit tests again, built with ASan + UBSan (scripts/sanitize.sh --blender, build-asan/),
    then tests/blender/ in Blender 3.4 and bpy 4.5 against that module (ASan runtime preloaded)
 
 Each runner's counts are collected; the last line is "N passed, N failed[, N skipped]".
@@ -99,6 +100,19 @@ def blender_tests(name, command_prefix, results_name, timeout=1800):
     return from_json(path, code)
 
 
+def extension_validation():
+    """Blender's own validator on the zip (the build ran it too; a zip edited since fails here)."""
+    import glob
+    tools = sorted(glob.glob(os.path.join(ROOT, ".venv", "lib", "python3*", "site-packages", "bpy", "*", "scripts",
+                                          "addons_core", "bl_pkg", "cli", "blender_ext.py")))
+    zips = glob.glob(os.path.join(BUILD, "strata-*-linux_x64.zip"))
+    if not tools or len(zips) != 1:
+        print(f"\n=== extension validation: needs one zip and blender_ext.py, found {zips} and {tools}", flush=True)
+        return (0, 1, 0)
+    code = run("extension validation", [VENV_PYTHON, tools[-1], "validate", zips[0]], 300)
+    return (1, 0, 0) if code == 0 else (0, 1, 0)
+
+
 def plain_python_tests():
     folder = os.path.join(ROOT, "tests", "python")
     if not os.path.isdir(folder):
@@ -153,6 +167,7 @@ def main():
     viewport_script = ["--python-exit-code", "1", "--python", "tests/viewport/runner.py", "--"]
     suites = [
         ("C++ (CTest)", ctest),
+        ("extension validation", extension_validation),
         ("Blender 3.4 background", lambda: blender_tests(
             "Blender 3.4 background", [BLENDER, "--background", "--factory-startup"] + blender_script,
             "blender34.json")),

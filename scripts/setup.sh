@@ -9,7 +9,8 @@ cd "$(dirname "$0")/.."
 # viewport tests, and the third-party programs the tests check our files with.
 APT_PACKAGES=(
   build-essential ninja-build pkg-config python3-dev python3-venv
-  libopenimageio-dev openimageio-tools libglm-dev libcgal-dev libgmp-dev libmpfr-dev
+  libfmt-dev libimath-dev libglm-dev libcgal-dev libgmp-dev libmpfr-dev  # OpenImageIO: see .deps below
+  openimageio-tools  # tests only: oiiotool and idiff check our images
   lib3mf-dev libzip-dev zlib1g-dev libgtest-dev libgmock-dev libbenchmark-dev libembree-dev
   blender xvfb xauth libgl1-mesa-dri
   admesh cura-engine cura  # print export tests: STL checks, CuraEngine slicing with cura's fdmprinter definition
@@ -23,7 +24,12 @@ APT_PACKAGES=(
 PIP_PACKAGES=(
   "bpy==4.5.*"
   "matplotlib==3.9.*"
+  "scikit-build-core==0.11.*"  # lets pip fetch OpenImageIO's source distribution without building it
 )
+# OpenImageIO: the unmodified library of its PyPI wheel (manylinux_2_28, every codec linked in)
+# ships inside the add-on's zip; the module is compiled against the same release's headers, from
+# its source distribution (the wheel has none). See docs/packaging.md.
+OIIO_VERSION=3.2.2.0
 
 as_root() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }
 
@@ -48,13 +54,34 @@ for candidate in python3.11 python3 /usr/bin/python3.11; do
   fi
 done
 [ -n "$python311" ] || { echo "setup: CPython 3.11 is needed (apt-get install python3.11 python3.11-venv)" >&2; exit 1; }
-stamp=".venv/.strata-packages"
-wanted="${PIP_PACKAGES[*]}"
-if [ ! -x .venv/bin/python ] || [ "$(cat "$stamp" 2>/dev/null)" != "$wanted" ]; then
-  echo "setup: preparing the Python venv (.venv): ${wanted}"
-  [ -x .venv/bin/python ] || "$python311" -m venv .venv
-  .venv/bin/python -m pip install -q --disable-pip-version-check "${PIP_PACKAGES[@]}"
-  echo "$wanted" > "$stamp"
+# make_venv DIR PYTHON PACKAGE...: DIR is a venv of PYTHON holding exactly these pip requirements;
+# a stamp file records them, so a second run installs nothing
+make_venv() {
+  local dir=$1 python=$2; shift 2
+  local stamp="$dir/.strata-packages" wanted="$*"
+  if [ ! -x "$dir/bin/python" ] || [ "$(cat "$stamp" 2>/dev/null)" != "$wanted" ]; then
+    echo "setup: preparing the Python venv ($dir): ${wanted}"
+    [ -x "$dir/bin/python" ] || "$python" -m venv "$dir"
+    "$dir/bin/python" -m pip install -q --disable-pip-version-check "$@"
+    echo "$wanted" > "$stamp"
+  fi
+}
+make_venv .venv "$python311" "${PIP_PACKAGES[@]}"
+
+# .deps/openimageio-<version>/: wheel/ (the wheel, unpacked: OpenImageIO/lib/*.so*, licences)
+# and src/ (the source distribution, unpacked: src/include/OpenImageIO/*.h)
+oiio=".deps/openimageio-$OIIO_VERSION"
+if [ ! -f "$oiio/.complete" ]; then
+  echo "setup: fetching OpenImageIO $OIIO_VERSION (PyPI wheel and source distribution) into $oiio"
+  rm -rf "$oiio" && mkdir -p "$oiio/download"
+  .venv/bin/python -m pip download -q --disable-pip-version-check --no-deps --only-binary=:all: \
+    --platform manylinux_2_28_x86_64 --python-version 3.11 --implementation cp \
+    "openimageio==$OIIO_VERSION" -d "$oiio/download"
+  .venv/bin/python -m pip download -q --disable-pip-version-check --no-deps --no-binary=:all: \
+    --no-build-isolation "openimageio==$OIIO_VERSION" -d "$oiio/download"
+  .venv/bin/python -m zipfile -e "$oiio"/download/openimageio-*.whl "$oiio/wheel"
+  mkdir -p "$oiio/src" && tar xzf "$oiio"/download/openimageio-*.tar.gz -C "$oiio/src" --strip-components=1
+  touch "$oiio/.complete"
 fi
 
 # configure once, then build (incremental)

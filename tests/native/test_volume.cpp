@@ -102,7 +102,6 @@ std::pair<double, double> radius_range(const strata::TriMesh& m, std::array<doub
 }
 
 void write_tiff_stack(const strata::Volume& v, const std::string& folder) {
-  namespace OIIO = OIIO_NAMESPACE;
   for (int z = 0; z < v.nz; ++z) {
     const std::string path = folder + "/slice_" + std::to_string(z) + ".tif";  // natural order matters past 9
     auto out = OIIO::ImageOutput::create(path);
@@ -181,7 +180,6 @@ TEST(VolumeLayers, ShellAndCoreFromTiffStackGiveTwoNestedClosedSpheres) {
 }
 
 TEST(VolumeLayers, MultiPageTiffReadsLikeTheSliceFolder) {
-  namespace OIIO = OIIO_NAMESPACE;
   const strata::Volume original = shell_and_core();
   const std::string path = temp_dir("multipage") + "/stack.tif";
   {
@@ -309,7 +307,6 @@ TEST(VolumeErrors, InconsistentTiffStackIsRefused) {
   strata::Volume v = shell_and_core();
   write_tiff_stack(v, dir);
   {
-    namespace OIIO = OIIO_NAMESPACE;
     const std::string path = dir + "/slice_7.tif";
     auto out = OIIO::ImageOutput::create(path);
     OIIO::ImageSpec spec(10, 10, 1, OIIO::TypeDesc::UINT16);

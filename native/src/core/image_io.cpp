@@ -11,7 +11,6 @@
 namespace strata {
 namespace {
 
-namespace OIIO = OIIO_NAMESPACE;
 
 std::string extension_of(const std::string& path) {
   const std::size_t slash = path.find_last_of("/\\");

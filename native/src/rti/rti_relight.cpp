@@ -390,7 +390,6 @@ namespace {
 
 Status write_plane_image(const std::string& path, const std::vector<unsigned char>& rgb, int width, int height,
                          const std::string& ext) {
-  namespace OIIO = OIIO_NAMESPACE;
   auto out = OIIO::ImageOutput::create(path);
   if (!out) return Status::io("cannot write '" + path + "': no writer for ." + ext);
   OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::UINT8);

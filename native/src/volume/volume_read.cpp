@@ -16,7 +16,6 @@
 namespace strata {
 namespace {
 
-namespace OIIO = OIIO_NAMESPACE;
 namespace fs = std::filesystem;
 
 std::string lower(std::string s) {
