@@ -223,6 +223,22 @@ def _refined(mesh, smooth, max_triangles):
     return _mesh_from_arrays(mesh.name, result["positions"], result["triangles"])
 
 
+def _volume_to_mesh_correction(obj, volume, grid_name):
+    """Blender 5.0+'s Volume to Mesh puts its surface half a voxel lower on every axis than 4.x
+    did and than OpenVDB's convention (voxel i's centre at i * voxel size, which Blender's own
+    grid transform still states): the translation by half a voxel that undoes it, measured on a
+    sphere phantom (tests/blender/test_volume.py) in bpy 4.5, 5.0 and 5.3. In the space of the
+    layer object ``obj``'s mesh: the grid's index space through the volume object's transform.
+    ``volume`` is the evaluated object, whose grids include those its modifiers make."""
+    grids = volume.data.grids
+    grid = grids.get(grid_name) if grids.load() else None
+    if grid is None:  # the modifier made a mesh from it just now, so this is never expected
+        raise VolumeError(f"grid '{grid_name}' cannot be read from the volume")
+    index_to_mesh = obj.matrix_world.inverted() @ volume.matrix_world @ grid.matrix_object
+    linear = index_to_mesh.to_3x3()
+    return Matrix.Translation(linear @ Vector((0.5, 0.5, 0.5)))
+
+
 def layers_from_volume_object(context, volume, grid_name, thresholds, name, *, smooth=0, max_triangles=0):
     """One layer mesh per threshold (ascending: outermost first) from a Blender volume object, by
     Volume to Mesh modifiers (voxel size and transform are the volume's own), applied, then
@@ -242,6 +258,8 @@ def layers_from_volume_object(context, volume, grid_name, thresholds, name, *, s
             depsgraph.update()
             mesh = bpy.data.meshes.new_from_object(obj.evaluated_get(depsgraph))
             obj.modifiers.clear()
+            if bpy.app.version >= (5, 0, 0):
+                mesh.transform(_volume_to_mesh_correction(obj, volume.evaluated_get(depsgraph), grid_name))
             old, obj.data = obj.data, mesh
             bpy.data.meshes.remove(old)
             if len(mesh.polygons) == 0:

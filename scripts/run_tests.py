@@ -3,8 +3,10 @@
 
 1. C++ unit tests (GoogleTest through CTest)
 2. Blender's own validator (blender_ext.py validate) on the extension zip
-3. tests/blender/ in Debian's Blender 3.4 (--background --factory-startup)
-4. tests/blender/ in the bpy 4.5 LTS module (.venv)
+3. tests/blender/ in Debian's Blender 3.4 (--background --factory-startup), legacy add-on
+4. the Blender matrix: tests/blender/ in the bpy modules 4.2 LTS, 4.5 LTS, 5.0 (CPython 3.11)
+   and 5.3 (CPython 3.13, skipped where setup.sh found none), each installing the zip as an
+   extension the way Install from Disk does
 5. tests/viewport/ in a real Blender 3.4 window under xvfb-run
 6. tests/python/ (code and files that need no Blender: docs, figures, the zip's ELF files)
 7. the C++ unit tests again, built with ASan + UBSan (scripts/sanitize.sh --blender, build-asan/),
@@ -27,6 +29,13 @@ BUILD = os.path.join(ROOT, os.environ.get("STRATA_BUILD_DIR", "build"))
 RESULTS = os.path.join(ROOT, "out", "test-results")
 BLENDER = os.environ.get("STRATA_BLENDER", "blender")
 VENV_PYTHON = os.path.join(ROOT, ".venv", "bin", "python")
+# the Blender matrix: (label, venv made by scripts/setup.sh); each runs tests/blender/ on the zip
+BPY_MATRIX = [
+    ("bpy 4.2 LTS module", ".venv-bpy42", "bpy42.json"),
+    ("bpy 4.5 LTS module", ".venv", "bpy45.json"),
+    ("bpy 5.0 module", ".venv-bpy50", "bpy50.json"),
+    ("bpy 5.3 module (CPython 3.13)", ".venv-bpy5x", "bpy5x.json"),
+]
 
 
 def child_environment():
@@ -100,6 +109,18 @@ def blender_tests(name, command_prefix, results_name, timeout=1800):
     return from_json(path, code)
 
 
+def bpy_module_tests(name, venv, results_name):
+    python = os.path.join(ROOT, venv, "bin", "python")
+    if not os.path.exists(python):
+        if venv == ".venv-bpy5x":
+            print(f"\n=== {name}: skipped: no CPython 3.13", flush=True)
+        else:
+            print(f"\n=== {name}: no {venv} (run scripts/setup.sh)", flush=True)
+            return (0, 1, 0)
+        return (0, 0, 1)
+    return blender_tests(name, [python, "tests/blender/runner.py", "--zip"], results_name)
+
+
 def extension_validation():
     """Blender's own validator on the zip (the build ran it too; a zip edited since fails here)."""
     import glob
@@ -171,8 +192,8 @@ def main():
         ("Blender 3.4 background", lambda: blender_tests(
             "Blender 3.4 background", [BLENDER, "--background", "--factory-startup"] + blender_script,
             "blender34.json")),
-        ("bpy 4.5 module", lambda: blender_tests(
-            "bpy 4.5 module", [VENV_PYTHON, "tests/blender/runner.py"], "bpy45.json")),
+    ] + [(name, lambda name=name, venv=venv, results=results: bpy_module_tests(name, venv, results))
+          for name, venv, results in BPY_MATRIX] + [
         ("Blender 3.4 window (xvfb)", lambda: blender_tests(
             "Blender 3.4 window (xvfb)", ["xvfb-run", "-a", "-s", "-screen 0 1280x1024x24", BLENDER,
                                           "--factory-startup"] + viewport_script, "viewport.json")),

@@ -68,6 +68,24 @@ make_venv() {
 }
 make_venv .venv "$python311" "${PIP_PACKAGES[@]}"
 
+# The Blender matrix of scripts/run_tests.py: one venv per other bpy module. 4.2 LTS and 5.0 are
+# the newest for CPython 3.11; the 5.1+ modules are built for CPython 3.13 only.
+make_venv .venv-bpy42 "$python311" "bpy==4.2.*"
+make_venv .venv-bpy50 "$python311" "bpy==5.0.*"
+# a CPython 3.13 found by path (pyenv's shims would pick a version by the current folder)
+python313=""
+for candidate in /usr/bin/python3.13 /usr/local/bin/python3.13 \
+                 "${PYENV_ROOT:-$HOME/.pyenv}"/versions/3.13*/bin/python3.13; do
+  if [ -x "$candidate" ] && "$candidate" -c 'import sys, venv; sys.exit(sys.version_info[:2] != (3, 13))' 2>/dev/null; then
+    python313=$candidate; break
+  fi
+done
+if [ -n "$python313" ]; then
+  make_venv .venv-bpy5x "$python313" "bpy==5.3.*"
+else
+  echo "setup: skipped: no CPython 3.13 (the bpy 5.1+ run of the Blender matrix needs one)"
+fi
+
 # .deps/openimageio-<version>/: wheel/ (the wheel, unpacked: OpenImageIO/lib/*.so*, licences)
 # and src/ (the source distribution, unpacked: src/include/OpenImageIO/*.h)
 oiio=".deps/openimageio-$OIIO_VERSION"

@@ -45,3 +45,9 @@ def temp_dir(prefix):
 
 def build_dir():
     return os.environ.get("STRATA_BUILD_DIR", "build")
+
+
+def addon_module():
+    """The add-on's module name for addon_utils: the extension's when the runner installed the zip
+    (Blender 4.2+), the legacy add-on's otherwise. Tests import it as ``strata`` either way."""
+    return os.environ.get("STRATA_ADDON_MODULE", "strata")

@@ -1,6 +1,7 @@
 """The add-on registers cleanly, its settings exist with their documented names, and the
 layer model operators do what the panel promises."""
 
+import os
 import unittest
 from array import array
 
@@ -13,12 +14,12 @@ from strata import _strata, bridge, layers
 
 class RegistrationTest(unittest.TestCase):
     def test_unregister_then_register_leaves_no_classes_or_properties_behind(self):
-        addon_utils.disable("strata", default_set=True)
+        addon_utils.disable(helpers.addon_module(), default_set=True)
         self.assertFalse(hasattr(bpy.types, "STRATA_PT_main"))
         self.assertFalse(hasattr(bpy.types, "STRATA_OT_make_layers"))
         self.assertFalse(hasattr(bpy.types.Object, "strata"))
         self.assertFalse(hasattr(bpy.types.Scene, "strata"))
-        addon_utils.enable("strata", default_set=True)
+        addon_utils.enable(helpers.addon_module(), default_set=True)
         self.assertTrue(hasattr(bpy.types, "STRATA_PT_main"))
         self.assertTrue(hasattr(bpy.types.Object, "strata"))
 
@@ -37,9 +38,11 @@ class RegistrationTest(unittest.TestCase):
     def test_native_module_reports_version_matching_bl_info_and_manifest(self):
         import strata
 
-        self.assertEqual(_strata.__version__, ".".join(map(str, strata.bl_info["version"])))
-        manifest = open(f"{helpers.build_dir()}/strata/blender_manifest.toml", encoding="utf-8").read()
-        self.assertIn(f'version = "{_strata.__version__}"', manifest)
+        if hasattr(strata, "bl_info"):  # a legacy add-on (Blender 4.2+ drops bl_info from an extension)
+            self.assertEqual(_strata.__version__, ".".join(map(str, strata.bl_info["version"])))
+        for folder in (f"{helpers.build_dir()}/strata", os.path.dirname(strata.__file__)):  # staged, installed
+            manifest = open(f"{folder}/blender_manifest.toml", encoding="utf-8").read()
+            self.assertIn(f'version = "{_strata.__version__}"', manifest)
         self.assertEqual(_strata.build_flags["limited_api"], "3.11")
 
 

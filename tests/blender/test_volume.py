@@ -70,7 +70,13 @@ def openvdb():
                            "site-packages")
     if bundled not in sys.path:
         sys.path.append(bundled)
-    import openvdb as module  # a failure here means scripts/setup.sh was not run
+    try:
+        import openvdb as module
+    except ImportError:
+        if (4, 2, 0) <= bpy.app.version < (4, 3, 0):  # 4.2's module has the library, not its Python module
+            raise unittest.SkipTest("the bpy 4.2 module bundles no OpenVDB Python module to write the .vdb "
+                                    "phantoms with") from None
+        raise  # elsewhere this means scripts/setup.sh was not run
 
     return module
 
