@@ -7,9 +7,11 @@
 4. the Blender matrix: tests/blender/ in the bpy modules 4.2 LTS, 4.5 LTS, 5.0 (CPython 3.11)
    and 5.3 (CPython 3.13, skipped where setup.sh found none), each installing the zip as an
    extension the way Install from Disk does
-5. tests/viewport/ in a real Blender 3.4 window under xvfb-run
-6. tests/python/ (code and files that need no Blender: docs, figures, the zip's ELF files)
-7. the C++ unit tests again, built with ASan + UBSan (scripts/sanitize.sh --blender, build-asan/),
+5. the clean machine: the zip in bpy 5.x and 4.2 inside a private mount namespace (unshare -m)
+   where Debian's OpenImageIO, GMP, MPFR, lib3mf, libzip, TBB and Embree cannot load
+6. tests/viewport/ in a real Blender 3.4 window under xvfb-run
+7. tests/python/ (code and files that need no Blender: docs, figures, the zip's ELF files)
+8. the C++ unit tests again, built with ASan + UBSan (scripts/sanitize.sh --blender, build-asan/),
    then tests/blender/ in Blender 3.4 and bpy 4.5 against that module (ASan runtime preloaded)
 
 Each runner's counts are collected; the last line is "N passed, N failed[, N skipped]".
@@ -121,6 +123,17 @@ def bpy_module_tests(name, venv, results_name):
     return blender_tests(name, [python, "tests/blender/runner.py", "--zip"], results_name)
 
 
+def clean_machine_tests():
+    """The zip in bpy 5.x and 4.2 inside a private mount namespace that hides Debian's OpenImageIO,
+    GMP, MPFR, lib3mf, libzip, TBB, Embree and what they load (tests/clean_machine/run.py)."""
+    path = os.path.join(RESULTS, "clean_machine.json")
+    if os.path.exists(path):
+        os.remove(path)
+    code = run("clean machine", [sys.executable, "tests/clean_machine/run.py", "--build", BUILD, "--results", path],
+               1500)
+    return from_json(path, code)
+
+
 def extension_validation():
     """Blender's own validator on the zip (the build ran it too; a zip edited since fails here)."""
     import glob
@@ -194,6 +207,7 @@ def main():
             "blender34.json")),
     ] + [(name, lambda name=name, venv=venv, results=results: bpy_module_tests(name, venv, results))
           for name, venv, results in BPY_MATRIX] + [
+        ("clean machine (unshare -m)", clean_machine_tests),
         ("Blender 3.4 window (xvfb)", lambda: blender_tests(
             "Blender 3.4 window (xvfb)", ["xvfb-run", "-a", "-s", "-screen 0 1280x1024x24", BLENDER,
                                           "--factory-startup"] + viewport_script, "viewport.json")),
