@@ -2,6 +2,7 @@
 
     PYTHON session.py --zip build/strata-<version>-linux_x64.zip --out DIR [--hidden LIB ...]
     PYTHON session.py --staged build/strata --out DIR        # a legacy add-on folder instead
+    (--any-libraries: skip the check of where the libraries came from, for a baseline build)
 
 Installs the zip the way Install from Disk does (into empty user folders of a temporary home),
 imports the add-on with its compiled core, adds the sample vessel, makes its layers, renders the
@@ -38,6 +39,8 @@ def parse_args():
     parser.add_argument("--staged")
     parser.add_argument("--out", required=True)
     parser.add_argument("--hidden", nargs="*", default=[])
+    parser.add_argument("--any-libraries", action="store_true",
+                        help="skip the check of where the libraries came from (a baseline build that links the system's)")
     args = parser.parse_args()
     if bool(args.zip) == bool(args.staged):
         parser.error("give --zip or --staged")
@@ -92,13 +95,13 @@ def main():
     folder = os.path.dirname(os.path.abspath(package.__file__))
     # Blender's own bundled libraries (its OpenImageIO 3.0): beside its program, or in the bpy module's venv
     blender_own = os.path.dirname(bpy.app.binary_path) if bpy.app.binary_path else sys.prefix
-    loaded = loaded_libraries()
+    loaded = [] if args.any_libraries else loaded_libraries()
     for path in loaded:
         base = os.path.basename(path)
         if ("OpenImageIO" in base or "libgmp" in base or "libmpfr" in base) and not (
                 path.startswith(folder) or path.startswith(blender_own)):
             fail(f"the core loaded {path} from the system, not from {folder}")
-    if not any(p.startswith(folder) and "libOpenImageIO" in p for p in loaded):
+    if not args.any_libraries and not any(p.startswith(folder) and "libOpenImageIO" in p for p in loaded):
         fail(f"the core did not load the OpenImageIO shipped in {folder}")
 
     scene = bpy.context.scene
