@@ -28,10 +28,10 @@ option(STRATA_BUILD_BENCH "Build the Google Benchmark programs" OFF)
 option(STRATA_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 
 set(STRATA_WARNINGS -Wall -Wextra -Wshadow)
-# the renderer's 8-lane vector helpers (native/src/lanes.hpp) are inline only: GCC's notes that
-# passing 32-byte vectors without AVX would change the calling convention concern no real call
-# (and GCC emits some of them where a #pragma cannot silence them)
-if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+# the renderer's 8-lane vector helpers (native/src/lanes.hpp) are inline only: GCC's and clang's
+# notes that passing 32-byte vectors without AVX would change the calling convention concern no
+# real call (and GCC emits some of them where a #pragma cannot silence them)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   list(APPEND STRATA_WARNINGS -Wno-psabi)
 endif()
 if(STRATA_SANITIZE)
@@ -128,18 +128,25 @@ target_include_directories(strata_core PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/nativ
 # core: it never reads errno after maths (-fno-math-errno: sqrt becomes an instruction) and never
 # enables floating-point traps (-fno-trapping-math: a division may run in a lane whose result
 # is discarded). Neither changes a computed value.
-target_compile_options(strata_core PRIVATE ${STRATA_WARNINGS} -fno-math-errno -fno-trapping-math)
+# (clang-cl, the Windows recipe of docs/other-platforms.md, takes GCC-style options after /clang:)
+if(CMAKE_CXX_COMPILER_FRONTEND_VARIANT STREQUAL "MSVC")
+  set(STRATA_GNU_OPTION "/clang:")
+else()
+  set(STRATA_GNU_OPTION "")
+endif()
+target_compile_options(strata_core PRIVATE ${STRATA_WARNINGS} ${STRATA_GNU_OPTION}-fno-math-errno
+                                           ${STRATA_GNU_OPTION}-fno-trapping-math)
 # CGAL's target adds -frounding-math to everything that links it, which stops vectorisation;
 # only the CGAL code needs it (exact predicates), not the renderer's float shading
 set_source_files_properties(native/src/render/material.cpp native/src/render/resolve.cpp native/src/render/raster.cpp
                             native/src/render/layer_pass.cpp native/src/render/abuffer.cpp native/src/render/alpha_blend.cpp
                             native/src/render/render.cpp
-                            PROPERTIES COMPILE_OPTIONS -fno-rounding-math)
+                            PROPERTIES COMPILE_OPTIONS ${STRATA_GNU_OPTION}-fno-rounding-math)
 # every path of the layer view must see bit-identical fragment depths (the per-layer pass in
 # SIMD lanes, the A-buffer and alpha blending with the scalar rasterizer, in any clone): the
 # files that rasterize never contract a * b + c into one rounding
 set_property(SOURCE native/src/render/layer_pass.cpp native/src/render/abuffer.cpp native/src/render/alpha_blend.cpp
-             APPEND PROPERTY COMPILE_OPTIONS -ffp-contract=off)
+             APPEND PROPERTY COMPILE_OPTIONS ${STRATA_GNU_OPTION}-ffp-contract=off)
 target_compile_definitions(strata_core PUBLIC STRATA_VERSION="${STRATA_VERSION}"
                                               GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
 target_link_libraries(strata_core PUBLIC glm::glm strata_oiio CGAL::CGAL
@@ -154,6 +161,8 @@ target_compile_options(_strata PRIVATE ${STRATA_WARNINGS})
 target_link_libraries(_strata PRIVATE strata_core)
 # the interpreter provides the Python symbols; our own dependencies are linked in
 set_target_properties(_strata PROPERTIES PREFIX "" OUTPUT_NAME "_strata" SUFFIX ".abi3.so")
+# (the link options below are GNU ld's and Linux's; docs/other-platforms.md gives macOS's and
+# Windows' equivalents, untested here)
 target_link_options(_strata PRIVATE -Wl,--exclude-libs,ALL -Wl,--no-undefined
                                     -Wl,--unresolved-symbols=ignore-in-object-files)
 # the libraries it ships beside itself (OpenImageIO's, in lib/ of the staged add-on) are found

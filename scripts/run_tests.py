@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Strata's whole test suite: every runner, one summary line.
 
-1. C++ unit tests (GoogleTest through CTest)
+1. C++ unit tests (GoogleTest through CTest), built with GCC, then with clang (build-clang/)
 2. Blender's own validator (blender_ext.py validate) on the extension zip
 3. tests/blender/ in Debian's Blender 3.4 (--background --factory-startup), legacy add-on
 4. the Blender matrix: tests/blender/ in the bpy modules 4.2 LTS, 4.5 LTS, 5.0 (CPython 3.11)
@@ -103,6 +103,28 @@ def ctest():
     return (passed, failed, skipped)
 
 
+def clang_ctest():
+    """The core and its C++ tests built with clang (clang is macOS's compiler family), in build-clang/."""
+    import shutil
+    if shutil.which("clang++") is None:
+        print("\n=== C++ (clang): no clang++ (scripts/setup.sh installs clang)", flush=True)
+        return (0, 1, 0)
+    folder = os.path.join(ROOT, "build-clang")
+    if not os.path.exists(os.path.join(folder, "build.ninja")):
+        if run("C++ (clang): configure", ["cmake", "--preset", "linux-x64-clang", "-DSTRATA_BUILD_TESTS=ON"], 600):
+            return (0, 1, 0)
+    if run("C++ (clang): build", ["cmake", "--build", folder, "--target", "strata_tests"], 3600):
+        return (0, 1, 0)
+    junit = os.path.join(RESULTS, "ctest-clang.xml")
+    code = run("C++ (clang)", ["ctest", "--test-dir", folder, "-j", "2", "--output-on-failure", "--output-junit",
+                               junit, "--timeout", "600"], 1800)
+    counts = from_junit(junit)
+    if counts is None:
+        return (0, 1, 0)
+    passed, failed, skipped = counts
+    return (passed, failed or (1 if code else 0), skipped)
+
+
 def blender_tests(name, command_prefix, results_name, timeout=1800):
     path = os.path.join(RESULTS, results_name)
     if os.path.exists(path):
@@ -201,6 +223,7 @@ def main():
     viewport_script = ["--python-exit-code", "1", "--python", "tests/viewport/runner.py", "--"]
     suites = [
         ("C++ (CTest)", ctest),
+        ("C++ (clang)", clang_ctest),
         ("extension validation", extension_validation),
         ("Blender 3.4 background", lambda: blender_tests(
             "Blender 3.4 background", [BLENDER, "--background", "--factory-startup"] + blender_script,

@@ -9,6 +9,7 @@ cd "$(dirname "$0")/.."
 # viewport tests, and the third-party programs the tests check our files with.
 APT_PACKAGES=(
   build-essential ninja-build pkg-config python3-dev python3-venv
+  clang  # make test builds the core and its C++ tests with clang too (build-clang/)
   libfmt-dev libimath-dev libglm-dev libcgal-dev libgmp-dev libmpfr-dev  # OpenImageIO: see .deps below
   openimageio-tools  # tests only: oiiotool and idiff check our images
   lib3mf-dev libzip-dev zlib1g-dev libgtest-dev libgmock-dev libbenchmark-dev libembree-dev

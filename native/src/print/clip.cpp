@@ -80,9 +80,10 @@ inline int classify(double d, double eps) { return d > eps ? 1 : (d < -eps ? -1 
 
 class WindowClipper {
 public:
-  WindowClipper(const ClipWindow& window, int window_index, double eps, std::vector<double>& positions,
-                std::vector<double>& locals, bool has_uvs, bool has_normals)
-      : window_(window), window_index_(window_index), eps_(eps), positions_(positions), locals_(locals),
+  // (the window itself is already in locals: each vertex in the window's own frame)
+  WindowClipper(int window_index, double eps, std::vector<double>& positions, std::vector<double>& locals,
+                bool has_uvs, bool has_normals)
+      : window_index_(window_index), eps_(eps), positions_(positions), locals_(locals),
         has_uvs_(has_uvs), has_normals_(has_normals) {}
 
   // outcode bits: bit p = strictly outside plane p, bit 8+p = strictly inside plane p
@@ -289,7 +290,6 @@ private:
     return c;
   }
 
-  const ClipWindow& window_;
   int window_index_;
   double eps_;
   std::vector<double>& positions_;
@@ -422,7 +422,7 @@ Status clip_mesh(const MeshView& mesh, const std::vector<ClipWindow>& windows, C
     locals.resize(nv * 3);
     for (std::size_t v = 0; v < nv; ++v) to_local(window, &positions[v * 3], &locals[v * 3]);
 
-    WindowClipper clipper(window, static_cast<int>(w), eps, positions, locals, has_uvs, has_normals);
+    WindowClipper clipper(static_cast<int>(w), eps, positions, locals, has_uvs, has_normals);
     next.clear();
     next.reserve(tris.size() + tris.size() / 8);
     next_origin.clear();
