@@ -1,12 +1,17 @@
 #!/usr/bin/env python3
 """Strata's whole test suite: every runner, one summary line.
 
-1. C++ unit tests (GoogleTest through CTest)
-2. tests/blender/ in Debian's Blender 3.4 (--background --factory-startup)
-3. tests/blender/ in the bpy 4.5 LTS module (.venv)
-4. tests/viewport/ in a real Blender 3.4 window under xvfb-run
-5. tests/python/ (code and files that need no Blender: docs, figures) with the venv's Python
-6. the C++ unit tests again, built with ASan + UBSan (scripts/sanitize.sh --blender, build-asan/),
+1. C++ unit tests (GoogleTest through CTest), built with GCC, then with clang (build-clang/)
+2. Blender's own validator (blender_ext.py validate) on the extension zip
+3. tests/blender/ in Debian's Blender 3.4 (--background --factory-startup), legacy add-on
+4. the Blender matrix: tests/blender/ in the bpy modules 4.2 LTS, 4.5 LTS, 5.0 (CPython 3.11)
+   and 5.3 (CPython 3.13, skipped where setup.sh found none), each installing the zip as an
+   extension the way Install from Disk does
+5. the clean machine: the zip in bpy 5.x and 4.2 inside a private mount namespace (unshare -m)
+   where Debian's OpenImageIO, GMP, MPFR, lib3mf, libzip, TBB and Embree cannot load
+6. tests/viewport/ in a real Blender 3.4 window under xvfb-run
+7. tests/python/ (code and files that need no Blender: docs, figures, the zip's ELF files)
+8. the C++ unit tests again, built with ASan + UBSan (scripts/sanitize.sh --blender, build-asan/),
    then tests/blender/ in Blender 3.4 and bpy 4.5 against that module (ASan runtime preloaded)
 
 Each runner's counts are collected; the last line is "N passed, N failed[, N skipped]".
@@ -26,6 +31,13 @@ BUILD = os.path.join(ROOT, os.environ.get("STRATA_BUILD_DIR", "build"))
 RESULTS = os.path.join(ROOT, "out", "test-results")
 BLENDER = os.environ.get("STRATA_BLENDER", "blender")
 VENV_PYTHON = os.path.join(ROOT, ".venv", "bin", "python")
+# the Blender matrix: (label, venv made by scripts/setup.sh); each runs tests/blender/ on the zip
+BPY_MATRIX = [
+    ("bpy 4.2 LTS module", ".venv-bpy42", "bpy42.json"),
+    ("bpy 4.5 LTS module", ".venv", "bpy45.json"),
+    ("bpy 5.0 module", ".venv-bpy50", "bpy50.json"),
+    ("bpy 5.3 module (CPython 3.13)", ".venv-bpy5x", "bpy5x.json"),
+]
 
 
 def child_environment():
@@ -91,12 +103,70 @@ def ctest():
     return (passed, failed, skipped)
 
 
+def clang_ctest():
+    """The core and its C++ tests built with clang (clang is macOS's compiler family), in build-clang/."""
+    import shutil
+    if shutil.which("clang++") is None:
+        print("\n=== C++ (clang): no clang++ (scripts/setup.sh installs clang)", flush=True)
+        return (0, 1, 0)
+    folder = os.path.join(ROOT, "build-clang")
+    if not os.path.exists(os.path.join(folder, "build.ninja")):
+        if run("C++ (clang): configure", ["cmake", "--preset", "linux-x64-clang", "-DSTRATA_BUILD_TESTS=ON"], 600):
+            return (0, 1, 0)
+    if run("C++ (clang): build", ["cmake", "--build", folder, "--target", "strata_tests"], 3600):
+        return (0, 1, 0)
+    junit = os.path.join(RESULTS, "ctest-clang.xml")
+    code = run("C++ (clang)", ["ctest", "--test-dir", folder, "-j", "2", "--output-on-failure", "--output-junit",
+                               junit, "--timeout", "600"], 1800)
+    counts = from_junit(junit)
+    if counts is None:
+        return (0, 1, 0)
+    passed, failed, skipped = counts
+    return (passed, failed or (1 if code else 0), skipped)
+
+
 def blender_tests(name, command_prefix, results_name, timeout=1800):
     path = os.path.join(RESULTS, results_name)
     if os.path.exists(path):
         os.remove(path)
     code = run(name, command_prefix + ["--build", BUILD, "--results", path], timeout)
     return from_json(path, code)
+
+
+def bpy_module_tests(name, venv, results_name):
+    python = os.path.join(ROOT, venv, "bin", "python")
+    if not os.path.exists(python):
+        if venv == ".venv-bpy5x":
+            print(f"\n=== {name}: skipped: no CPython 3.13", flush=True)
+        else:
+            print(f"\n=== {name}: no {venv} (run scripts/setup.sh)", flush=True)
+            return (0, 1, 0)
+        return (0, 0, 1)
+    return blender_tests(name, [python, "tests/blender/runner.py", "--zip"], results_name)
+
+
+def clean_machine_tests():
+    """The zip in bpy 5.x and 4.2 inside a private mount namespace that hides Debian's OpenImageIO,
+    GMP, MPFR, lib3mf, libzip, TBB, Embree and what they load (tests/clean_machine/run.py)."""
+    path = os.path.join(RESULTS, "clean_machine.json")
+    if os.path.exists(path):
+        os.remove(path)
+    code = run("clean machine", [sys.executable, "tests/clean_machine/run.py", "--build", BUILD, "--results", path],
+               1500)
+    return from_json(path, code)
+
+
+def extension_validation():
+    """Blender's own validator on the zip (the build ran it too; a zip edited since fails here)."""
+    import glob
+    tools = sorted(glob.glob(os.path.join(ROOT, ".venv", "lib", "python3*", "site-packages", "bpy", "*", "scripts",
+                                          "addons_core", "bl_pkg", "cli", "blender_ext.py")))
+    zips = glob.glob(os.path.join(BUILD, "strata-*-linux_x64.zip"))
+    if not tools or len(zips) != 1:
+        print(f"\n=== extension validation: needs one zip and blender_ext.py, found {zips} and {tools}", flush=True)
+        return (0, 1, 0)
+    code = run("extension validation", [VENV_PYTHON, tools[-1], "validate", zips[0]], 300)
+    return (1, 0, 0) if code == 0 else (0, 1, 0)
 
 
 def plain_python_tests():
@@ -153,11 +223,14 @@ def main():
     viewport_script = ["--python-exit-code", "1", "--python", "tests/viewport/runner.py", "--"]
     suites = [
         ("C++ (CTest)", ctest),
+        ("C++ (clang)", clang_ctest),
+        ("extension validation", extension_validation),
         ("Blender 3.4 background", lambda: blender_tests(
             "Blender 3.4 background", [BLENDER, "--background", "--factory-startup"] + blender_script,
             "blender34.json")),
-        ("bpy 4.5 module", lambda: blender_tests(
-            "bpy 4.5 module", [VENV_PYTHON, "tests/blender/runner.py"], "bpy45.json")),
+    ] + [(name, lambda name=name, venv=venv, results=results: bpy_module_tests(name, venv, results))
+          for name, venv, results in BPY_MATRIX] + [
+        ("clean machine (unshare -m)", clean_machine_tests),
         ("Blender 3.4 window (xvfb)", lambda: blender_tests(
             "Blender 3.4 window (xvfb)", ["xvfb-run", "-a", "-s", "-screen 0 1280x1024x24", BLENDER,
                                           "--factory-startup"] + viewport_script, "viewport.json")),
