@@ -30,19 +30,26 @@ STEP = 10  # epochs 0, 10, ..., 70 over the 4 tasks
 
 # what `blender --command extension install-file -r user_default -e strata.zip` runs
 INSTALL = """
-import sys, importlib, bpy
+import os, sys, importlib, bpy
 bl_pkg = sys.modules.get("bl_pkg") or importlib.import_module("bl_pkg")
-sys.exit(bl_pkg.cli_extension(["install-file", "--repo", "user_default", "--enable", sys.argv[1]]))
+status = bl_pkg.cli_extension(["install-file", "--repo", "user_default", "--enable", sys.argv[1]])
+sys.stdout.flush(), sys.stderr.flush()
+os._exit(int(status or 0))  # not sys.exit: the bpy 4.2 module crashes while exiting (see tests/blender/runner.py)
 """
 
 # what `blender --command strata ARGS` runs on a node where the extension is installed
 COMMAND = """
-import sys, bpy
+import os, sys, bpy
 import addon_utils  # on sys.path once bpy is imported
 name = "bl_ext.user_default.strata"
 if name not in sys.modules:  # the preferences enable it at start-up; make sure
     addon_utils.enable(name, default_set=False)
-sys.exit(sys.modules[name].cli.run(sys.argv[1:]))
+try:
+    status = sys.modules[name].cli.run(sys.argv[1:])
+except SystemExit as stop:
+    status = stop.code
+sys.stdout.flush(), sys.stderr.flush()
+os._exit(int(status or 0))  # not sys.exit: the bpy 4.2 module crashes while exiting (see tests/blender/runner.py)
 """
 
 

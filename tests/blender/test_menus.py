@@ -24,7 +24,7 @@ def strata_entries(menu):
     holder = type("Menu", (), {})()
     holder.layout = _Layout()
     for draw in getattr(getattr(bpy.types, menu).draw, "_draw_funcs", ()):
-        if draw.__module__.startswith("strata"):
+        if "strata" in draw.__module__.split("."):  # "strata", or "bl_ext.<repo>.strata" as an extension
             draw(holder, bpy.context)
     return holder.layout.entries
 
