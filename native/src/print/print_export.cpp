@@ -1,9 +1,6 @@
 // The print export: clip + texture rewrite per layer, then every writer, all or nothing.
 #include "strata/print_export.hpp"
 
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <atomic>
 #include <cctype>
@@ -18,6 +15,7 @@
 
 #include "print_files.hpp"
 #include "strata/image_io.hpp"
+#include "strata/output_files.hpp"
 #include "strata/workers.hpp"
 
 namespace strata {
@@ -94,88 +92,6 @@ std::string file_token(const std::string& s) {
   while (!t.empty() && t.front() == '.') t.erase(0, 1);
   if (t.size() > 80) t.resize(80);
   return t.empty() ? "layer" : t;
-}
-
-std::string join(const std::string& dir, const std::string& name) {
-  return dir.empty() || dir.back() == '/' ? dir + name : dir + "/" + name;
-}
-
-// the temporaries and their final names; removes what it made unless committed
-class OutputSet {
-public:
-  OutputSet(std::string directory) : directory_(std::move(directory)) {}
-  ~OutputSet() { discard(); }
-
-  // a file that becomes `final_name` on commit (or a scratch file, removed in any case)
-  std::string add(const std::string& final_name, bool keep) {
-    const std::string temp = join(directory_, "." + final_name + ".strata-tmp-" + std::to_string(::getpid()));
-    entries_.push_back({temp, final_name, keep});
-    return temp;
-  }
-
-  // renames every kept temporary; on a failure, the files renamed so far are removed again
-  Status commit() {
-    std::vector<std::string> done;
-    for (const Entry& e : entries_) {
-      if (!e.keep) continue;
-      const std::string final_path = join(directory_, e.final_name);
-      if (std::rename(e.temp.c_str(), final_path.c_str()) != 0) {
-        const Status s = detail::write_error(final_path, errno);
-        for (const std::string& d : done) std::remove(d.c_str());
-        return s;
-      }
-      done.push_back(final_path);
-    }
-    committed_ = true;
-    discard();
-    return {};
-  }
-
-  void discard() {
-    for (const Entry& e : entries_)
-      if (!committed_ || !e.keep) std::remove(e.temp.c_str());
-    entries_.clear();
-  }
-
-private:
-  struct Entry {
-    std::string temp, final_name;
-    bool keep;
-  };
-  std::string directory_;
-  std::vector<Entry> entries_;
-  bool committed_ = false;
-};
-
-Status prepare_directory(const std::string& dir, bool& created) {
-  created = false;
-  struct stat st {};
-  if (::stat(dir.c_str(), &st) == 0) {
-    if (!S_ISDIR(st.st_mode)) return Status::io("export folder '" + dir + "' exists but is not a folder");
-  } else {
-    // create missing parents too (mkdir -p), remembering only the last one for clean-up
-    std::string partial;
-    std::size_t pos = 0;
-    while (pos != std::string::npos) {
-      pos = dir.find('/', pos + 1);
-      partial = dir.substr(0, pos);
-      if (partial.empty() || ::stat(partial.c_str(), &st) == 0) continue;
-      if (::mkdir(partial.c_str(), 0777) != 0 && errno != EEXIST)
-        return Status::io("cannot create the export folder '" + dir + "': " + std::strerror(errno));
-      created = true;
-    }
-  }
-  // a probe file tells "not writable" (a read-only mount, no permission) before any work is done
-  const std::string probe = join(dir, ".strata-write-test-" + std::to_string(::getpid()));
-  std::FILE* f = std::fopen(probe.c_str(), "wb");
-  if (!f) {
-    const int error = errno;
-    if (created) ::rmdir(dir.c_str());
-    return Status::io("the export folder '" + dir + "' is not writable: " + std::strerror(error));
-  }
-  std::fclose(f);
-  std::remove(probe.c_str());
-  return {};
 }
 
 struct LayerWork {
@@ -350,17 +266,8 @@ Status export_print(const std::vector<PrintLayerInput>& layers, const float* win
   const int threads = worker_threads(options.threads);
 
   // every file under a temporary name in the (checked) folder; nothing is renamed before the end
-  bool created = false;
-  STRATA_TRY(prepare_directory(options.directory, created));
-  struct RemoveCreated {  // a folder we made for a failed export goes again (only if empty)
-    const std::string& dir;
-    bool& created;
-    bool keep = false;
-    ~RemoveCreated() {
-      if (created && !keep) ::rmdir(dir.c_str());
-    }
-  } remove_created{options.directory, created};
-  OutputSet outputs(options.directory);
+  OutputFiles outputs(options.directory);
+  STRATA_TRY(outputs.prepare());
   const bool need_png = options.write_png || options.write_obj || options.write_3mf;
   if (!options.write_png && need_png)
     report.notes.push_back("PNG textures are written too: the OBJ/3MF refer to them");
@@ -462,7 +369,6 @@ Status export_print(const std::vector<PrintLayerInput>& layers, const float* win
   STRATA_TRY(detail::write_whole_file(report_temp, json.data(), json.size()));
   if (Progress::cancelled(progress)) return Status::cancelled();
   STRATA_TRY(outputs.commit());
-  remove_created.keep = true;
   Progress::step(progress, 1.0);
   return {};
 }

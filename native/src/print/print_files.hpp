@@ -11,18 +11,14 @@
 #include <string>
 #include <vector>
 
+#include "strata/output_files.hpp"
 #include "strata/print_export.hpp"
 #include "strata/status.hpp"
 #include "zip_writer.hpp"
 
 namespace strata::detail {
 
-inline Status write_error(const std::string& path, int error) {
-  std::string why = std::strerror(error);
-  if (error == ENOSPC) why += " (the disk is full)";
-  if (error == EACCES || error == EROFS || error == EPERM) why += " (the folder is not writable)";
-  return Status::io("cannot write '" + path + "': " + why);
-}
+using strata::write_error;  // strata/output_files.hpp
 
 // the pieces one after the other into one file
 inline Status write_whole_file(const std::string& path, const std::vector<ByteSpan>& pieces) {
