@@ -23,9 +23,10 @@ import bpy  # noqa: E402
 
 from . import bridge, layers, materials, operators, properties, sample, ui, viewport  # noqa: E402
 from . import aging, export, importer, manifest, render, validation  # noqa: E402
-from . import cli, rti, volume  # noqa: E402
+from . import cli, rti, section, volume  # noqa: E402
 
-_modules = (properties, operators, sample, viewport, ui, aging, importer, validation, export, render, rti, volume, cli)
+_modules = (properties, operators, sample, viewport, ui, aging, importer, validation, export, section, render, rti, volume,
+            cli)
 
 
 def register():

@@ -77,6 +77,12 @@ class StrataObjectSettings(PropertyGroup):
         description="This cube empty is a transparent window of the print export",
         default=False,
     )
+    is_section: BoolProperty(
+        name="Section",
+        description="This empty is a section plane: its XY plane cuts the artifact, and the side its +Z axis "
+        "points to is removed",
+        default=False,
+    )
     # the layer view hides the layer objects' own drawing; these keep what the user had
     view_hidden: BoolProperty(
         name="Hidden by Layer View",

@@ -118,6 +118,7 @@ int module_exec(PyObject* module) {
   if (add_validate_functions(module) < 0) return -1;
   if (add_viewport_functions(module) < 0) return -1;
   if (add_export_functions(module) < 0) return -1;
+  if (add_section_functions(module) < 0) return -1;
   strata::start_workers();  // threads born while memory is there (strata/workers.hpp)
   return 0;
 }

@@ -1,0 +1,213 @@
+// _strata.export_section: the section plane's cut of every layer, as SVG + JSON.
+#include <memory>
+
+#include "binding.hpp"
+#include "strata/section.hpp"
+
+namespace strata::py {
+namespace {
+
+const char* const layer_keys[] = {"name", "layer_index", "mesh", "tint"};
+
+struct LayerArgs {
+  MeshBuffers mesh;
+  strata::SectionInput input;
+};
+
+bool parse_layer(PyObject* module, PyObject* dict, std::size_t index, LayerArgs& out) {
+  const std::string where = "layers[" + std::to_string(index) + "]";
+  if (!PyDict_Check(dict)) {
+    raise_error(module, where + " must be a dict");
+    return false;
+  }
+  PyObject *key = nullptr, *value = nullptr;
+  Py_ssize_t pos = 0;
+  while (PyDict_Next(dict, &pos, &key, &value)) {
+    bool known = false;
+    for (const char* k : layer_keys) known |= PyUnicode_Check(key) && PyUnicode_CompareWithASCIIString(key, k) == 0;
+    if (!known) {
+      PyObject* text = PyObject_Str(key);
+      const char* k = text ? PyUnicode_AsUTF8AndSize(text, nullptr) : "?";
+      raise_error(module, where + ": unknown key '" + std::string(k ? k : "?") +
+                              "' (expected name, layer_index, mesh, tint)");
+      Py_XDECREF(text);
+      return false;
+    }
+  }
+  strata::SectionInput& in = out.input;
+  in.name = "layer " + std::to_string(index);
+  if (PyObject* name = PyDict_GetItemString(dict, "name"); name && !as_string(module, name, where + " name", in.name))
+    return false;
+  const std::string what = "layer '" + in.name + "'";
+  if (PyObject* li = PyDict_GetItemString(dict, "layer_index"); li && li != Py_None) {
+    const long v = PyLong_AsLong(li);
+    if (v == -1 && PyErr_Occurred()) {
+      PyErr_Clear();
+      raise_error(module, what + " layer_index must be an int");
+      return false;
+    }
+    if (v < 0 || v > 1 << 20) {
+      raise_error(module, what + " layer_index must be >= 0");
+      return false;
+    }
+    in.layer_index = int(v);
+  }
+  if (PyObject* tint = PyDict_GetItemString(dict, "tint"); tint && tint != Py_None)
+    if (!numbers(module, tint, what + " tint", 3, in.tint.data())) return false;
+  PyObject* mesh = PyDict_GetItemString(dict, "mesh");
+  if (!mesh) {
+    raise_error(module, what + " has no 'mesh'");
+    return false;
+  }
+  if (!parse_mesh(module, mesh, what + " mesh", out.mesh)) return false;
+  in.mesh = out.mesh.view;
+  return true;
+}
+
+PyObject* loop_dict(const strata::SectionLoop& loop) {
+  PyObject* d = PyDict_New();
+  if (!d) return nullptr;
+  const bool ok = set_item(d, "closed", PyBool_FromLong(loop.closed)) &&
+                  set_item(d, "length_mm", PyFloat_FromDouble(loop.length_mm)) &&
+                  set_item(d, "area_mm2", PyFloat_FromDouble(loop.area_mm2)) &&
+                  set_item(d, "point_count", PyLong_FromSize_t(loop.point_count()));
+  if (!ok) {
+    Py_DECREF(d);
+    return nullptr;
+  }
+  return d;
+}
+
+PyObject* layer_dict(const strata::SectionLayer& l) {
+  PyObject* d = PyDict_New();
+  if (!d) return nullptr;
+  PyObject* loops = PyList_New(0);
+  bool ok = loops != nullptr;
+  for (std::size_t i = 0; ok && i < l.cut.loops.size(); ++i) {
+    PyObject* item = loop_dict(l.cut.loops[i]);
+    ok = item && PyList_Append(loops, item) == 0;
+    Py_XDECREF(item);
+  }
+  if (!ok) {
+    Py_XDECREF(loops);
+    Py_DECREF(d);
+    return nullptr;
+  }
+  ok = set_item(d, "loops", loops) && set_item(d, "name", PyUnicode_DecodeUTF8(l.name.data(), Py_ssize_t(l.name.size()), "replace")) &&
+       set_item(d, "index", PyLong_FromLong(l.layer_index)) &&
+       set_item(d, "loop_count", PyLong_FromSize_t(l.cut.closed_loops())) &&
+       set_item(d, "open_polyline_count", PyLong_FromSize_t(l.cut.open_polylines())) &&
+       set_item(d, "enclosed_area_mm2", PyFloat_FromDouble(l.enclosed_area_mm2)) &&
+       set_item(d, "band_area_mm2", PyFloat_FromDouble(l.band_area_mm2)) &&
+       set_item(d, "cut_triangles", PyLong_FromSize_t(l.cut.cut_triangles)) &&
+       set_item(d, "in_plane_triangles", PyLong_FromSize_t(l.cut.in_plane_triangles)) &&
+       set_item(d, "notes", string_list(l.notes));
+  if (!ok) {
+    Py_DECREF(d);
+    return nullptr;
+  }
+  return d;
+}
+
+PyObject* result_dict(const strata::SectionResult& r) {
+  PyObject* d = PyDict_New();
+  if (!d) return nullptr;
+  PyObject* layers = PyList_New(0);
+  bool ok = layers != nullptr;
+  for (std::size_t i = 0; ok && i < r.layers.size(); ++i) {
+    PyObject* item = layer_dict(r.layers[i]);
+    ok = item && PyList_Append(layers, item) == 0;
+    Py_XDECREF(item);
+  }
+  if (!ok) {
+    Py_XDECREF(layers);
+    Py_DECREF(d);
+    return nullptr;
+  }
+  ok = set_item(d, "layers", layers) && set_item(d, "empty", PyBool_FromLong(r.empty())) && set_item(d, "files", string_list(r.files)) &&
+       set_item(d, "notes", string_list(r.notes));
+  if (!ok) {
+    Py_DECREF(d);
+    return nullptr;
+  }
+  return d;
+}
+
+PyDoc_STRVAR(export_section_doc,
+             "export_section(layers, plane, filepath, *, plane_name='section', unit_scale_mm=1000.0,\n"
+             "               progress=None) -> dict\n--\n\n"
+             "Cut the layers with the section plane and write the drawing (filepath, .svg) and the\n"
+             "numbers (same name, .json), both or neither (docs/section.md).\n\n"
+             "layers: outermost first, each a dict with 'name', 'layer_index' (objects with the same\n"
+             "index form one layer), 'mesh' (a mesh dict as for mesh_check, world space) and 'tint'\n"
+             "(linear RGB). plane: the section empty's world matrix (16 numbers row-major or 4 rows);\n"
+             "its local XY plane cuts, the side its +Z axis points to is removed. Returns a dict:\n"
+             "'files', 'empty' (the plane misses the artifact: not an error, the files say so),\n"
+             "'notes', and per layer 'loops' (closed, length_mm, area_mm2, point_count),\n"
+             "'enclosed_area_mm2', 'band_area_mm2', 'open_polyline_count', 'in_plane_triangles',\n"
+             "'notes'. Raises strata.Error naming the bad argument or the failing file.");
+
+PyObject* export_section(PyObject* module, PyObject* args, PyObject* kwargs) {
+  return guarded(module, [&]() -> PyObject* {
+    static const char* keywords[] = {"layers", "plane", "filepath", "plane_name", "unit_scale_mm", "progress",
+                                     nullptr};
+    PyObject *layers_obj = nullptr, *plane_obj = nullptr, *path_obj = nullptr, *name_obj = nullptr,
+             *scale_obj = nullptr, *progress_obj = Py_None;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOO|$OOO:export_section", const_cast<char**>(keywords),
+                                     &layers_obj, &plane_obj, &path_obj, &name_obj, &scale_obj, &progress_obj))
+      return nullptr;
+    strata::SectionExportOptions options;
+    if (!as_path(module, path_obj, "filepath", options.svg_path)) return nullptr;
+    if (scale_obj && !as_double(module, scale_obj, "unit_scale_mm", options.unit_scale_mm)) return nullptr;
+    std::string plane_name = "section";
+    if (name_obj && !as_string(module, name_obj, "plane_name", plane_name)) return nullptr;
+    float plane[16];
+    if (!numbers(module, plane_obj, "plane", 16, plane)) return nullptr;
+    strata::Progress* progress = nullptr;
+    if (!parse_progress(module, progress_obj, &progress)) return nullptr;
+    if (!PySequence_Check(layers_obj) || PyUnicode_Check(layers_obj) || PyDict_Check(layers_obj)) {
+      raise_error(module, "layers must be a sequence of layer dicts");
+      return nullptr;
+    }
+    const Py_ssize_t n = PySequence_Size(layers_obj);
+    if (n < 0) return nullptr;
+    std::vector<std::unique_ptr<LayerArgs>> parsed;
+    std::vector<PyObject*> held;  // the layer dicts stay referenced while their buffers are borrowed
+    struct Release {
+      std::vector<PyObject*>& items;
+      ~Release() {
+        for (PyObject* o : items) Py_DECREF(o);
+      }
+    } release{held};
+    for (Py_ssize_t i = 0; i < n; ++i) {
+      PyObject* item = PySequence_GetItem(layers_obj, i);
+      if (!item) return nullptr;
+      held.push_back(item);
+      parsed.push_back(std::make_unique<LayerArgs>());
+      if (!parse_layer(module, item, std::size_t(i), *parsed.back())) return nullptr;
+    }
+    std::vector<strata::SectionInput> inputs;
+    for (const auto& p : parsed) inputs.push_back(p->input);
+    strata::SectionResult result;
+    const strata::Status status = run_without_gil(progress_obj == Py_None ? nullptr : progress_obj, [&] {
+      return strata::export_section(inputs, plane, plane_name, options, result, progress);
+    });
+    if (!status.ok()) {
+      raise_status(module, status);
+      return nullptr;
+    }
+    return result_dict(result);
+  });
+}
+
+PyMethodDef section_methods[] = {
+    {"export_section", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(export_section)),
+     METH_VARARGS | METH_KEYWORDS, export_section_doc},
+    {nullptr, nullptr, 0, nullptr},
+};
+
+}  // namespace
+
+int add_section_functions(PyObject* module) { return PyModule_AddFunctions(module, section_methods); }
+
+}  // namespace strata::py
