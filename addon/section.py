@@ -5,8 +5,9 @@ and the section drawing (docs/section.md).
 ``strata.add_section`` adds the Empty (``Object.strata.is_section``); ``strata.export_section``
 cuts every layer with it in the native core and writes an SVG of the loops (millimetres, filled
 with the layers' tints, a scale bar and the layer names) and a JSON of each loop's length and
-area and each band's area, both or neither. A plane that misses the artifact writes both files
-saying so and reports a warning, not an error.
+area and each band's area, both or neither; ``strata.export_section_print`` writes each band on
+the kept side as a closed solid (an STL per band, one 3MF with the bands in their tints). A plane
+that misses the artifact writes both drawing files saying so and reports a warning, not an error.
 
 Command line (any Blender the add-on supports)::
 
@@ -20,7 +21,7 @@ import bpy
 from bpy.props import StringProperty
 from mathutils import Vector
 
-from . import _strata, bridge, jobs
+from . import _strata, bridge, export, jobs
 from .registration import StrataSubPanel, class_registration
 
 
@@ -79,6 +80,19 @@ def section_arguments(context, filepath=""):
         "plane": bridge.matrix_rows(plane.matrix_world),
         "plane_name": plane.name,
         "filepath": section_filepath(scene, filepath),
+        "unit_scale_mm": float(scene.unit_settings.scale_length) * 1000.0,
+    }
+
+
+def print_arguments(context, directory=""):
+    """Everything the native sectioned print needs, read from the scene on the main thread."""
+    scene = context.scene
+    plane = active_section(context)
+    return {
+        "layers": gather_layers(scene, context.evaluated_depsgraph_get()),
+        "plane": bridge.matrix_rows(plane.matrix_world),
+        "plane_name": plane.name,
+        "directory": export.export_directory(scene, directory),
         "unit_scale_mm": float(scene.unit_settings.scale_length) * 1000.0,
     }
 
@@ -157,6 +171,47 @@ class STRATA_OT_export_section(jobs.NativeJobOperator, bpy.types.Operator):
         return {"FINISHED"}
 
 
+class STRATA_OT_export_section_print(jobs.NativeJobOperator, bpy.types.Operator):
+    """Write each layer's band on the kept side as a closed solid: one STL per band and one 3MF
+    with every band as an object of its tint (for a multi-material printer)"""
+
+    bl_idname = "strata.export_section_print"
+    bl_label = "Export Sectioned Print"
+    bl_options = {"REGISTER"}
+
+    directory: StringProperty(
+        name="Folder",
+        description="Folder to write into (empty: the scene's export folder)",
+        default="",
+        subtype="DIR_PATH",
+    )
+
+    job_title = "Sectioned print"
+    job_cancelled_message = "Sectioned print cancelled: nothing was written"
+    job_errors = (SectionError, export.ExportError, _strata.Error, ValueError)
+    job_thread_name = "strata-section-print"
+
+    @classmethod
+    def poll(cls, context):
+        return context.scene is not None
+
+    def run_now(self, context):
+        return self.job_done(context, _strata.export_section_print(**print_arguments(context, self.directory)))
+
+    def job_call(self, context):
+        return _strata.export_section_print, print_arguments(context, self.directory)
+
+    def job_done(self, context, report):
+        written = [b for b in report["bands"] if b["stl"]]
+        if not written:
+            self.report({"WARNING"}, report["notes"][0])
+            return {"FINISHED"}
+        state = "all closed" if report["watertight"] else "NOT all closed: see section_print.json"
+        self.report({"INFO"}, f"Sectioned print: {len(written)} bands ({state}), {len(report['files'])} files "
+                              f"in {report['seconds']:.2f} s")
+        return {"FINISHED"}
+
+
 class STRATA_PT_section(StrataSubPanel, bpy.types.Panel):
     bl_label = "Section"
     bl_options = {"DEFAULT_CLOSED"}
@@ -175,9 +230,10 @@ class STRATA_PT_section(StrataSubPanel, bpy.types.Panel):
             plane = sections[0]
         layout.label(text=f"Cutting with '{plane.name}'", icon="EMPTY_SINGLE_ARROW")
         layout.operator("strata.export_section", icon="EXPORT")
+        layout.operator("strata.export_section_print", icon="MESH_UVSPHERE")
 
 
-classes = (STRATA_OT_add_section, STRATA_OT_export_section, STRATA_PT_section)
+classes = (STRATA_OT_add_section, STRATA_OT_export_section, STRATA_OT_export_section_print, STRATA_PT_section)
 
 
 register, unregister = class_registration(classes)

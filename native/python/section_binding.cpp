@@ -1,4 +1,5 @@
-// _strata.export_section: the section plane's cut of every layer, as SVG + JSON.
+// _strata.export_section (the section plane's cut of every layer, as SVG + JSON) and
+// _strata.export_section_print (each band as a closed solid: STL per band + one 3MF).
 #include <memory>
 
 #include "binding.hpp"
@@ -61,6 +62,33 @@ bool parse_layer(PyObject* module, PyObject* dict, std::size_t index, LayerArgs&
   }
   if (!parse_mesh(module, mesh, what + " mesh", out.mesh)) return false;
   in.mesh = out.mesh.view;
+  return true;
+}
+
+// the layer dicts stay referenced while their buffers are borrowed
+struct Held {
+  std::vector<PyObject*>& items;
+  ~Held() {
+    for (PyObject* o : items) Py_DECREF(o);
+  }
+};
+
+bool parse_layers(PyObject* module, PyObject* layers_obj, std::vector<std::unique_ptr<LayerArgs>>& parsed,
+                  std::vector<PyObject*>& held, std::vector<strata::SectionInput>& inputs) {
+  if (!PySequence_Check(layers_obj) || PyUnicode_Check(layers_obj) || PyDict_Check(layers_obj)) {
+    raise_error(module, "layers must be a sequence of layer dicts");
+    return false;
+  }
+  const Py_ssize_t n = PySequence_Size(layers_obj);
+  if (n < 0) return false;
+  for (Py_ssize_t i = 0; i < n; ++i) {
+    PyObject* item = PySequence_GetItem(layers_obj, i);
+    if (!item) return false;
+    held.push_back(item);
+    parsed.push_back(std::make_unique<LayerArgs>());
+    if (!parse_layer(module, item, std::size_t(i), *parsed.back())) return false;
+  }
+  for (const auto& p : parsed) inputs.push_back(p->input);
   return true;
 }
 
@@ -165,29 +193,11 @@ PyObject* export_section(PyObject* module, PyObject* args, PyObject* kwargs) {
     if (!numbers(module, plane_obj, "plane", 16, plane)) return nullptr;
     strata::Progress* progress = nullptr;
     if (!parse_progress(module, progress_obj, &progress)) return nullptr;
-    if (!PySequence_Check(layers_obj) || PyUnicode_Check(layers_obj) || PyDict_Check(layers_obj)) {
-      raise_error(module, "layers must be a sequence of layer dicts");
-      return nullptr;
-    }
-    const Py_ssize_t n = PySequence_Size(layers_obj);
-    if (n < 0) return nullptr;
     std::vector<std::unique_ptr<LayerArgs>> parsed;
     std::vector<PyObject*> held;  // the layer dicts stay referenced while their buffers are borrowed
-    struct Release {
-      std::vector<PyObject*>& items;
-      ~Release() {
-        for (PyObject* o : items) Py_DECREF(o);
-      }
-    } release{held};
-    for (Py_ssize_t i = 0; i < n; ++i) {
-      PyObject* item = PySequence_GetItem(layers_obj, i);
-      if (!item) return nullptr;
-      held.push_back(item);
-      parsed.push_back(std::make_unique<LayerArgs>());
-      if (!parse_layer(module, item, std::size_t(i), *parsed.back())) return nullptr;
-    }
+    Held release{held};
     std::vector<strata::SectionInput> inputs;
-    for (const auto& p : parsed) inputs.push_back(p->input);
+    if (!parse_layers(module, layers_obj, parsed, held, inputs)) return nullptr;
     strata::SectionResult result;
     const strata::Status status = run_without_gil(progress_obj == Py_None ? nullptr : progress_obj, [&] {
       return strata::export_section(inputs, plane, plane_name, options, result, progress);
@@ -200,9 +210,103 @@ PyObject* export_section(PyObject* module, PyObject* args, PyObject* kwargs) {
   });
 }
 
+PyObject* band_dict(const strata::SectionBand& b) {
+  PyObject* d = PyDict_New();
+  if (!d) return nullptr;
+  const bool ok =
+      set_item(d, "name", PyUnicode_DecodeUTF8(b.name.data(), Py_ssize_t(b.name.size()), "replace")) &&
+      set_item(d, "index", PyLong_FromLong(b.layer_index)) && set_item(d, "triangles", PyLong_FromSize_t(b.triangles)) &&
+      set_item(d, "cap_triangles", PyLong_FromSize_t(b.cap_triangles)) &&
+      set_item(d, "cap_area_mm2", PyFloat_FromDouble(b.cap_area_mm2)) &&
+      set_item(d, "open_edges", PyLong_FromSize_t(b.edges.open_edges)) &&
+      set_item(d, "non_manifold_edges", PyLong_FromSize_t(b.edges.non_manifold_edges)) &&
+      set_item(d, "watertight", PyBool_FromLong(b.edges.watertight())) &&
+      set_item(d, "stl", b.stl_file.empty() ? Py_NewRef(Py_None)
+                                            : PyUnicode_DecodeUTF8(b.stl_file.data(), Py_ssize_t(b.stl_file.size()),
+                                                                   "replace")) &&
+      set_item(d, "notes", string_list(b.notes));
+  if (!ok) {
+    Py_DECREF(d);
+    return nullptr;
+  }
+  return d;
+}
+
+PyObject* print_report_dict(const strata::SectionPrintReport& r) {
+  PyObject* d = PyDict_New();
+  if (!d) return nullptr;
+  PyObject* bands = PyList_New(0);
+  bool ok = bands != nullptr;
+  for (std::size_t i = 0; ok && i < r.bands.size(); ++i) {
+    PyObject* item = band_dict(r.bands[i]);
+    ok = item && PyList_Append(bands, item) == 0;
+    Py_XDECREF(item);
+  }
+  if (!ok) {
+    Py_XDECREF(bands);
+    Py_DECREF(d);
+    return nullptr;
+  }
+  ok = set_item(d, "bands", bands) && set_item(d, "files", string_list(r.files)) &&
+       set_item(d, "notes", string_list(r.notes)) && set_item(d, "watertight", PyBool_FromLong(r.watertight())) &&
+       set_item(d, "seconds", PyFloat_FromDouble(r.seconds));
+  if (!ok) {
+    Py_DECREF(d);
+    return nullptr;
+  }
+  return d;
+}
+
+PyDoc_STRVAR(export_section_print_doc,
+             "export_section_print(layers, plane, directory, *, plane_name='section', unit_scale_mm=1000.0,\n"
+             "                     progress=None) -> dict\n--\n\n"
+             "The sectioned print (docs/section.md), all or nothing: each layer's band on the kept side\n"
+             "as a closed solid, one STL per band (band<i>_<name>.stl), section.3mf with every band an\n"
+             "object of its tint, and section_print.json. layers and plane as for export_section; the\n"
+             "layers must be closed. Returns the report: 'bands' (name, index, triangles, cap_triangles,\n"
+             "cap_area_mm2, open_edges, non_manifold_edges, watertight, stl, notes), 'files', 'notes',\n"
+             "'watertight', 'seconds'. Raises strata.Error naming the bad argument or the failing file.");
+
+PyObject* export_section_print(PyObject* module, PyObject* args, PyObject* kwargs) {
+  return guarded(module, [&]() -> PyObject* {
+    static const char* keywords[] = {"layers", "plane", "directory", "plane_name", "unit_scale_mm", "progress",
+                                     nullptr};
+    PyObject *layers_obj = nullptr, *plane_obj = nullptr, *dir_obj = nullptr, *name_obj = nullptr,
+             *scale_obj = nullptr, *progress_obj = Py_None;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOO|$OOO:export_section_print", const_cast<char**>(keywords),
+                                     &layers_obj, &plane_obj, &dir_obj, &name_obj, &scale_obj, &progress_obj))
+      return nullptr;
+    strata::SectionPrintOptions options;
+    if (!as_path(module, dir_obj, "directory", options.directory)) return nullptr;
+    if (scale_obj && !as_double(module, scale_obj, "unit_scale_mm", options.unit_scale_mm)) return nullptr;
+    std::string plane_name = "section";
+    if (name_obj && !as_string(module, name_obj, "plane_name", plane_name)) return nullptr;
+    float plane[16];
+    if (!numbers(module, plane_obj, "plane", 16, plane)) return nullptr;
+    strata::Progress* progress = nullptr;
+    if (!parse_progress(module, progress_obj, &progress)) return nullptr;
+    std::vector<std::unique_ptr<LayerArgs>> parsed;
+    std::vector<PyObject*> held;
+    Held release{held};
+    std::vector<strata::SectionInput> inputs;
+    if (!parse_layers(module, layers_obj, parsed, held, inputs)) return nullptr;
+    strata::SectionPrintReport report;
+    const strata::Status status = run_without_gil(progress_obj == Py_None ? nullptr : progress_obj, [&] {
+      return strata::export_section_print(inputs, plane, plane_name, options, report, progress);
+    });
+    if (!status.ok()) {
+      raise_status(module, status);
+      return nullptr;
+    }
+    return print_report_dict(report);
+  });
+}
+
 PyMethodDef section_methods[] = {
     {"export_section", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(export_section)),
      METH_VARARGS | METH_KEYWORDS, export_section_doc},
+    {"export_section_print", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(export_section_print)),
+     METH_VARARGS | METH_KEYWORDS, export_section_print_doc},
     {nullptr, nullptr, 0, nullptr},
 };
 

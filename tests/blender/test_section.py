@@ -8,11 +8,13 @@ import json
 import math
 import os
 import shutil
+import subprocess
 import unittest
 
 import bpy
 
 from helpers import reset_scene, temp_dir
+from test_export import CURA_DEFINITION, filament_mm3
 
 
 def add_sphere(name, radius, layer_index, tint, segments=256, rings=128):
@@ -25,10 +27,10 @@ def add_sphere(name, radius, layer_index, tint, segments=256, rings=128):
     return obj
 
 
-def nested_spheres(segments=256):
-    """Radii 1.0, 0.8, 0.6 mm (scene unit = 1 mm) around the origin, outermost first."""
+def nested_spheres(segments=256, unit_mm=1.0):
+    """Radii 1.0, 0.8, 0.6 scene units (1 unit = unit_mm millimetres) around the origin, outermost first."""
     scene = reset_scene()
-    scene.unit_settings.scale_length = 0.001
+    scene.unit_settings.scale_length = 0.001 * unit_mm
     return [add_sphere(name, r, i, tint, segments=segments)
             for i, (name, r, tint) in enumerate((("Glaze", 1.0, (1.0, 0.0, 0.0)), ("Coating", 0.8, (0.0, 1.0, 0.0)),
                                                  ("Core", 0.6, (0.0, 0.0, 1.0))))]
@@ -146,6 +148,58 @@ class SectionTest(unittest.TestCase):
         self.assertFalse(glaze["closed"])
         self.assertTrue(any("open" in n for n in glaze["notes"]))
         self.assertEqual(report["layers"][1]["loop_count"], 1)  # the others are capped as before
+
+
+
+class SectionPrintTest(unittest.TestCase):
+    def setUp(self):
+        self.folder = temp_dir("section_print")
+
+    def tearDown(self):
+        shutil.rmtree(self.folder, ignore_errors=True)
+
+    def test_every_band_is_written_closed_and_admesh_and_cura_accept_it(self):
+        nested_spheres(segments=64, unit_mm=10.0)  # radii 10, 8 and 6 mm
+        bpy.ops.strata.add_section()
+        self.assertEqual(bpy.ops.strata.export_section_print(directory=self.folder), {"FINISHED"})
+        with open(os.path.join(self.folder, "section_print.json"), encoding="utf-8") as f:
+            report = json.load(f)
+        self.assertTrue(report["watertight"])
+        self.assertEqual([b["name"] for b in report["bands"]], ["Glaze", "Coating", "Core"])
+        self.assertEqual(sorted(os.listdir(self.folder)), ["band0_Glaze.stl", "band1_Coating.stl", "band2_Core.stl",
+                                                           "section.3mf", "section_print.json"])
+        for band, r, inner in zip(report["bands"], (10.0, 8.0, 6.0), (8.0, 6.0, 0.0)):
+            self.assertAlmostEqual(band["cap_area_mm2"] / (math.pi * (r * r - inner * inner)), 1.0, delta=0.01)
+            stl = os.path.join(self.folder, band["stl"])
+            if shutil.which("admesh"):
+                out = subprocess.run(["admesh", "-e", "-d", stl], capture_output=True, text=True).stdout
+                self.assertRegex(out, r"Number of parts\s*:\s*1\b")
+                self.assertRegex(out, r"Backwards edges\s*:\s*0\b")
+                self.assertRegex(out, r"Total disconnected facets\s*:\s*0\b")
+            if shutil.which("CuraEngine") and os.path.isfile(CURA_DEFINITION):
+                gcode = stl + ".gcode"
+                with open(os.path.join(self.folder, "cura.log"), "w") as log:
+                    subprocess.run(["CuraEngine", "slice", "-j", CURA_DEFINITION, "-s", "center_object=true",
+                                    "-o", gcode, "-e0", "-l", stl], stdout=log, stderr=subprocess.STDOUT,
+                                   check=True, timeout=300)
+                self.assertGreater(filament_mm3(gcode), 50.0, band["name"])
+
+    def test_an_open_layer_is_refused_and_nothing_is_written(self):
+        layers = nested_spheres(segments=32)
+        import bmesh
+
+        bm = bmesh.new()
+        bm.from_mesh(layers[1].data)
+        bm.faces.ensure_lookup_table()
+        bmesh.ops.delete(bm, geom=[bm.faces[0]], context="FACES")
+        bm.to_mesh(layers[1].data)
+        bm.free()
+        bpy.ops.strata.add_section()
+        target = os.path.join(self.folder, "print")
+        with self.assertRaises(RuntimeError) as raised:
+            bpy.ops.strata.export_section_print(directory=target)
+        self.assertIn("'Coating' is not closed", str(raised.exception))
+        self.assertFalse(os.path.exists(target))
 
 
 if __name__ == "__main__":

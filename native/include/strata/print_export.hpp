@@ -114,6 +114,10 @@ Status write_obj(const std::string& obj_path, const std::string& mtl_path, const
 Status write_3mf(const std::string& path, const std::vector<const PrintMesh*>& meshes,
                  const std::vector<std::string>& png_paths, const std::vector<std::string>& png_names,
                  const std::function<Status()>& wait_for_pngs = {});
+// 3MF (millimetres) with one untextured mesh object and build item per mesh, each with its sRGB
+// colour as a base material (a multi-material printer prints each in its own material)
+Status write_3mf_coloured(const std::string& path, const std::vector<const PrintMesh*>& meshes,
+                          const std::vector<std::array<uint8_t, 3>>& colours, int threads = 0);
 // report.json
 std::string report_json(const PrintReport& report);
 

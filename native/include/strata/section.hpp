@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "strata/edge_check.hpp"
 #include "strata/mesh.hpp"
 #include "strata/progress.hpp"
 #include "strata/status.hpp"
@@ -116,5 +117,42 @@ struct SectionExportOptions {
 Status export_section(const std::vector<SectionInput>& inputs, const float* plane_matrix,
                       const std::string& plane_name, const SectionExportOptions& options, SectionResult& result,
                       Progress* progress = nullptr);
+
+// --- the sectioned print (docs/section.md): each layer's band on the kept side as a closed solid
+
+struct SectionPrintOptions {
+  std::string directory;  // created if missing (and removed again if the export fails)
+  double unit_scale_mm = 1000.0;
+  int threads = 0;
+};
+
+struct SectionBand {
+  std::string name;  // the layer's
+  int layer_index = 0;
+  std::size_t triangles = 0;
+  std::size_t cap_triangles = 0;
+  double cap_area_mm2 = 0.0;  // the band's area in the plane (the ring between its loops)
+  EdgeCheck edges;            // of the written solid, welded by its millimetre positions
+  std::string stl_file;       // final name, empty when the band is empty (nothing kept)
+  std::vector<std::string> notes;
+};
+
+struct SectionPrintReport {
+  std::vector<SectionBand> bands;  // outermost first; the last is the innermost core
+  std::vector<std::string> files;  // final names written, section_print.json last
+  std::vector<std::string> notes;
+  double seconds = 0.0;
+  bool watertight() const;
+};
+
+// writes into options.directory: per band band<i>_<name>.stl, section.3mf (every band an object
+// with its tint as base material) and section_print.json; all or nothing. Each band is the kept
+// part of its layer's surface, the kept part of the next inner layer's surface reversed, and the
+// cap between their loops (CGAL's constrained Delaunay triangulation); the innermost layer's band
+// is the whole core. Layers must be closed (a printer needs solids). Crossings are those of the
+// loops, so neighbouring bands share their boundary bit for bit.
+Status export_section_print(const std::vector<SectionInput>& inputs, const float* plane_matrix,
+                            const std::string& plane_name, const SectionPrintOptions& options,
+                            SectionPrintReport& report, Progress* progress = nullptr);
 
 }  // namespace strata

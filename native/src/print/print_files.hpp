@@ -2,6 +2,7 @@
 // disk shows up in fwrite or fclose, not in fopen), numbers as text, texture coordinates indexed.
 #pragma once
 
+#include <array>
 #include <cerrno>
 #include <charconv>
 #include <cstdint>
@@ -67,7 +68,7 @@ public:
   ~ThreeMFPackage();
   Status build_model(const std::string& path, const std::vector<const PrintMesh*>& meshes,
                      const std::vector<std::string>& png_paths, const std::vector<std::string>& png_names,
-                     int threads);
+                     int threads, const std::vector<std::array<uint8_t, 3>>* colours = nullptr);
   Status write(int threads);
 
 private:

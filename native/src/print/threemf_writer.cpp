@@ -10,6 +10,7 @@
 // independent chunks on every thread (zip_writer.hpp), the package built in memory and
 // written in one go under the caller's (temporary) name.
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cstring>
 #include <exception>
@@ -29,6 +30,8 @@ namespace strata {
 struct ThreeMFLayer {
   const PrintMesh* mesh = nullptr;
   bool textured = false;
+  bool coloured = false;  // a base material of one colour instead of a texture
+  std::array<uint8_t, 3> colour{};
   std::size_t texture_id = 0, group_id = 0, object_id = 0;
   std::vector<float> uvs;          // 2 per tex2coord
   std::vector<uint32_t> corner_uv; // tex2coord of each corner
@@ -169,8 +172,15 @@ std::vector<Piece> model_pieces(const std::vector<ThreeMFLayer>& layers, const s
       elements(Kind::tex2coords, li, l.uvs.size() / 2);
       pending += "</m:texture2dgroup>\n";
     }
+    if (l.coloured) {
+      static const char* digits = "0123456789ABCDEF";
+      std::string hex = "#";
+      for (uint8_t c : l.colour) hex += {digits[c >> 4], digits[c & 15]};
+      pending += "<basematerials id=\"" + id(l.group_id) + "\">\n<base name=\"" + xml_attribute(l.mesh->name) +
+                 "\" displaycolor=\"" + hex + "FF\"/>\n</basematerials>\n";
+    }
     pending += "<object id=\"" + id(l.object_id) + "\" type=\"model\" name=\"" + xml_attribute(l.mesh->name) + "\"";
-    if (l.textured) pending += " pid=\"" + id(l.group_id) + "\" pindex=\"0\"";
+    if (l.textured || l.coloured) pending += " pid=\"" + id(l.group_id) + "\" pindex=\"0\"";
     pending += ">\n<mesh>\n<vertices>\n";
     elements(Kind::vertices, li, l.mesh->vertex_count());
     pending += "</vertices>\n<triangles>\n";
@@ -205,7 +215,7 @@ ThreeMFPackage::~ThreeMFPackage() = default;
 
 Status ThreeMFPackage::build_model(const std::string& path, const std::vector<const PrintMesh*>& meshes,
                                    const std::vector<std::string>& png_paths, const std::vector<std::string>& png_names,
-                                   int threads) {
+                                   int threads, const std::vector<std::array<uint8_t, 3>>* colours) {
   threads = worker_threads(threads);
   path_ = path;
   png_paths_ = png_paths;
@@ -227,6 +237,10 @@ Status ThreeMFPackage::build_model(const std::string& path, const std::vector<co
       return Status::invalid(what + "layer '" + m.name + "' has a texture file but no name for it");
     if (l.textured && m.corner_uvs.size() != m.tri_vertices.size() * 2)
       return Status::invalid(what + "layer '" + m.name + "' has a texture but not one UV per triangle corner");
+    if (!l.textured && colours && li < colours->size()) {
+      l.coloured = true;
+      l.colour = (*colours)[li];
+    }
     l.texture_id = li * 3 + 1;
     l.group_id = li * 3 + 2;
     l.object_id = li * 3 + 3;
@@ -289,6 +303,15 @@ Status ThreeMFPackage::write(int threads) {
   std::vector<detail::ByteSpan> package;
   STRATA_TRY(named(zip.finish(package)));
   return detail::write_whole_file(path_, package);
+}
+
+Status write_3mf_coloured(const std::string& path, const std::vector<const PrintMesh*>& meshes,
+                          const std::vector<std::array<uint8_t, 3>>& colours, int threads) {
+  if (colours.size() != meshes.size())
+    return Status::invalid("cannot write 3MF '" + path + "': one colour per mesh is needed");
+  ThreeMFPackage package;
+  STRATA_TRY(package.build_model(path, meshes, {}, {}, threads, &colours));
+  return package.write(threads);
 }
 
 Status write_3mf(const std::string& path, const std::vector<const PrintMesh*>& meshes,

@@ -4,42 +4,19 @@
 #include <unordered_map>
 
 #include "strata/edge_check.hpp"
+#include "section_internal.hpp"
 #include "strata/section.hpp"
 
 namespace strata {
 namespace {
 
-uint64_t edge_key(uint32_t a, uint32_t b) {
-  const uint32_t lo = std::min(a, b), hi = std::max(a, b);
-  return uint64_t(lo) << 32 | hi;
-}
-
-bool lexicographic_less(const float* a, const float* b) {
-  for (int i = 0; i < 3; ++i)
-    if (a[i] != b[i]) return a[i] < b[i];
-  return false;
-}
+using section_detail::crossing;
+using section_detail::edge_key;
 
 struct Segment {
   uint64_t from, to;  // the crossings' edges
   double from_point[3], to_point[3];
 };
-
-// canonical edge order: the two triangles of an edge (and two layers sharing it) must get
-// bit-identical points
-void crossing(const float* p, const float* q, double dp, double dq, double out[3]) {
-  const bool p_low = lexicographic_less(p, q);
-  const float* lo = p_low ? p : q;
-  const float* hi = p_low ? q : p;
-  const double dlo = p_low ? dp : dq, dhi = p_low ? dq : dp;
-  const float* exact = dlo == 0.0 ? lo : (dhi == 0.0 ? hi : nullptr);  // a cut through a vertex
-  if (exact) {
-    for (int i = 0; i < 3; ++i) out[i] = exact[i];
-    return;
-  }
-  const double t = dlo / (dlo - dhi);  // the signs differ (one is >= 0, the other < 0)
-  for (int i = 0; i < 3; ++i) out[i] = double(lo[i]) + t * (double(hi[i]) - double(lo[i]));
-}
 
 void finish_loop(const SectionPlane& plane, double scale, SectionLoop& loop) {
   // consecutive equal points come from cuts through a vertex: one point each
