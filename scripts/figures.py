@@ -154,6 +154,23 @@ def screenshots_layer_view():
     settings.view_mode = "LAYERS"
 
 
+def section_drawing():
+    """The vessel sawn in half through its axis (the front half removed) as the section drawing."""
+    import math
+
+    import bpy
+
+    bpy.ops.strata.add_section()
+    plane = bpy.context.active_object
+    plane.rotation_euler = (math.pi / 2, 0.0, 0.0)  # its +Z points to -Y: the front half goes
+    bpy.context.view_layer.update()
+    path = os.path.join(OUT, "section_vessel.svg")
+    bpy.ops.strata.export_section(filepath=path)
+    os.remove(os.path.join(OUT, "section_vessel.json"))
+    bpy.data.objects.remove(plane)  # the other figures do not show it
+    print(f"figures: wrote {path}")
+
+
 def print_preview():
     import bpy
 
@@ -182,6 +199,7 @@ def steps():
     setup()
     yield 1.0
     renders()
+    section_drawing()
     yield 0.5
     yield from click_strata_tab()
     layer_view_on()
