@@ -116,7 +116,7 @@ class STRATA_OT_add_section(bpy.types.Operator):
             centre, size = context.scene.cursor.location.copy(), 1.0
         # through the middle, level: the upper half is removed (the classic sawn-in-half view)
         plane = bpy.data.objects.new("Strata Section", None)
-        plane.empty_display_type = "SINGLE_ARROW"
+        plane.empty_display_type = "SINGLE_ARROW"  # the removed side; the plane's square is drawn here
         plane.empty_display_size = size
         plane.location = centre
         plane.strata.is_section = True
@@ -233,7 +233,60 @@ class STRATA_PT_section(StrataSubPanel, bpy.types.Panel):
         layout.operator("strata.export_section_print", icon="MESH_UVSPHERE")
 
 
+# --- drawing the plane: Blender draws the empty's arrow (+Z, the removed side); the square of the
+# plane itself is drawn here, in every 3D View, over the scene (nothing of this runs in background)
+
+PLANE_COLOUR = (1.0, 0.55, 0.1, 1.0)
+_draw_handle = None
+
+
+def plane_outline(obj):
+    """The section plane's square (its local XY plane, half-size = the empty's display size) as
+    4 world-space corners."""
+    size = obj.empty_display_size
+    return [obj.matrix_world @ Vector((x * size, y * size, 0.0)) for x, y in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+
+
+def _draw_planes():
+    scene = bpy.context.scene
+    if scene is None:
+        return
+    coords = []
+    for obj in section_objects(scene):
+        if obj.visible_get():
+            corners = plane_outline(obj)
+            for i in range(4):
+                coords += (corners[i], corners[(i + 1) % 4])
+            coords += (corners[0], corners[2], corners[1], corners[3])  # the diagonals mark the centre
+    if not coords:
+        return
+    import gpu
+    from gpu_extras.batch import batch_for_shader
+
+    shader = gpu.shader.from_builtin("UNIFORM_COLOR")
+    batch = batch_for_shader(shader, "LINES", {"pos": coords})
+    shader.uniform_float("color", PLANE_COLOUR)
+    gpu.state.line_width_set(2.0)
+    batch.draw(shader)
+    gpu.state.line_width_set(1.0)
+
+
 classes = (STRATA_OT_add_section, STRATA_OT_export_section, STRATA_OT_export_section_print, STRATA_PT_section)
 
 
-register, unregister = class_registration(classes)
+_register_classes, _unregister_classes = class_registration(classes)
+
+
+def register():
+    global _draw_handle
+    _register_classes()
+    if not bpy.app.background:
+        _draw_handle = bpy.types.SpaceView3D.draw_handler_add(_draw_planes, (), "WINDOW", "POST_VIEW")
+
+
+def unregister():
+    global _draw_handle
+    if _draw_handle is not None:
+        bpy.types.SpaceView3D.draw_handler_remove(_draw_handle, "WINDOW")
+        _draw_handle = None
+    _unregister_classes()

@@ -186,3 +186,23 @@ TEST(SectionPrint, APlaneBelowTheArtifactWritesOnlyTheReport) {
   EXPECT_NE(report.notes[0].find("nothing to print"), std::string::npos);
   export_test::remove_tree(dir);
 }
+
+// Esc (Progress::cancel) during either section export: Status::cancelled and no file at all
+TEST(SectionPrint, CancellingEitherExportLeavesNothingBehind) {
+  Spheres s;
+  const std::string dir = export_test::make_temp_dir("section-cancel");
+  strata::Progress progress;
+  progress.cancel = true;
+  strata::SectionPrintOptions options;
+  options.directory = dir + "/print";
+  strata::SectionPrintReport report;
+  EXPECT_EQ(strata::export_section_print(s.inputs, level.data(), "Section", options, report, &progress).code(),
+            strata::StatusCode::cancelled);
+  strata::SectionExportOptions drawing;
+  drawing.svg_path = dir + "/drawing/cut.svg";
+  strata::SectionResult result;
+  EXPECT_EQ(strata::export_section(s.inputs, level.data(), "Section", drawing, result, &progress).code(),
+            strata::StatusCode::cancelled);
+  EXPECT_TRUE(export_test::list_dir(dir).empty());
+  export_test::remove_tree(dir);
+}
