@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cmath>
+#include <fstream>
 #include <set>
 #include <tuple>
 
@@ -205,4 +206,71 @@ TEST(SectionPrint, CancellingEitherExportLeavesNothingBehind) {
             strata::StatusCode::cancelled);
   EXPECT_TRUE(export_test::list_dir(dir).empty());
   export_test::remove_tree(dir);
+}
+
+// Python's zipfile checks every entry's CRC; Savitar is Cura's 3MF reader (Debian python3-savitar)
+TEST(SectionPrint, PythonZipfileAndCurasSavitarReadTheThreeMF) {
+  if (!export_test::have_program("/usr/bin/python3")) GTEST_SKIP() << "no /usr/bin/python3";
+  Spheres s;
+  const std::string dir = export_test::make_temp_dir("section-print-savitar");
+  strata::SectionPrintOptions options;
+  options.directory = dir;
+  options.unit_scale_mm = 1.0;
+  strata::SectionPrintReport report;
+  ASSERT_TRUE(strata::export_section_print(s.inputs, level.data(), "Section", options, report).ok());
+  const std::string script =
+      "import sys, zipfile\n"
+      "z = zipfile.ZipFile(sys.argv[1])\n"
+      "print('testzip', z.testzip())\n"
+      "try:\n"
+      "    import Savitar\n"
+      "except ImportError:\n"
+      "    print('savitar missing'); sys.exit(0)\n"
+      "scene = Savitar.ThreeMFParser().parse(z.read('3D/3dmodel.model'))\n"
+      "print('unit', scene.getUnit())\n"
+      "print('nodes', len(scene.getSceneNodes()))\n";
+  {
+    std::ofstream f(dir + "/check.py");
+    f << script;
+  }
+  const std::string out = export_test::run("/usr/bin/python3 '" + dir + "/check.py' '" + dir + "/section.3mf'");
+  EXPECT_NE(out.find("testzip None"), std::string::npos) << out;
+  if (out.find("savitar missing") != std::string::npos) GTEST_SKIP() << "python3-savitar is not installed";
+  EXPECT_NE(out.find("unit millimeter"), std::string::npos) << out;
+  EXPECT_NE(out.find("nodes 3"), std::string::npos) << out;
+  export_test::remove_tree(dir);
+}
+
+// a plane through a face (the cube's top in the plane) or through a row of vertices (z = 0 of a
+// grid cube), and a mirrored empty: the band is still one closed solid of the right volume
+TEST(SectionPrint, PlanesThroughFacesAndVerticesAndMirroredEmptiesGiveClosedSolids) {
+  const fixtures::Mesh cube = fixtures::grid_cube(4, -1.0f, 1.0f);
+  std::vector<strata::SectionInput> inputs(1);
+  inputs[0].name = "Block";
+  inputs[0].mesh = cube.view();
+  struct Case {
+    const char* what;
+    std::array<float, 16> plane;
+    double volume;
+  } cases[] = {
+      {"through the top face", {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 1}, 8.0},
+      {"through a row of vertices", {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1}, 4.0},
+      {"mirrored (scale -1 on X), keeps the same half", {-1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0.5f, 0, 0, 0, 1}, 6.0},
+      {"turned over (+Z down), keeps the top", {1, 0, 0, 0, 0, -1, 0, 0, 0, 0, -1, 0.5f, 0, 0, 0, 1}, 2.0},
+  };
+  for (const Case& c : cases) {
+    const std::string dir = export_test::make_temp_dir("section-print-cases");
+    strata::SectionPrintOptions options;
+    options.directory = dir;
+    options.unit_scale_mm = 1.0;
+    strata::SectionPrintReport report;
+    ASSERT_TRUE(strata::export_section_print(inputs, c.plane.data(), "Section", options, report).ok()) << c.what;
+    ASSERT_EQ(report.bands.size(), 1u);
+    EXPECT_TRUE(report.bands[0].edges.watertight()) << c.what;
+    EXPECT_EQ(report.bands[0].edges.misoriented_edges, 0u) << c.what;
+    const export_test::Lib3mfRead read = export_test::read_with_lib3mf(dir + "/section.3mf");
+    ASSERT_EQ(read.meshes.size(), 1u) << c.what;
+    EXPECT_NEAR(volume(read.meshes[0]), c.volume, 1e-5) << c.what;
+    export_test::remove_tree(dir);
+  }
 }
