@@ -15,6 +15,7 @@ Prints each and its ratio to the baseline.
 """
 
 import argparse
+import json
 import math
 import os
 import shutil
@@ -83,6 +84,8 @@ def main():
         _strata.export_section(**arguments)
         drawing_cpu = time.process_time() - cpu
         band_triangles = sum(b["triangles"] for b in report["bands"])
+        with open(os.path.join(folder, "section_print.json"), encoding="utf-8") as f:
+            stages = json.load(f)["timings_s"]
 
         origin = plane.matrix_world.translation.copy()
         normal = (plane.matrix_world.to_3x3() @ Vector((0, 0, 1))).normalized()
@@ -106,6 +109,8 @@ def main():
 
     print(f"bench_section: loops {loops}, band triangles {band_triangles}, watertight {report['watertight']}, "
           f"native print's own clock {report['seconds']:.3f} s, load average {os.getloadavg()[0]:.1f}")
+    print("bench_section: stages of the last native print (wall): " +
+          ", ".join(f"{name} {seconds:.3f} s" for name, seconds in stages.items()))
     print(f"bench_section: CPU time (all threads) of one native call: export_section {drawing_cpu:.3f} s, "
           f"export_section_print {print_cpu:.3f} s")
     rows = (

@@ -23,6 +23,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "strata/edge_check.hpp"
@@ -142,6 +143,7 @@ struct SectionPrintReport {
   std::vector<std::string> files;  // final names written, section_print.json last
   std::vector<std::string> notes;
   double seconds = 0.0;
+  std::vector<std::pair<std::string, double>> timings;  // seconds per stage
   bool watertight() const;
 };
 

@@ -231,6 +231,9 @@ std::string report_json(const SectionPrintReport& r) {
   out["seconds"] = r.seconds;
   out["files"] = r.files;
   out["notes"] = r.notes;
+  Json timings = Json::object();
+  for (const auto& [name, seconds] : r.timings) timings[name] = seconds;
+  out["timings_s"] = std::move(timings);
   Json bands = Json::array();
   for (const SectionBand& b : r.bands)
     bands.push_back({{"name", b.name},
@@ -315,12 +318,19 @@ Status export_section_print(const std::vector<SectionInput>& inputs, const float
     }
   }
 
+  auto stage = [&, last = started](const char* name) mutable {
+    const auto now = std::chrono::steady_clock::now();
+    report.timings.emplace_back(name, std::chrono::duration<double>(now - last).count());
+    last = now;
+  };
+  stage("checking the layers");
   // per layer: its loops and its kept surface; then per band: outer + inner reversed + cap
   STRATA_TRY(parallel_for("cutting the layers", layers.size(), worker_threads(options.threads), [&](std::size_t i, int) {
     STRATA_TRY(section_mesh(layers[i].view, plane, scale, layers[i].cut));
     kept_surface(layers[i].view, plane, layers[i].kept);
     return Status{};
   }, progress, 0.0, 0.4));
+  stage("loops and kept surfaces");
   std::vector<PrintMesh> meshes(layers.size());
   STRATA_TRY(parallel_for("building the bands", layers.size(), worker_threads(options.threads), [&](std::size_t i, int) {
     Soup band = layers[i].kept;
@@ -342,6 +352,7 @@ Status export_section_print(const std::vector<SectionInput>& inputs, const float
       bands[i].notes.push_back("the band is not closed although its layers are: please report this");
     return Status{};
   }, progress, 0.4, 0.7));
+  stage("bands: caps, weld, edge check");
 
   OutputFiles outputs(options.directory);
   STRATA_TRY(outputs.prepare());
@@ -369,7 +380,9 @@ Status export_section_print(const std::vector<SectionInput>& inputs, const float
   STRATA_TRY(parallel_for("writing the band STLs", layers.size(), worker_threads(options.threads), [&](std::size_t i, int) {
     return stl_temp[i].empty() ? Status{} : write_stl(stl_temp[i], meshes[i]);
   }, progress, 0.7, 0.85));
+  stage("STL files");
   if (!written.empty()) STRATA_TRY(write_3mf_coloured(threemf_temp, written, written_colours, options.threads));
+  stage("3MF");
   report.bands = std::move(bands);
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   const std::string json = report_json(report);
