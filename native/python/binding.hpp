@@ -103,15 +103,6 @@ PyObject* vector_array(const std::vector<T>& values, const char* typecode) {
   return typed_array(values.data(), values.size() * sizeof(T), typecode);
 }
 
-// argument helpers: each returns false with strata.Error set, naming the argument
-bool as_double(PyObject* module, PyObject* o, const std::string& name, double& out);  // finite
-bool as_string(PyObject* module, PyObject* o, const std::string& name, std::string& out);
-bool as_path(PyObject* module, PyObject* o, const std::string& name, std::string& out);  // str, bytes, PathLike
-// `count` numbers from a sequence; a 4x4 nested sequence (mathutils.Matrix) flattens to 16
-bool numbers(PyObject* module, PyObject* o, const std::string& name, std::size_t count, float* out);
-// a list of str (invalid UTF-8 replaced)
-PyObject* string_list(const std::vector<std::string>& items);
-
 // runs an entry point's body; a C++ exception (bad_alloc from a vector, say) becomes
 // strata.Error instead of terminating Blender
 template <class F>

@@ -1,5 +1,6 @@
 // _strata.export_section (the section plane's cut of every layer, as SVG + JSON) and
 // _strata.export_section_print (each band as a closed solid: STL per band + one 3MF).
+#include <cmath>
 #include <memory>
 
 #include "binding.hpp"
@@ -7,6 +8,105 @@
 
 namespace strata::py {
 namespace {
+
+// --- argument helpers (each returns false with strata.Error set, naming the argument), as
+// export_binding.cpp has them
+
+bool as_double(PyObject* module, PyObject* o, const std::string& name, double& out) {
+  out = PyFloat_AsDouble(o);
+  if (out == -1.0 && PyErr_Occurred()) {
+    PyErr_Clear();
+    raise_error(module, name + " must be a number");
+    return false;
+  }
+  if (!std::isfinite(out)) {
+    raise_error(module, name + " must be a finite number");
+    return false;
+  }
+  return true;
+}
+
+bool as_string(PyObject* module, PyObject* o, const std::string& name, std::string& out) {
+  if (!PyUnicode_Check(o)) {
+    raise_error(module, name + " must be a str");
+    return false;
+  }
+  Py_ssize_t size = 0;
+  const char* text = PyUnicode_AsUTF8AndSize(o, &size);
+  if (!text) return false;
+  out.assign(text, std::size_t(size));
+  return true;
+}
+
+// a path: str, bytes or os.PathLike
+bool as_path(PyObject* module, PyObject* o, const std::string& name, std::string& out) {
+  PyObject* fs = nullptr;
+  if (!PyUnicode_FSConverter(o, &fs)) {
+    PyErr_Clear();
+    raise_error(module, name + " must be a path (str, bytes or os.PathLike)");
+    return false;
+  }
+  char* bytes = nullptr;
+  Py_ssize_t size = 0;
+  const bool ok = PyBytes_AsStringAndSize(fs, &bytes, &size) == 0;
+  if (ok) out.assign(bytes, std::size_t(size));
+  Py_DECREF(fs);
+  if (!ok) raise_error(module, name + " must be a path");
+  return ok;
+}
+
+// `count` numbers from a sequence; a 4x4 nested sequence (mathutils.Matrix) flattens to 16
+bool numbers(PyObject* module, PyObject* o, const std::string& name, std::size_t count, float* out) {
+  if (!PySequence_Check(o) || PyUnicode_Check(o)) {
+    raise_error(module, name + " must be a sequence of " + std::to_string(count) + " numbers");
+    return false;
+  }
+  const Py_ssize_t n = PySequence_Size(o);
+  if (n < 0) return false;
+  if (count == 16 && n == 4) {  // rows
+    for (Py_ssize_t r = 0; r < 4; ++r) {
+      PyObject* row = PySequence_GetItem(o, r);
+      if (!row) return false;
+      const bool ok = numbers(module, row, name + " row " + std::to_string(r), 4, out + r * 4);
+      Py_DECREF(row);
+      if (!ok) return false;
+    }
+    return true;
+  }
+  if (std::size_t(n) != count) {
+    raise_error(module, name + " must have " + std::to_string(count) + " numbers, got " + std::to_string(n));
+    return false;
+  }
+  for (Py_ssize_t i = 0; i < n; ++i) {
+    PyObject* item = PySequence_GetItem(o, i);
+    if (!item) return false;
+    const double v = PyFloat_AsDouble(item);
+    Py_DECREF(item);
+    if (v == -1.0 && PyErr_Occurred()) {
+      PyErr_Clear();
+      raise_error(module, name + " item " + std::to_string(i) + " must be a number");
+      return false;
+    }
+    out[i] = float(v);
+  }
+  return true;
+}
+
+PyObject* string_list(const std::vector<std::string>& items) {
+  PyObject* list = PyList_New(0);
+  if (!list) return nullptr;
+  for (const auto& s : items) {
+    PyObject* text = PyUnicode_DecodeUTF8(s.data(), Py_ssize_t(s.size()), "replace");
+    if (!text || PyList_Append(list, text) < 0) {
+      Py_XDECREF(text);
+      Py_DECREF(list);
+      return nullptr;
+    }
+    Py_DECREF(text);
+  }
+  return list;
+}
+
 
 const char* const layer_keys[] = {"name", "layer_index", "mesh", "tint"};
 
@@ -55,6 +155,11 @@ bool parse_layer(PyObject* module, PyObject* dict, std::size_t index, LayerArgs&
   }
   if (PyObject* tint = PyDict_GetItemString(dict, "tint"); tint && tint != Py_None)
     if (!numbers(module, tint, what + " tint", 3, in.tint.data())) return false;
+  for (float c : in.tint)
+    if (!std::isfinite(c)) {
+      raise_error(module, what + " tint must be finite numbers");
+      return false;
+    }
   PyObject* mesh = PyDict_GetItemString(dict, "mesh");
   if (!mesh) {
     raise_error(module, what + " has no 'mesh'");
