@@ -10,6 +10,7 @@ import os
 import shutil
 import subprocess
 import unittest
+from xml.etree import ElementTree
 
 import bpy
 
@@ -75,7 +76,10 @@ class SectionTest(unittest.TestCase):
             self.assertTrue(layer["closed"])
         with open(svg, encoding="utf-8") as f:
             text = f.read()
-        self.assertIn('width="', text)
+        root = ElementTree.fromstring(text)  # well-formed: any SVG viewer opens it
+        self.assertTrue(root.attrib["width"].endswith("mm"))
+        names = [g.attrib.get("data-name") for g in root if g.tag.endswith("}g")]
+        self.assertEqual(names[:3], ["Glaze", "Coating", "Core"])
         for name in ("Glaze", "Coating", "Core"):
             self.assertIn(name, text)
         self.assertIn('fill="#ff0000"', text)  # the outer layer's tint
