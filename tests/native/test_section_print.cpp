@@ -274,3 +274,22 @@ TEST(SectionPrint, PlanesThroughFacesAndVerticesAndMirroredEmptiesGiveClosedSoli
     export_test::remove_tree(dir);
   }
 }
+
+// layers whose sections cross in the plane: no band between them is a solid, refused, nothing written
+TEST(SectionPrint, LayersWhoseSectionsCrossAreRefused) {
+  const fixtures::Mesh a = fixtures::uv_sphere(48, 23, 1.0f), b = fixtures::uv_sphere(48, 23, 0.9f, {0.5f, 0, 0});
+  std::vector<strata::SectionInput> inputs(2);
+  inputs[0].name = "Outer";
+  inputs[0].mesh = a.view();
+  inputs[1].name = "Inner";
+  inputs[1].mesh = b.view();
+  const std::string dir = export_test::make_temp_dir("section-print-cross");
+  strata::SectionPrintOptions options;
+  options.directory = dir + "/print";
+  strata::SectionPrintReport report;
+  const strata::Status st = strata::export_section_print(inputs, level.data(), "Section", options, report);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.message().find("layer 'Outer': its section crosses"), std::string::npos) << st.message();
+  EXPECT_TRUE(export_test::list_dir(dir).empty());
+  export_test::remove_tree(dir);
+}

@@ -143,9 +143,9 @@ Status cap(const SectionCut& outer, const SectionCut* inner, const std::string& 
       }
     }
   } catch (const std::exception&) {
-    return Status::invalid(what + ": its section crosses the next inner layer's in the plane (the layers are not "
-                                  "nested there), so the band between them is not a solid; move the section or fix "
-                                  "the layers");
+    return Status::invalid(what + ": its section crosses or touches the next inner layer's, or itself, in the plane "
+                                  "(the layers are not strictly nested there), so the band between them is not a "
+                                  "solid; move the section or fix the layers");
   }
   for (Cdt::Face_handle f : cdt.all_face_handles()) f->info() = -1;
   std::list<Cdt::Edge> border;
@@ -348,6 +348,8 @@ Status export_section_print(const std::vector<SectionInput>& inputs, const float
     bands[i].edges = check_edges(meshes[i].positions_mm.data(), meshes[i].vertex_count(),
                                  meshes[i].tri_vertices.data(), meshes[i].triangle_count());
     if (bands[i].triangles == 0) bands[i].notes.push_back("nothing of this band is on the kept side: not written");
+    else if (layers[i].cut.loops.empty())
+      bands[i].notes.push_back("the plane does not cut this layer: its band is the whole shell, uncut");
     else if (!bands[i].edges.watertight())
       bands[i].notes.push_back("the band is not closed although its layers are: please report this");
     return Status{};
