@@ -17,7 +17,7 @@ bl_info = {
 # old copy of another (tests/blender/test_addon.py checks that the list is complete).
 SUBMODULES = ("layers", "manifest", "materials", "registration", "unavailable", "rti_light", "gpu_shaders", "vdb_file",
               "measure", "jobs", "bridge", "properties", "aging", "validation", "operators", "sample", "rti", "measure_ops",
-              "viewport", "ui", "render", "export", "importer", "volume", "cli")
+              "viewport", "ui", "render", "export", "section", "importer", "volume", "cli")
 
 if "bpy" in locals():  # a script reload: this package's namespace still holds the old submodules
     import importlib
@@ -40,10 +40,10 @@ except (ImportError, OSError) as _core_error:
 else:
     from . import bridge, layers, materials, operators, properties, sample, ui, viewport  # noqa: E402
     from . import aging, export, importer, manifest, render, validation  # noqa: E402
-    from . import cli, measure, measure_ops, rti, volume  # noqa: E402
+    from . import cli, measure, measure_ops, rti, section, volume  # noqa: E402
 
-    _modules = (properties, operators, sample, viewport, ui, aging, importer, validation, export, render, rti,
-                volume, cli, measure_ops)
+    _modules = (properties, operators, sample, viewport, ui, aging, importer, validation, export, section, render,
+                rti, volume, cli, measure_ops)
 
 
 def register():

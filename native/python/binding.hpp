@@ -140,5 +140,6 @@ int add_validate_functions(PyObject* module);
 int add_viewport_functions(PyObject* module);
 int add_export_functions(PyObject* module);
 int add_measure_functions(PyObject* module);
+int add_section_functions(PyObject* module);
 
 }  // namespace strata::py

@@ -2,6 +2,7 @@
 // disk shows up in fwrite or fclose, not in fopen), numbers as text, texture coordinates indexed.
 #pragma once
 
+#include <array>
 #include <cerrno>
 #include <charconv>
 #include <cstdint>
@@ -11,18 +12,14 @@
 #include <string>
 #include <vector>
 
+#include "strata/output_files.hpp"
 #include "strata/print_export.hpp"
 #include "strata/status.hpp"
 #include "zip_writer.hpp"
 
 namespace strata::detail {
 
-inline Status write_error(const std::string& path, int error) {
-  std::string why = std::strerror(error);
-  if (error == ENOSPC) why += " (the disk is full)";
-  if (error == EACCES || error == EROFS || error == EPERM) why += " (the folder is not writable)";
-  return Status::io("cannot write '" + path + "': " + why);
-}
+using strata::write_error;  // strata/output_files.hpp
 
 // the pieces one after the other into one file
 inline Status write_whole_file(const std::string& path, const std::vector<ByteSpan>& pieces) {
@@ -71,7 +68,7 @@ public:
   ~ThreeMFPackage();
   Status build_model(const std::string& path, const std::vector<const PrintMesh*>& meshes,
                      const std::vector<std::string>& png_paths, const std::vector<std::string>& png_names,
-                     int threads);
+                     int threads, const std::vector<std::array<uint8_t, 3>>* colours = nullptr);
   Status write(int threads);
 
 private:

@@ -1,0 +1,422 @@
+// _strata.export_section (the section plane's cut of every layer, as SVG + JSON) and
+// _strata.export_section_print (each band as a closed solid: STL per band + one 3MF).
+#include <cmath>
+#include <memory>
+
+#include "binding.hpp"
+#include "strata/section.hpp"
+
+namespace strata::py {
+namespace {
+
+// --- argument helpers (each returns false with strata.Error set, naming the argument), as
+// export_binding.cpp has them
+
+bool as_double(PyObject* module, PyObject* o, const std::string& name, double& out) {
+  out = PyFloat_AsDouble(o);
+  if (out == -1.0 && PyErr_Occurred()) {
+    PyErr_Clear();
+    raise_error(module, name + " must be a number");
+    return false;
+  }
+  if (!std::isfinite(out)) {
+    raise_error(module, name + " must be a finite number");
+    return false;
+  }
+  return true;
+}
+
+bool as_string(PyObject* module, PyObject* o, const std::string& name, std::string& out) {
+  if (!PyUnicode_Check(o)) {
+    raise_error(module, name + " must be a str");
+    return false;
+  }
+  Py_ssize_t size = 0;
+  const char* text = PyUnicode_AsUTF8AndSize(o, &size);
+  if (!text) return false;
+  out.assign(text, std::size_t(size));
+  return true;
+}
+
+// a path: str, bytes or os.PathLike
+bool as_path(PyObject* module, PyObject* o, const std::string& name, std::string& out) {
+  PyObject* fs = nullptr;
+  if (!PyUnicode_FSConverter(o, &fs)) {
+    PyErr_Clear();
+    raise_error(module, name + " must be a path (str, bytes or os.PathLike)");
+    return false;
+  }
+  char* bytes = nullptr;
+  Py_ssize_t size = 0;
+  const bool ok = PyBytes_AsStringAndSize(fs, &bytes, &size) == 0;
+  if (ok) out.assign(bytes, std::size_t(size));
+  Py_DECREF(fs);
+  if (!ok) raise_error(module, name + " must be a path");
+  return ok;
+}
+
+// `count` numbers from a sequence; a 4x4 nested sequence (mathutils.Matrix) flattens to 16
+bool numbers(PyObject* module, PyObject* o, const std::string& name, std::size_t count, float* out) {
+  if (!PySequence_Check(o) || PyUnicode_Check(o)) {
+    raise_error(module, name + " must be a sequence of " + std::to_string(count) + " numbers");
+    return false;
+  }
+  const Py_ssize_t n = PySequence_Size(o);
+  if (n < 0) return false;
+  if (count == 16 && n == 4) {  // rows
+    for (Py_ssize_t r = 0; r < 4; ++r) {
+      PyObject* row = PySequence_GetItem(o, r);
+      if (!row) return false;
+      const bool ok = numbers(module, row, name + " row " + std::to_string(r), 4, out + r * 4);
+      Py_DECREF(row);
+      if (!ok) return false;
+    }
+    return true;
+  }
+  if (std::size_t(n) != count) {
+    raise_error(module, name + " must have " + std::to_string(count) + " numbers, got " + std::to_string(n));
+    return false;
+  }
+  for (Py_ssize_t i = 0; i < n; ++i) {
+    PyObject* item = PySequence_GetItem(o, i);
+    if (!item) return false;
+    const double v = PyFloat_AsDouble(item);
+    Py_DECREF(item);
+    if (v == -1.0 && PyErr_Occurred()) {
+      PyErr_Clear();
+      raise_error(module, name + " item " + std::to_string(i) + " must be a number");
+      return false;
+    }
+    out[i] = float(v);
+  }
+  return true;
+}
+
+PyObject* string_list(const std::vector<std::string>& items) {
+  PyObject* list = PyList_New(0);
+  if (!list) return nullptr;
+  for (const auto& s : items) {
+    PyObject* text = PyUnicode_DecodeUTF8(s.data(), Py_ssize_t(s.size()), "replace");
+    if (!text || PyList_Append(list, text) < 0) {
+      Py_XDECREF(text);
+      Py_DECREF(list);
+      return nullptr;
+    }
+    Py_DECREF(text);
+  }
+  return list;
+}
+
+
+const char* const layer_keys[] = {"name", "layer_index", "mesh", "tint"};
+
+struct LayerArgs {
+  MeshBuffers mesh;
+  strata::SectionInput input;
+};
+
+bool parse_layer(PyObject* module, PyObject* dict, std::size_t index, LayerArgs& out) {
+  const std::string where = "layers[" + std::to_string(index) + "]";
+  if (!PyDict_Check(dict)) {
+    raise_error(module, where + " must be a dict");
+    return false;
+  }
+  PyObject *key = nullptr, *value = nullptr;
+  Py_ssize_t pos = 0;
+  while (PyDict_Next(dict, &pos, &key, &value)) {
+    bool known = false;
+    for (const char* k : layer_keys) known |= PyUnicode_Check(key) && PyUnicode_CompareWithASCIIString(key, k) == 0;
+    if (!known) {
+      PyObject* text = PyObject_Str(key);
+      const char* k = text ? PyUnicode_AsUTF8AndSize(text, nullptr) : "?";
+      raise_error(module, where + ": unknown key '" + std::string(k ? k : "?") +
+                              "' (expected name, layer_index, mesh, tint)");
+      Py_XDECREF(text);
+      return false;
+    }
+  }
+  strata::SectionInput& in = out.input;
+  in.name = "layer " + std::to_string(index);
+  if (PyObject* name = PyDict_GetItemString(dict, "name"); name && !as_string(module, name, where + " name", in.name))
+    return false;
+  const std::string what = "layer '" + in.name + "'";
+  if (PyObject* li = PyDict_GetItemString(dict, "layer_index"); li && li != Py_None) {
+    const long v = PyLong_AsLong(li);
+    if (v == -1 && PyErr_Occurred()) {
+      PyErr_Clear();
+      raise_error(module, what + " layer_index must be an int");
+      return false;
+    }
+    if (v < 0 || v > 1 << 20) {
+      raise_error(module, what + " layer_index must be >= 0");
+      return false;
+    }
+    in.layer_index = int(v);
+  }
+  if (PyObject* tint = PyDict_GetItemString(dict, "tint"); tint && tint != Py_None)
+    if (!numbers(module, tint, what + " tint", 3, in.tint.data())) return false;
+  for (float c : in.tint)
+    if (!std::isfinite(c)) {
+      raise_error(module, what + " tint must be finite numbers");
+      return false;
+    }
+  PyObject* mesh = PyDict_GetItemString(dict, "mesh");
+  if (!mesh) {
+    raise_error(module, what + " has no 'mesh'");
+    return false;
+  }
+  if (!parse_mesh(module, mesh, what + " mesh", out.mesh)) return false;
+  in.mesh = out.mesh.view;
+  return true;
+}
+
+// the layer dicts stay referenced while their buffers are borrowed
+struct Held {
+  std::vector<PyObject*>& items;
+  ~Held() {
+    for (PyObject* o : items) Py_DECREF(o);
+  }
+};
+
+bool parse_layers(PyObject* module, PyObject* layers_obj, std::vector<std::unique_ptr<LayerArgs>>& parsed,
+                  std::vector<PyObject*>& held, std::vector<strata::SectionInput>& inputs) {
+  if (!PySequence_Check(layers_obj) || PyUnicode_Check(layers_obj) || PyDict_Check(layers_obj)) {
+    raise_error(module, "layers must be a sequence of layer dicts");
+    return false;
+  }
+  const Py_ssize_t n = PySequence_Size(layers_obj);
+  if (n < 0) return false;
+  for (Py_ssize_t i = 0; i < n; ++i) {
+    PyObject* item = PySequence_GetItem(layers_obj, i);
+    if (!item) return false;
+    held.push_back(item);
+    parsed.push_back(std::make_unique<LayerArgs>());
+    if (!parse_layer(module, item, std::size_t(i), *parsed.back())) return false;
+  }
+  for (const auto& p : parsed) inputs.push_back(p->input);
+  return true;
+}
+
+PyObject* loop_dict(const strata::SectionLoop& loop) {
+  PyObject* d = PyDict_New();
+  if (!d) return nullptr;
+  const bool ok = set_item(d, "closed", PyBool_FromLong(loop.closed)) &&
+                  set_item(d, "length_mm", PyFloat_FromDouble(loop.length_mm)) &&
+                  set_item(d, "area_mm2", PyFloat_FromDouble(loop.area_mm2)) &&
+                  set_item(d, "point_count", PyLong_FromSize_t(loop.point_count()));
+  if (!ok) {
+    Py_DECREF(d);
+    return nullptr;
+  }
+  return d;
+}
+
+PyObject* layer_dict(const strata::SectionLayer& l) {
+  PyObject* d = PyDict_New();
+  if (!d) return nullptr;
+  PyObject* loops = PyList_New(0);
+  bool ok = loops != nullptr;
+  for (std::size_t i = 0; ok && i < l.cut.loops.size(); ++i) {
+    PyObject* item = loop_dict(l.cut.loops[i]);
+    ok = item && PyList_Append(loops, item) == 0;
+    Py_XDECREF(item);
+  }
+  if (!ok) {
+    Py_XDECREF(loops);
+    Py_DECREF(d);
+    return nullptr;
+  }
+  ok = set_item(d, "loops", loops) && set_item(d, "name", PyUnicode_DecodeUTF8(l.name.data(), Py_ssize_t(l.name.size()), "replace")) &&
+       set_item(d, "index", PyLong_FromLong(l.layer_index)) &&
+       set_item(d, "loop_count", PyLong_FromSize_t(l.cut.closed_loops())) &&
+       set_item(d, "open_polyline_count", PyLong_FromSize_t(l.cut.open_polylines())) &&
+       set_item(d, "enclosed_area_mm2", PyFloat_FromDouble(l.enclosed_area_mm2)) &&
+       set_item(d, "band_area_mm2", PyFloat_FromDouble(l.band_area_mm2)) &&
+       set_item(d, "cut_triangles", PyLong_FromSize_t(l.cut.cut_triangles)) &&
+       set_item(d, "in_plane_triangles", PyLong_FromSize_t(l.cut.in_plane_triangles)) &&
+       set_item(d, "notes", string_list(l.notes));
+  if (!ok) {
+    Py_DECREF(d);
+    return nullptr;
+  }
+  return d;
+}
+
+PyObject* result_dict(const strata::SectionResult& r) {
+  PyObject* d = PyDict_New();
+  if (!d) return nullptr;
+  PyObject* layers = PyList_New(0);
+  bool ok = layers != nullptr;
+  for (std::size_t i = 0; ok && i < r.layers.size(); ++i) {
+    PyObject* item = layer_dict(r.layers[i]);
+    ok = item && PyList_Append(layers, item) == 0;
+    Py_XDECREF(item);
+  }
+  if (!ok) {
+    Py_XDECREF(layers);
+    Py_DECREF(d);
+    return nullptr;
+  }
+  ok = set_item(d, "layers", layers) && set_item(d, "empty", PyBool_FromLong(r.empty())) && set_item(d, "files", string_list(r.files)) &&
+       set_item(d, "notes", string_list(r.notes));
+  if (!ok) {
+    Py_DECREF(d);
+    return nullptr;
+  }
+  return d;
+}
+
+PyDoc_STRVAR(export_section_doc,
+             "export_section(layers, plane, filepath, *, plane_name='section', unit_scale_mm=1000.0,\n"
+             "               progress=None) -> dict\n--\n\n"
+             "Cut the layers with the section plane and write the drawing (filepath, .svg) and the\n"
+             "numbers (same name, .json), both or neither (docs/section.md).\n\n"
+             "layers: outermost first, each a dict with 'name', 'layer_index' (objects with the same\n"
+             "index form one layer), 'mesh' (a mesh dict as for mesh_check, world space) and 'tint'\n"
+             "(linear RGB). plane: the section empty's world matrix (16 numbers row-major or 4 rows);\n"
+             "its local XY plane cuts, the side its +Z axis points to is removed. Returns a dict:\n"
+             "'files', 'empty' (the plane misses the artifact: not an error, the files say so),\n"
+             "'notes', and per layer 'loops' (closed, length_mm, area_mm2, point_count),\n"
+             "'enclosed_area_mm2', 'band_area_mm2', 'open_polyline_count', 'in_plane_triangles',\n"
+             "'notes'. Raises strata.Error naming the bad argument or the failing file.");
+
+PyObject* export_section(PyObject* module, PyObject* args, PyObject* kwargs) {
+  return guarded(module, [&]() -> PyObject* {
+    static const char* keywords[] = {"layers", "plane", "filepath", "plane_name", "unit_scale_mm", "progress",
+                                     nullptr};
+    PyObject *layers_obj = nullptr, *plane_obj = nullptr, *path_obj = nullptr, *name_obj = nullptr,
+             *scale_obj = nullptr, *progress_obj = Py_None;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOO|$OOO:export_section", const_cast<char**>(keywords),
+                                     &layers_obj, &plane_obj, &path_obj, &name_obj, &scale_obj, &progress_obj))
+      return nullptr;
+    strata::SectionExportOptions options;
+    if (!as_path(module, path_obj, "filepath", options.svg_path)) return nullptr;
+    if (scale_obj && !as_double(module, scale_obj, "unit_scale_mm", options.unit_scale_mm)) return nullptr;
+    std::string plane_name = "section";
+    if (name_obj && !as_string(module, name_obj, "plane_name", plane_name)) return nullptr;
+    float plane[16];
+    if (!numbers(module, plane_obj, "plane", 16, plane)) return nullptr;
+    strata::Progress* progress = nullptr;
+    if (!parse_progress(module, progress_obj, &progress)) return nullptr;
+    std::vector<std::unique_ptr<LayerArgs>> parsed;
+    std::vector<PyObject*> held;  // the layer dicts stay referenced while their buffers are borrowed
+    Held release{held};
+    std::vector<strata::SectionInput> inputs;
+    if (!parse_layers(module, layers_obj, parsed, held, inputs)) return nullptr;
+    strata::SectionResult result;
+    const strata::Status status = run_without_gil(progress_obj == Py_None ? nullptr : progress_obj, [&] {
+      return strata::export_section(inputs, plane, plane_name, options, result, progress);
+    });
+    if (!status.ok()) {
+      raise_status(module, status);
+      return nullptr;
+    }
+    return result_dict(result);
+  });
+}
+
+PyObject* band_dict(const strata::SectionBand& b) {
+  PyObject* d = PyDict_New();
+  if (!d) return nullptr;
+  const bool ok =
+      set_item(d, "name", PyUnicode_DecodeUTF8(b.name.data(), Py_ssize_t(b.name.size()), "replace")) &&
+      set_item(d, "index", PyLong_FromLong(b.layer_index)) && set_item(d, "triangles", PyLong_FromSize_t(b.triangles)) &&
+      set_item(d, "cap_triangles", PyLong_FromSize_t(b.cap_triangles)) &&
+      set_item(d, "cap_area_mm2", PyFloat_FromDouble(b.cap_area_mm2)) &&
+      set_item(d, "open_edges", PyLong_FromSize_t(b.edges.open_edges)) &&
+      set_item(d, "non_manifold_edges", PyLong_FromSize_t(b.edges.non_manifold_edges)) &&
+      set_item(d, "watertight", PyBool_FromLong(b.edges.watertight())) &&
+      set_item(d, "stl", b.stl_file.empty() ? Py_NewRef(Py_None)
+                                            : PyUnicode_DecodeUTF8(b.stl_file.data(), Py_ssize_t(b.stl_file.size()),
+                                                                   "replace")) &&
+      set_item(d, "notes", string_list(b.notes));
+  if (!ok) {
+    Py_DECREF(d);
+    return nullptr;
+  }
+  return d;
+}
+
+PyObject* print_report_dict(const strata::SectionPrintReport& r) {
+  PyObject* d = PyDict_New();
+  if (!d) return nullptr;
+  PyObject* bands = PyList_New(0);
+  bool ok = bands != nullptr;
+  for (std::size_t i = 0; ok && i < r.bands.size(); ++i) {
+    PyObject* item = band_dict(r.bands[i]);
+    ok = item && PyList_Append(bands, item) == 0;
+    Py_XDECREF(item);
+  }
+  if (!ok) {
+    Py_XDECREF(bands);
+    Py_DECREF(d);
+    return nullptr;
+  }
+  ok = set_item(d, "bands", bands) && set_item(d, "files", string_list(r.files)) &&
+       set_item(d, "notes", string_list(r.notes)) && set_item(d, "watertight", PyBool_FromLong(r.watertight())) &&
+       set_item(d, "seconds", PyFloat_FromDouble(r.seconds));
+  if (!ok) {
+    Py_DECREF(d);
+    return nullptr;
+  }
+  return d;
+}
+
+PyDoc_STRVAR(export_section_print_doc,
+             "export_section_print(layers, plane, directory, *, plane_name='section', unit_scale_mm=1000.0,\n"
+             "                     progress=None) -> dict\n--\n\n"
+             "The sectioned print (docs/section.md), all or nothing: each layer's band on the kept side\n"
+             "as a closed solid, one STL per band (band<i>_<name>.stl), section.3mf with every band an\n"
+             "object of its tint, and section_print.json. layers and plane as for export_section; the\n"
+             "layers must be closed. Returns the report: 'bands' (name, index, triangles, cap_triangles,\n"
+             "cap_area_mm2, open_edges, non_manifold_edges, watertight, stl, notes), 'files', 'notes',\n"
+             "'watertight', 'seconds'. Raises strata.Error naming the bad argument or the failing file.");
+
+PyObject* export_section_print(PyObject* module, PyObject* args, PyObject* kwargs) {
+  return guarded(module, [&]() -> PyObject* {
+    static const char* keywords[] = {"layers", "plane", "directory", "plane_name", "unit_scale_mm", "progress",
+                                     nullptr};
+    PyObject *layers_obj = nullptr, *plane_obj = nullptr, *dir_obj = nullptr, *name_obj = nullptr,
+             *scale_obj = nullptr, *progress_obj = Py_None;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOO|$OOO:export_section_print", const_cast<char**>(keywords),
+                                     &layers_obj, &plane_obj, &dir_obj, &name_obj, &scale_obj, &progress_obj))
+      return nullptr;
+    strata::SectionPrintOptions options;
+    if (!as_path(module, dir_obj, "directory", options.directory)) return nullptr;
+    if (scale_obj && !as_double(module, scale_obj, "unit_scale_mm", options.unit_scale_mm)) return nullptr;
+    std::string plane_name = "section";
+    if (name_obj && !as_string(module, name_obj, "plane_name", plane_name)) return nullptr;
+    float plane[16];
+    if (!numbers(module, plane_obj, "plane", 16, plane)) return nullptr;
+    strata::Progress* progress = nullptr;
+    if (!parse_progress(module, progress_obj, &progress)) return nullptr;
+    std::vector<std::unique_ptr<LayerArgs>> parsed;
+    std::vector<PyObject*> held;
+    Held release{held};
+    std::vector<strata::SectionInput> inputs;
+    if (!parse_layers(module, layers_obj, parsed, held, inputs)) return nullptr;
+    strata::SectionPrintReport report;
+    const strata::Status status = run_without_gil(progress_obj == Py_None ? nullptr : progress_obj, [&] {
+      return strata::export_section_print(inputs, plane, plane_name, options, report, progress);
+    });
+    if (!status.ok()) {
+      raise_status(module, status);
+      return nullptr;
+    }
+    return print_report_dict(report);
+  });
+}
+
+PyMethodDef section_methods[] = {
+    {"export_section", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(export_section)),
+     METH_VARARGS | METH_KEYWORDS, export_section_doc},
+    {"export_section_print", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(export_section_print)),
+     METH_VARARGS | METH_KEYWORDS, export_section_print_doc},
+    {nullptr, nullptr, 0, nullptr},
+};
+
+}  // namespace
+
+int add_section_functions(PyObject* module) { return PyModule_AddFunctions(module, section_methods); }
+
+}  // namespace strata::py
