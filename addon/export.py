@@ -20,7 +20,7 @@ thing as a function for command-line front ends.
 import os
 
 import bpy
-from bpy.props import BoolProperty, StringProperty
+from bpy.props import StringProperty
 
 from . import _strata, bridge, jobs, materials
 from .registration import StrataSubPanel, class_registration
@@ -201,22 +201,109 @@ def preview_collection_name(scene):
     return f"Print Preview ({scene.name})"
 
 
+# what a preview changed, to give back on the second click: scene name -> {"layer_views": space
+# pointers that had the layer view on, "shading": space pointer -> the shading type it had}. The
+# sources it hid are listed on the preview collection itself (SOURCES_KEY), so they come back even
+# after the file was saved and opened again.
+_previews = {}
+SOURCES_KEY = "strata_hidden_sources"
+
+
+def preview_is_on(scene):
+    return bpy.data.collections.get(preview_collection_name(scene)) is not None
+
+
+def _view3d_spaces(context):
+    for window in context.window_manager.windows:
+        for area in window.screen.areas:
+            if area.type == "VIEW_3D":
+                yield area.spaces.active
+
+
+def _start_preview(context, objects):
+    """Shows the print as it will be printed: the imported ``objects`` in their collection, the
+    layer view off, the layers and windows hidden, the 3D Views in Material Preview (texture and
+    alpha); returns the collection."""
+    from . import viewport
+
+    scene = context.scene
+    collection = bpy.data.collections.new(preview_collection_name(scene))
+    scene.collection.children.link(collection)
+    millimetre = 0.001 / max(scene.unit_settings.scale_length, 1e-12)
+    for obj in objects:
+        for users in list(obj.users_collection):
+            users.objects.unlink(obj)
+        collection.objects.link(obj)
+        # the OBJ is in millimetres, in the scene's own axes
+        obj.scale = (millimetre, millimetre, millimetre)
+        obj.rotation_euler = (0.0, 0.0, 0.0)
+        obj.location = (0.0, 0.0, 0.0)
+        for slot in obj.material_slots:
+            show_alpha(slot.material)
+    state = _previews[scene.name] = {"layer_views": [], "shading": {}}
+    for space in _view3d_spaces(context):
+        if viewport.is_enabled(space):
+            state["layer_views"].append(space.as_pointer())
+            viewport.set_enabled(space, False, scene)
+        if space.shading.type in {"SOLID", "WIREFRAME"}:
+            state["shading"][space.as_pointer()] = space.shading.type
+            space.shading.type = "MATERIAL"
+    hidden = []
+    for obj in bridge.layer_objects(scene) + bridge.window_objects(scene):
+        if obj.visible_get():
+            obj.hide_set(True)
+            hidden.append(obj.name)
+    collection[SOURCES_KEY] = hidden
+    return collection
+
+
+def _end_preview(context):
+    """Gives back what _start_preview changed and removes the preview; returns the object count."""
+    from . import viewport
+
+    scene = context.scene
+    collection = bpy.data.collections.get(preview_collection_name(scene))
+    hidden = list(collection.get(SOURCES_KEY, ())) if collection is not None else []
+    count = 0
+    if collection is not None:
+        for obj in list(collection.objects):
+            bpy.data.objects.remove(obj)
+            count += 1
+        bpy.data.collections.remove(collection)
+    for name in hidden:
+        obj = scene.objects.get(name)
+        if obj is not None:
+            obj.hide_set(False)
+    state = _previews.pop(scene.name, {"layer_views": [], "shading": {}})
+    for space in _view3d_spaces(context):
+        key = space.as_pointer()
+        if key in state["shading"] and space.shading.type == "MATERIAL":
+            space.shading.type = state["shading"][key]
+        if key in state["layer_views"]:
+            viewport.set_enabled(space, True, scene)
+    return count
+
+
 class STRATA_OT_preview_print(bpy.types.Operator):
-    """Load the last exported OBJ into a new collection, with its transparent texture, to see what will be printed"""
+    """Show the last exported print as it will be printed (the layer view off, the layers hidden,
+    Material Preview); press again to go back"""
 
     bl_idname = "strata.preview_print"
     bl_label = "Preview Print"
     bl_options = {"REGISTER", "UNDO"}
 
-    directory: StringProperty(name="Folder", description="Export folder (empty: the scene's)", default="",
-                              subtype="DIR_PATH")
-    hide_layers: BoolProperty(name="Hide Layers", description="Hide the layer objects while previewing",
-                              default=False)
+    directory: StringProperty(name="Folder", description="Export folder to preview (empty: where the last "
+                              "export went, else the scene's Export Folder)", default="", subtype="DIR_PATH")
 
     def execute(self, context):
         scene = context.scene
+        if preview_is_on(scene):
+            count = _end_preview(context)
+            self.report({"INFO"}, f"Print preview closed ({count} printed layers removed)")
+            return {"FINISHED"}
         try:
-            folder = export_directory(scene, self.directory)
+            # the File > Export browser remembers where the last export went
+            folder = export_directory(scene, self.directory or getattr(scene.strata, "last_export_dir", ""))
         except ExportError as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
@@ -229,29 +316,9 @@ class STRATA_OT_preview_print(bpy.types.Operator):
         except RuntimeError as error:
             self.report({"ERROR"}, f"Could not load the preview: {error}")
             return {"CANCELLED"}
-        name = preview_collection_name(scene)
-        old = bpy.data.collections.get(name)
-        if old is not None:
-            for obj in list(old.objects):
-                bpy.data.objects.remove(obj)
-            bpy.data.collections.remove(old)
-        collection = bpy.data.collections.new(name)
-        scene.collection.children.link(collection)
-        millimetre = 0.001 / max(scene.unit_settings.scale_length, 1e-12)
-        for obj in objects:
-            for users in list(obj.users_collection):
-                users.objects.unlink(obj)
-            collection.objects.link(obj)
-            # the OBJ is in millimetres, in the scene's own axes
-            obj.scale = (millimetre, millimetre, millimetre)
-            obj.rotation_euler = (0.0, 0.0, 0.0)
-            obj.location = (0.0, 0.0, 0.0)
-            for slot in obj.material_slots:
-                show_alpha(slot.material)
-        if self.hide_layers:
-            for obj in bridge.layer_objects(scene):
-                obj.hide_set(True)
-        self.report({"INFO"}, f"Loaded {len(objects)} printed layers into '{name}'")
+        collection = _start_preview(context, objects)
+        self.report({"INFO"}, f"Previewing {len(objects)} printed layers in '{collection.name}': "
+                              "press Preview Print again to go back")
         return {"FINISHED"}
 
 
@@ -308,29 +375,33 @@ class STRATA_PT_export(StrataSubPanel, bpy.types.Panel):
         layout.use_property_split = True
         scene = context.scene
         settings = scene.strata
-        layout.prop(settings, "export_dir")
-        layout.prop(settings, "inset")
-        row = layout.row(heading="Formats", align=True)
+        layout.prop(settings, "export_dir", text="Folder")
+        layout.prop(settings, "inset", text="Inset")
+        formats = layout.row(align=True)
+        formats.use_property_split = False  # four toggles across the whole width, no label column
         for prop, _name in FORMATS:
-            row.prop(settings, prop, toggle=True)
+            formats.prop(settings, prop, toggle=True)
         windows = bridge.window_objects(scene)
         if not windows:
-            layout.label(text="No window: add one (Add Window) to make an opening", icon="INFO")
-        layout.operator(STRATA_OT_export_print.bl_idname, icon="EXPORT")
+            layout.label(text="No window yet: Add Window", icon="INFO")
+        layout.operator(STRATA_OT_export_print.bl_idname, text="Export Print", icon="EXPORT")
+        previewing = preview_is_on(scene)
+        layout.operator(STRATA_OT_preview_print.bl_idname, text="End Preview" if previewing else "Preview Print",
+                        icon="HIDE_OFF", depress=previewing)
         summary = _last_summary.get(scene.name)
         if summary:
             box = layout.box()
             column = box.column(align=True)
-            column.label(text=f"{summary['files']} files in {summary['directory']}", icon="FILE_FOLDER")
-            column.label(text=f"Triangles {summary['triangles_in']:,} -> {summary['triangles_out']:,}")
-            column.label(text=f"Texels made clear {summary['texels']:,}")
-            column.label(text=f"Layers with UV conflicts {summary['conflict_layers']}",
+            column.label(text=f"{summary['files']} files: {os.path.basename(summary['directory'])}",
+                         icon="FILE_FOLDER")
+            column.label(text=f"{summary['triangles_in']:,} \u2192 {summary['triangles_out']:,} tris")
+            column.label(text=f"{summary['texels']:,} texels clear")
+            column.label(text=f"UV conflicts: {summary['conflict_layers']}",
                          icon="ERROR" if summary["conflict_layers"] else "NONE")
-            column.label(text=f"Watertight {'yes' if summary['watertight'] else 'NO'}",
+            column.label(text=f"Watertight: {'yes' if summary['watertight'] else 'NO'}",
                          icon="CHECKMARK" if summary["watertight"] else "ERROR")
             for name in summary["skipped"]:
-                column.label(text=f"Window '{name}' skipped for inner layers", icon="INFO")
-            box.operator(STRATA_OT_preview_print.bl_idname, icon="HIDE_OFF")
+                column.label(text=f"'{name}' skipped inside", icon="INFO")
 
 
 def menu_export(self, _context):

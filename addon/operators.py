@@ -6,7 +6,17 @@ from bpy.props import EnumProperty
 from mathutils import Vector
 
 from . import bridge, layers, validation
-from .registration import class_registration
+from .registration import class_registration, poll_failed
+
+NO_MESH_SELECTED = "Select the meshes that make up the artifact's layers (click them in the 3D View)"
+NO_ACTIVE_LAYER = "Pick a layer in the list first"
+
+
+def selected_objects(context):
+    """The view layer's selection. Not context.selected_objects: in a 3D View with the layer view
+    on that leaves out the layers, which are not in the view's local view."""
+    view_layer = context.view_layer
+    return list(view_layer.objects.selected) if view_layer is not None else []
 
 
 class STRATA_OT_make_layers(bpy.types.Operator):
@@ -18,12 +28,12 @@ class STRATA_OT_make_layers(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return any(o.type == "MESH" for o in context.selected_objects)
+        return any(o.type == "MESH" for o in selected_objects(context)) or poll_failed(cls, NO_MESH_SELECTED)
 
     def execute(self, context):
-        selected = [o for o in context.selected_objects if o.type == "MESH"]
+        selected = [o for o in selected_objects(context) if o.type == "MESH"]
         if not selected:
-            self.report({"ERROR"}, "Select the mesh objects that make up the artifact's layers")
+            self.report({"ERROR"}, NO_MESH_SELECTED)
             return {"CANCELLED"}
         if len(selected) > layers.MAX_LAYERS:
             self.report({"ERROR"}, f"{len(selected)} meshes selected; Strata supports up to {layers.MAX_LAYERS} layers")
@@ -63,7 +73,7 @@ class STRATA_OT_move_layer(bpy.types.Operator):
     @classmethod
     def poll(cls, context):
         obj = context.active_object
-        return obj is not None and obj.strata.is_layer
+        return (obj is not None and obj.strata.is_layer) or poll_failed(cls, NO_ACTIVE_LAYER)
 
     def execute(self, context):
         ordered = bridge.layer_objects(context.scene)
@@ -88,7 +98,7 @@ class STRATA_OT_add_window(bpy.types.Operator):
     bl_options = {"REGISTER", "UNDO"}
 
     def execute(self, context):
-        targets = [o for o in context.selected_objects if o.type == "MESH"] or bridge.layer_objects(context.scene)
+        targets = [o for o in selected_objects(context) if o.type == "MESH"] or bridge.layer_objects(context.scene)
         if targets:
             corners = [o.matrix_world @ Vector(c) for o in targets for c in o.bound_box]
             lo = Vector(min(c[i] for c in corners) for i in range(3))
@@ -108,7 +118,7 @@ class STRATA_OT_add_window(bpy.types.Operator):
         window.scale = half
         window.strata.is_window = True
         context.collection.objects.link(window)
-        for obj in context.selected_objects:
+        for obj in selected_objects(context):
             obj.select_set(False)
         window.select_set(True)
         context.view_layer.objects.active = window

@@ -32,6 +32,22 @@ def _redraw_views(_self, context):
             area.tag_redraw()
 
 
+def _pick_listed_object(settings, context):
+    # a click on a row of the layer list picks that layer, as a click in the outliner does: it
+    # becomes the only selected object and the active one (ui.py makes the list follow back)
+    scene = settings.id_data
+    if not 0 <= settings.active_layer_index < len(scene.objects):
+        return
+    obj = scene.objects[settings.active_layer_index]
+    view_layer = context.view_layer
+    if view_layer is None or view_layer.objects.active == obj or obj.name not in view_layer.objects:
+        return
+    for other in view_layer.objects.selected:
+        other.select_set(False)
+    obj.select_set(True)
+    view_layer.objects.active = obj
+
+
 class StrataObjectSettings(PropertyGroup):
     is_layer: BoolProperty(
         name="Layer",
@@ -163,9 +179,10 @@ class StrataSceneSettings(PropertyGroup):
     export_3mf: BoolProperty(name="3MF", description="Write a textured 3MF of the whole artifact", default=True)
     active_layer_index: IntProperty(
         name="Active Layer",
-        description="Row of the layer list that is selected",
+        description="Row of the layer list that is selected: its layer is the active object",
         default=0,
         min=0,
+        update=_pick_listed_object,
     )
 
 

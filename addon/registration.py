@@ -42,3 +42,16 @@ def class_registration(classes, menu_entries=()):
             bpy.utils.unregister_class(cls)
 
     return register, unregister
+
+
+# the reason shared by every operator that needs layers
+NO_LAYERS = "No layers yet: select the layer meshes and press Make Layers (or Add Sample)"
+
+
+def poll_failed(cls, message):
+    """What an operator's poll() returns when it cannot run: False, with ``message`` shown as the
+    greyed-out button's tooltip and raised to a script as the error of bpy.ops (poll_message_set,
+    Blender 3.0+), so the user and the script both read why."""
+    if hasattr(cls, "poll_message_set"):
+        cls.poll_message_set(message)
+    return False

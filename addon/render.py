@@ -4,7 +4,7 @@
 ``strata.render_layer_view`` renders the visible layers (evaluated, world-space meshes and
 their Principled BSDF maps) from the scene camera, or from the 3D View it is run in, with the
 scene's view settings (mode, shading, v_alpha) and each layer's highlight and tint, into the
-image "Strata Layer View" (shown in an open Image Editor), and optionally writes it to a PNG
+image "Strata Layer View" (from the UI shown the way F12 shows a render), and optionally writes it to a PNG
 or EXR. It needs no GPU, so it works in ``blender --background``. From the UI it runs on a
 worker thread (progress bar, Esc cancels); from a script or in the background it runs
 synchronously and a failure raises RuntimeError.
@@ -145,9 +145,9 @@ def render_arguments(context, *, use_camera=True, width=0, height=0, method="PER
 # --- results (main thread)
 
 
-def store_image(result, show=True, context=None):
-    """Writes the render into the image "Strata Layer View" (made or resized as needed) and shows
-    it in the open Image Editors; returns the image."""
+def store_image(result):
+    """Writes the render into the image "Strata Layer View" (made or resized as needed); returns
+    the image."""
     width, height = result["width"], result["height"]
     image = bpy.data.images.get(IMAGE_NAME)
     if image is None:
@@ -157,13 +157,26 @@ def store_image(result, show=True, context=None):
     image.alpha_mode = "STRAIGHT"
     image.pixels.foreach_set(result["pixels"])
     image.update()
-    screen = context.screen if context is not None else None
-    if show and screen is not None:
-        for area in screen.areas:
-            if area.type == "IMAGE_EDITOR":
-                area.spaces.active.image = image
-                area.tag_redraw()
     return image
+
+
+def _image_editors(context):
+    return [area for window in context.window_manager.windows for area in window.screen.areas
+            if area.type == "IMAGE_EDITOR"]
+
+
+def show_image(context, image):
+    """Shows ``image`` the way F12 shows its render: in an open Image Editor if there is one,
+    otherwise where the Preferences' Render ▸ Display Mode says (a new window by default), through
+    Blender's own render view; then returns the Image Editor areas that show it."""
+    editors = _image_editors(context)
+    if not editors and context.preferences.view.render_display_type != "NONE":
+        bpy.ops.render.view_show("INVOKE_DEFAULT")  # opens an Image Editor with "Render Result"
+        editors = _image_editors(context)
+    for area in editors:
+        area.spaces.active.image = image
+        area.tag_redraw()
+    return editors
 
 
 def save_image(result, filepath):
@@ -185,7 +198,7 @@ def render_to_image(context, *, filepath="", use_camera=True, width=0, height=0,
     """The operator's work, synchronously: render, store in the image, save; returns (image, path)."""
     result = _strata.render(**render_arguments(context, use_camera=use_camera, width=width, height=height,
                                                method=method))
-    image = store_image(result, context=context)
+    image = store_image(result)
     path = save_image(result, filepath) if filepath else None
     return image, path
 
@@ -256,10 +269,11 @@ class STRATA_OT_render_layer_view(jobs.NativeJobOperator, bpy.types.Operator):
 
     def job_done(self, context, result):
         try:
-            image = store_image(result, context=context)
+            image = store_image(result)
             path = save_image(result, self.filepath) if self.filepath else None
         except self.job_errors as error:  # the file may not be writable
             return self.report_failure(error)
+        show_image(context, image)  # only a render started from the UI (scripts use run_now)
         return self._report_done(image, path)
 
     def _report_done(self, image, path):
@@ -326,7 +340,7 @@ class STRATA_PT_render(StrataSubPanel, bpy.types.Panel):
         view.use_camera = False
         if context.scene.camera is None:
             layout.label(text="No scene camera: Render View uses this 3D View", icon="INFO")
-        layout.label(text=f"Result: image '{IMAGE_NAME}' (Image Editor)", icon="IMAGE_DATA")
+        layout.label(text="Opens in an Image Editor", icon="IMAGE_DATA")
 
 
 classes = (STRATA_OT_render_layer_view, STRATA_PT_render)

@@ -26,7 +26,10 @@ from bpy.types import Operator, Panel, PropertyGroup
 from bpy_extras.io_utils import ImportHelper
 
 from . import _strata, bridge, materials, rti_light
-from .registration import StrataSubPanel, class_registration
+from .registration import StrataSubPanel, class_registration, poll_failed
+
+NO_LAYER_FOR_RTI = "Pick the layer to attach the RTI to (a row of the layer list)"
+NO_RTI = "Pick a layer with an RTI (Import RTI first)"
 
 NORMAL_NODE = "Strata RTI Normal"
 ALBEDO_NODE = "Strata RTI Albedo"
@@ -201,7 +204,7 @@ def attach_rti(context, obj, path, mapping, camera, size):
     """Read the RTI, bake its maps into ``obj``'s UV space, wire them into its material.
     Returns (rti dict, bake result). Raises RtiError with a message for the user."""
     if obj is None or obj.type != "MESH":
-        raise RtiError("Select the layer mesh to attach the RTI to")
+        raise RtiError(NO_LAYER_FOR_RTI)
     if not obj.data.uv_layers:
         raise RtiError(f"'{obj.name}' has no UV map to bake the RTI into")
     try:
@@ -325,6 +328,12 @@ class STRATA_OT_import_rti(Operator, ImportHelper):
     size: IntProperty(name="Map Size", description="Width and height of the baked maps in pixels", default=1024,
                       min=16, max=16384)
 
+    @classmethod
+    def poll(cls, context):
+        # checked before the file browser opens: the user learns first that a layer is needed
+        obj = context.active_object
+        return (obj is not None and obj.type == "MESH") or poll_failed(cls, NO_LAYER_FOR_RTI)
+
     def execute(self, context):
         path = bpy.path.abspath(self.filepath)
         camera = None
@@ -352,7 +361,7 @@ class STRATA_OT_rti_relight_preview(Operator):
     def execute(self, context):
         obj = context.active_object
         if obj is None:
-            self.report({"ERROR"}, "Select a layer with an RTI")
+            self.report({"ERROR"}, NO_RTI)
             return {"CANCELLED"}
         try:
             image = relight_preview(obj)
@@ -437,8 +446,9 @@ class STRATA_OT_rti_drag_light(Operator):
     @classmethod
     def poll(cls, context):
         obj = context.active_object
-        return (context.area is not None and context.area.type == "VIEW_3D" and obj is not None
-                and hasattr(obj, "strata_rti") and bool(obj.strata_rti.path))
+        if context.area is None or context.area.type != "VIEW_3D":
+            return poll_failed(cls, "Drag Light works in a 3D View")
+        return (obj is not None and hasattr(obj, "strata_rti") and bool(obj.strata_rti.path)) or poll_failed(cls, NO_RTI)
 
     def settings(self):
         obj = bpy.data.objects.get(self.object_name)

@@ -12,6 +12,7 @@ from itertools import accumulate
 
 import bpy
 from bpy.props import EnumProperty, IntProperty
+from mathutils import Vector
 
 from . import _strata, layers
 from .registration import class_registration
@@ -149,14 +150,67 @@ class STRATA_OT_add_sample_artifact(bpy.types.Operator):
     )
 
     def execute(self, context):
+        replaced = remove_untouched_default_cube(context.scene)
         try:
             objects = build_vessel(context) if self.kind == "VESSEL" else build_plates(context, detail=self.detail)
         except (_strata.Error, ValueError, RuntimeError) as error:
             self.report({"ERROR"}, f"Could not build the sample artifact: {error}")
             return {"CANCELLED"}
+        select_only(context, objects)
+        frame_objects(context, objects)
         triangles = sum(len(o.data.polygons) for o in objects)
-        self.report({"INFO"}, f"Added {len(objects)} layers ({triangles:,} faces)")
+        note = " in place of the default Cube" if replaced else ""
+        self.report({"INFO"}, f"Added {len(objects)} layers ({triangles:,} faces){note}")
         return {"FINISHED"}
+
+
+def is_untouched_default_cube(obj):
+    """The startup file's Cube as Blender makes it: the 2 m cube at the origin, never edited. The
+    0.7 m sample would disappear inside it, so Add Sample Artifact takes its place."""
+    if obj.name != "Cube" or obj.type != "MESH" or obj.strata.is_layer or obj.modifiers or obj.parent:
+        return False
+    mesh = obj.data
+    if len(mesh.vertices) != 8 or len(mesh.polygons) != 6 or mesh.users != 1:
+        return False
+    untouched = (tuple(obj.location) == (0.0, 0.0, 0.0) and tuple(obj.rotation_euler) == (0.0, 0.0, 0.0)
+                 and tuple(obj.scale) == (1.0, 1.0, 1.0))
+    return untouched and all(max(abs(c) for c in v.co) == 1.0 and min(abs(c) for c in v.co) == 1.0
+                             for v in mesh.vertices)
+
+
+def remove_untouched_default_cube(scene):
+    """Removes the untouched default Cube from ``scene`` (undo brings it back); True if it did."""
+    cube = scene.objects.get("Cube")
+    if cube is None or not is_untouched_default_cube(cube):
+        return False
+    mesh = cube.data
+    bpy.data.objects.remove(cube)
+    if mesh.users == 0:
+        bpy.data.meshes.remove(mesh)
+    return True
+
+
+def select_only(context, objects):
+    """``objects`` become the selection, the first one active: Make Layers takes exactly them."""
+    for obj in context.view_layer.objects.selected:
+        obj.select_set(False)
+    for obj in objects:
+        obj.select_set(True)
+    context.view_layer.objects.active = objects[0]
+
+
+def frame_objects(context, objects):
+    """Centres the 3D View the operator runs from (none from a script) on ``objects``, at a
+    distance where they fill most of it, keeping the view's direction."""
+    area = context.area
+    if bpy.app.background or area is None or area.type != "VIEW_3D":
+        return
+    corners = [o.matrix_world @ Vector(c) for o in objects for c in o.bound_box]
+    lo = Vector(min(c[i] for c in corners) for i in range(3))
+    hi = Vector(max(c[i] for c in corners) for i in range(3))
+    r3d = area.spaces.active.region_3d
+    r3d.view_location = (lo + hi) / 2
+    r3d.view_distance = max((hi - lo).length, 1e-3) * 1.6
 
 
 classes = (STRATA_OT_add_sample_artifact,)

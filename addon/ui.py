@@ -2,6 +2,7 @@
 """The Strata tab in the 3D View sidebar."""
 
 import bpy
+from bpy.app.handlers import persistent
 
 from . import bridge, viewport
 from .registration import StrataPanel, StrataSubPanel, class_registration
@@ -11,12 +12,18 @@ class STRATA_UL_layers(bpy.types.UIList):
     """Layer objects of the scene, outermost first"""
 
     def draw_item(self, _context, layout, _data, item, _icon, _active_data, _active_property, _index=0, _flt_flag=0):
+        # at the sidebar's default width the name must read: the index, the star and the tint
+        # swatch get fixed narrow columns and the name takes the rest of the row
         settings = item.strata
         row = layout.row(align=True)
-        row.label(text=f"{settings.layer_index}")
-        row.prop(item, "name", text="", emboss=False, icon="MESH_DATA")
+        index = row.row()
+        index.ui_units_x = 1.0
+        index.label(text=f"{settings.layer_index}")
+        row.prop(item, "name", text="", emboss=False)
         row.prop(settings, "highlight", text="", icon="SOLO_ON" if settings.highlight else "SOLO_OFF", emboss=False)
-        row.prop(settings, "tint", text="")
+        swatch = row.row()
+        swatch.ui_units_x = 1.0
+        swatch.prop(settings, "tint", text="")
 
     def filter_items(self, _context, data, propname):
         objects = getattr(data, propname)
@@ -26,6 +33,18 @@ class STRATA_UL_layers(bpy.types.UIList):
         for rank, i in enumerate(ranked):
             order[i] = rank
         return flags, order
+
+
+def listed_layer(context):
+    """The layer whose settings the panel shows: the active object when it is a layer (the list
+    follows it), else the list's selected row, so the settings stay reachable whatever is active."""
+    scene = context.scene
+    obj = context.view_layer.objects.active
+    if obj is not None and obj.type == "MESH" and obj.strata.is_layer:
+        return obj
+    index = scene.strata.active_layer_index
+    obj = scene.objects[index] if 0 <= index < len(scene.objects) else None
+    return obj if obj is not None and obj.type == "MESH" and obj.strata.is_layer else None
 
 
 class STRATA_PT_main(StrataPanel, bpy.types.Panel):
@@ -39,20 +58,50 @@ class STRATA_PT_main(StrataPanel, bpy.types.Panel):
         column = row.column(align=True)
         column.operator("strata.move_layer", icon="TRIA_UP", text="").direction = "OUTWARD"
         column.operator("strata.move_layer", icon="TRIA_DOWN", text="").direction = "INWARD"
-        layout.operator("strata.make_layers", icon="MOD_SOLIDIFY")
+        layout.operator("strata.make_layers", text="Make Layers", icon="MOD_SOLIDIFY")
         if not bridge.layer_objects(scene):
-            layout.label(text="Select the layer meshes, then Make Layers", icon="INFO")
-            layout.operator_menu_enum("strata.add_sample_artifact", "kind", text="Add Sample Artifact", icon="ADD")
+            layout.label(text="Select the layer meshes", icon="INFO")
+            layout.operator_menu_enum("strata.add_sample_artifact", "kind", text="Add Sample", icon="ADD")
 
-        obj = context.active_object
-        if obj is not None and obj.type == "MESH" and obj.strata.is_layer:
+        obj = listed_layer(context)
+        if obj is not None:
             box = layout.box()
-            box.use_property_split = True
             box.label(text=obj.name, icon="MESH_DATA")
-            box.prop(obj.strata, "layer_index")
-            box.prop(obj.strata, "highlight")
-            box.prop(obj.strata, "tint")
-            box.prop(obj.strata, "tint_strength")
+            column = box.column()
+            column.use_property_split = True
+            column.use_property_decorate = False
+            column.prop(obj.strata, "layer_index", text="Index")
+            column.prop(obj.strata, "highlight", text="Highlight")
+            column.prop(obj.strata, "tint", text="Tint")
+            column.prop(obj.strata, "tint_strength", text="Strength")
+
+
+def _list_follows_active_object(*_args):
+    """msgbus callback: when the active object changes to a layer, the list's row follows it."""
+    context = bpy.context
+    scene, view_layer = getattr(context, "scene", None), getattr(context, "view_layer", None)
+    if scene is None or view_layer is None or view_layer.objects.active is None:
+        return
+    obj = view_layer.objects.active
+    if obj.type != "MESH" or not obj.strata.is_layer:
+        return
+    index = scene.objects.find(obj.name)
+    if index >= 0 and scene.strata.active_layer_index != index:
+        scene.strata.active_layer_index = index
+
+
+_MSGBUS_OWNER = object()
+
+
+def _subscribe():
+    bpy.msgbus.clear_by_owner(_MSGBUS_OWNER)
+    bpy.msgbus.subscribe_rna(key=(bpy.types.LayerObjects, "active"), owner=_MSGBUS_OWNER, args=(),
+                             notify=_list_follows_active_object)
+
+
+@persistent
+def _on_load_post(*_args):
+    _subscribe()  # loading a file clears every msgbus subscription
 
 
 class STRATA_PT_view(StrataSubPanel, bpy.types.Panel):
@@ -89,4 +138,17 @@ class STRATA_PT_windows(StrataSubPanel, bpy.types.Panel):
 
 classes = (STRATA_UL_layers, STRATA_PT_main, STRATA_PT_view, STRATA_PT_windows)
 
-register, unregister = class_registration(classes)
+_register_classes, _unregister_classes = class_registration(classes)
+
+
+def register():
+    _register_classes()
+    _subscribe()
+    bpy.app.handlers.load_post.append(_on_load_post)
+
+
+def unregister():
+    if _on_load_post in bpy.app.handlers.load_post:
+        bpy.app.handlers.load_post.remove(_on_load_post)
+    bpy.msgbus.clear_by_owner(_MSGBUS_OWNER)
+    _unregister_classes()

@@ -20,7 +20,7 @@ from array import array
 import bpy
 
 from . import _strata, bridge, jobs, layers
-from .registration import StrataSubPanel, class_registration
+from .registration import NO_LAYERS, StrataSubPanel, class_registration, poll_failed
 
 SCENE_KEY = "strata_validation"
 
@@ -171,7 +171,7 @@ class STRATA_OT_validate_layers(jobs.NativeJobOperator, bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return bool(bridge.layer_objects(context.scene))
+        return bool(bridge.layer_objects(context.scene)) or poll_failed(cls, NO_LAYERS)
 
     def run_now(self, context):
         # scripts and --background: synchronous (the native part still releases the GIL)

@@ -15,10 +15,11 @@ redraws, resized with the region, and rebuilt only for layers whose evaluated me
 material changed (depsgraph updates): orbiting re-uploads nothing. Python work per frame is
 per layer and per material, never per triangle.
 
-While any 3D View shows the layer view, the layer objects are hidden with ``hide_set`` (their
-evaluated meshes stay available), the user's state saved in ``Object.strata.view_hidden`` /
-``view_saved_hide`` so switching off, unregistering or reloading the file restores it exactly.
-Nothing here touches ``gpu`` in background mode.
+In each 3D View that shows the layer view, Blender's own drawing of the layers is left out with
+local view (every object but the layers is in that view's local view), so the objects stay
+visible everywhere else: other 3D Views, the outliner, renders. Saving leaves the local view for
+the file's sake; switching off and unregistering leave it too. Nothing here touches ``gpu`` in
+background mode.
 """
 
 import time
@@ -28,9 +29,10 @@ import bpy
 from bpy.app.handlers import persistent
 
 from . import bridge, layers, materials, rti
-from .registration import class_registration
+from .registration import NO_LAYERS, class_registration, poll_failed
 
 SHADING_MODES = {"GEOMETRY": 0, "NORMAL": 1, "PBR": 2}
+NEEDS_3D_VIEW = "The layer view draws in a 3D View of Blender's window (not in --background)"
 
 # which spaces (by pointer) show the layer view, the draw handler, the GPU side
 _enabled_spaces = set()
@@ -61,9 +63,7 @@ def renderer():
 
 
 def _user_visible(obj):
-    """Whether the user shows the object (ignoring our own hiding)."""
-    if obj.strata.view_hidden:
-        return not obj.strata.view_saved_hide
+    """Whether the user shows the object (call it outside any 3D View: see visible_layers)."""
     try:
         return obj.visible_get()
     except RuntimeError:  # not in the view layer
@@ -72,41 +72,150 @@ def _user_visible(obj):
 
 def visible_layers(scene):
     """The layer objects the view draws, outermost first: marked as layers and shown by the user."""
-    return [o for o in bridge.layer_objects(scene) if _user_visible(o)]
+    # Object.visible_get() answers for the context's 3D View, whose local view (the layer view's
+    # own) leaves the layers out: ask outside any area, where it is the view layer's visibility
+    context = bpy.context
+    if context.area is None:
+        return [o for o in bridge.layer_objects(scene) if _user_visible(o)]
+    with context.temp_override(area=None, region=None):
+        return [o for o in bridge.layer_objects(scene) if _user_visible(o)]
 
 
-def _set_hidden(obj, hidden):
+# Blender's own drawing of the layers is hidden per 3D View with local view (the same as the
+# user's View > Local View): the layer view's space shows every object but the layers, while the
+# objects' visibility (outliner eye, renders, every other 3D View) is left as the user set it.
+# _owned: space pointer -> True when the layer view entered that space's local view (it leaves it
+# again), False when the user was already in local view (then only the layers are taken out of
+# it, and put back in when the view is switched off).
+# Object.local_view_set is idempotent; Object.local_view_get is not used: in Blender 3.4 it
+# answers False for objects that are in the local view.
+_owned = {}
+
+
+def _is_layer(obj):
+    return obj.type == "MESH" and obj.strata.is_layer
+
+
+def _space_areas():
+    """(window, area, space) of every 3D View of every window."""
+    wm = bpy.context.window_manager
+    for window in getattr(wm, "windows", ()):
+        for area in window.screen.areas:
+            if area.type == "VIEW_3D":
+                yield window, area, area.spaces.active
+
+
+def _find_space(key):
+    return next(((w, a, s) for w, a, s in _space_areas() if s.as_pointer() == key), (None, None, None))
+
+
+def _toggle_local_view(window, area):
+    """Blender's own local view toggle in ``area``, without moving the user's view: called from a
+    script it does not animate, and leaving would jump back to where the view was when entering,
+    so the view is put back as it is now."""
+    region = next(r for r in area.regions if r.type == "WINDOW")
+    r3d = area.spaces.active.region_3d
+    view = (r3d.view_perspective, r3d.view_location.copy(), r3d.view_rotation.copy(), r3d.view_distance,
+            r3d.view_camera_zoom, tuple(r3d.view_camera_offset))
+    with bpy.context.temp_override(window=window, area=area, region=region):
+        result = bpy.ops.view3d.localview(frame_selected=False)
+    (r3d.view_perspective, r3d.view_location, r3d.view_rotation, r3d.view_distance, r3d.view_camera_zoom,
+     r3d.view_camera_offset) = view
+    return result == {"FINISHED"}
+
+
+def _enter_local_view(window, area, view_layer):
+    """Local view in ``area`` with every object of the view layer but the layers; False when the
+    view layer shows nothing (there is then nothing to hide)."""
+    objects = view_layer.objects
+    selected, active = list(objects.selected), objects.active
+    seed = next((o for o in objects if o.visible_get(view_layer=view_layer)), None)
+    if seed is None:
+        return False
+    for obj in selected:
+        obj.select_set(False)
+    seed.select_set(True)  # the toggle takes the selection into local view; it must not be empty
     try:
-        obj.hide_set(hidden)
-    except RuntimeError:
-        pass  # not in the active view layer: nothing drawn there to hide
+        entered = _toggle_local_view(window, area)
+    finally:  # the user's selection and active object are kept
+        seed.select_set(False)
+        for obj in selected:
+            obj.select_set(True)
+        objects.active = active
+    return entered
+
+
+def _sync_space(space, view_layer):
+    """Takes the layers out of the space's local view; where the layer view owns that local view,
+    every other object is in it (new objects, released layers, undo)."""
+    owned = _owned.get(space.as_pointer())
+    for obj in view_layer.objects:
+        if _is_layer(obj):
+            obj.local_view_set(space, False)
+        elif owned:
+            obj.local_view_set(space, True)
+
+
+def _hide_layers_in(key, view_layer):
+    window, area, space = _find_space(key)
+    if space is None:
+        return
+    if key not in _owned or space.local_view is None:  # new, or the user left it: take it (again)
+        _owned.pop(key, None)
+        if space.local_view is not None:
+            _owned[key] = False  # the user's own local view
+        elif _enter_local_view(window, area, view_layer):
+            _owned[key] = True
+        else:
+            return
+    _sync_space(space, view_layer)
+
+
+def _show_layers_in(key, view_layer):
+    """Undoes _hide_layers_in: leaves the local view the layer view entered, or puts the layers
+    back into the user's own local view."""
+    owned = _owned.pop(key, None)
+    window, area, space = _find_space(key)
+    if space is None or space.local_view is None:
+        return
+    if owned:
+        _toggle_local_view(window, area)
+    elif owned is False:
+        for obj in view_layer.objects:
+            if _is_layer(obj):
+                obj.local_view_set(space, True)
+
+
+_syncing = False  # entering local view and local_view_set send depsgraph updates, which sync again
 
 
 def sync_display(scene=None):
-    """Hides every layer object's own drawing while a layer view is on; restores each object's
-    saved state when none is on (or when an object stops being a layer)."""
-    scenes = [scene] if scene is not None else list(bpy.data.scenes)
-    on = bool(_enabled_spaces)
-    for sc in scenes:
-        for obj in sc.objects:
-            settings = obj.strata
-            want = on and obj.type == "MESH" and settings.is_layer
-            if want and not settings.view_hidden:
-                settings.view_saved_hide = obj.hide_get()
-                settings.view_hidden = True
-                _set_hidden(obj, True)
-            elif want and not obj.hide_get():
-                _set_hidden(obj, True)  # e.g. undo brought it back
-            elif not want and settings.view_hidden:
-                _set_hidden(obj, settings.view_saved_hide)
-                settings.view_hidden = False
+    """Keeps Blender's own drawing of the layers out of every 3D View that shows the layer view
+    (new layers, released layers and undo included) and gives it back to the others."""
+    global _syncing
+    view_layer = bpy.context.view_layer
+    if view_layer is None or bpy.app.background or _syncing:
+        return
+    _syncing = True
+    try:
+        for key in list(_owned):
+            if key not in _enabled_spaces:
+                _show_layers_in(key, view_layer)
+        for key in _enabled_spaces:
+            _hide_layers_in(key, view_layer)
+    finally:
+        _syncing = False
 
 
 def restore_all():
-    """Every object the layer view hid gets its saved state back (all scenes, all files' objects)."""
+    """Gives back every object that an earlier version of the add-on hid with hide_set (per view
+    layer) and saved in a file: those files open with every object as the user left it."""
     for obj in bpy.data.objects:
         if obj.strata.view_hidden:
-            _set_hidden(obj, obj.strata.view_saved_hide)
+            try:
+                obj.hide_set(obj.strata.view_saved_hide)
+            except RuntimeError:
+                pass  # not in the active view layer
             obj.strata.view_hidden = False
 
 
@@ -703,11 +812,16 @@ def set_enabled(space, enabled, scene=None):
     _tag_redraw_all()
 
 
-def disable_all():
+def disable_all(give_back=True):
+    """Switches the view off everywhere; ``give_back``: the layers' own drawing returns to the
+    3D Views (not when a file is being replaced by another)."""
     global _renderer
     _enabled_spaces.clear()
     _frame_ms.clear()
     _ensure_handler()
+    if give_back:
+        sync_display()
+    _owned.clear()
     _renderer = None  # frees the GPU resources
 
 
@@ -720,7 +834,10 @@ class STRATA_OT_layer_view_toggle(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return not bpy.app.background and context.space_data is not None and context.space_data.type == "VIEW_3D"
+        space = context.space_data
+        if bpy.app.background or space is None or space.type != "VIEW_3D":
+            return poll_failed(cls, NEEDS_3D_VIEW)
+        return is_enabled(space) or bool(bridge.layer_objects(context.scene)) or poll_failed(cls, NO_LAYERS)
 
     def execute(self, context):
         try:
@@ -747,6 +864,8 @@ def draw_panel(layout, context):
         box.label(text=_error[:200])
         if _fallback.error is not None:
             box.label(text=_fallback.error[:200])
+    elif on and not visible_layers(context.scene):
+        layout.label(text="No visible layers", icon="INFO")
     elif on:
         ms = frame_time_ms(space)
         layout.label(text=f"Frame time: {ms:.1f} ms" if ms is not None else "Frame time: -", icon="TIME")
@@ -786,7 +905,27 @@ def _on_undo(scene, *_args):
 
 @persistent
 def _on_load_pre(*_args):
-    disable_all()
+    disable_all(give_back=False)
+
+
+@persistent
+def _on_save_pre(*_args):
+    # the file is written with every 3D View out of the layer view's local view: opened in a
+    # Blender without Strata it shows every object; save_post takes the layers out again (until
+    # then no update may sync the views back into local view)
+    global _syncing
+    view_layer = bpy.context.view_layer
+    _syncing = True
+    for key in list(_owned):
+        _show_layers_in(key, view_layer)
+
+
+@persistent
+def _on_save_post(*_args):
+    global _syncing
+    _syncing = False
+    if _enabled_spaces:
+        sync_display()
 
 
 @persistent
@@ -801,6 +940,9 @@ _HANDLERS = (
     ("redo_post", _on_undo),
     ("load_pre", _on_load_pre),
     ("load_post", _on_load_post),
+    ("save_pre", _on_save_pre),
+    ("save_post", _on_save_post),
+    ("save_post_fail", _on_save_post),  # Blender 4.2+; a failed save gives the views back too
 )
 
 classes = (STRATA_OT_layer_view_toggle,)
@@ -812,17 +954,17 @@ _register_classes, _unregister_classes = class_registration(classes)
 def register():
     _register_classes()
     for name, function in _HANDLERS:
-        getattr(bpy.app.handlers, name).append(function)
+        if hasattr(bpy.app.handlers, name):
+            getattr(bpy.app.handlers, name).append(function)
 
 
 def unregister():
     for name, function in _HANDLERS:
-        handlers = getattr(bpy.app.handlers, name)
+        handlers = getattr(bpy.app.handlers, name, ())
         if function in handlers:
             handlers.remove(function)
-    disable_all()
     try:
-        restore_all()
-    except (AttributeError, RuntimeError):
-        pass  # restricted context (e.g. quitting): the saved state stays in the file
+        disable_all()
+    except (AttributeError, RuntimeError):  # restricted context (e.g. quitting): nothing to give back
+        disable_all(give_back=False)
     _unregister_classes()

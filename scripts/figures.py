@@ -162,7 +162,7 @@ def print_preview():
         bpy.ops.strata.layer_view_toggle()  # off: Blender draws the preview objects itself
     folder = tempfile.mkdtemp(prefix="strata_figures_print_")
     bpy.ops.strata.export_print(directory=folder)
-    bpy.ops.strata.preview_print(directory=folder, hide_layers=True)
+    bpy.ops.strata.preview_print(directory=folder)  # hides the layers and windows, Material Preview
     for obj in bpy.context.scene.objects:
         if obj.type == "EMPTY":
             obj.hide_set(True)

@@ -1,6 +1,6 @@
 """The live layer view in a real 3D View (Blender 3.4 under Xvfb, Mesa llvmpipe): it draws,
-its settings take effect on the next redraw, Blender's own drawing of the layers is hidden and
-restored exactly, and toggling, resizing, editing, undo, deleting and unregistering leave no
+its settings take effect on the next redraw, Blender's own drawing of the layers is left out of
+that 3D View only (local view) and given back, and toggling, resizing, editing, undo, deleting and unregistering leave no
 errors and no handlers behind."""
 
 import os
@@ -104,20 +104,20 @@ class LayerViewTest(unittest.TestCase):
         self.assertEqual(items[0], ("operator", "strata.layer_view_toggle", True))
         self.assertRegex(items[1][1], r"^Frame time: \d+\.\d ms$")
 
-    def test_switching_on_hides_the_layer_objects_and_off_restores_each_exactly(self):
+    def test_switching_on_leaves_the_users_visibility_alone_and_off_leaves_the_local_view(self):
         hidden_before = self.layers[1]
         hidden_before.hide_set(True)
         self.toggle()
-        for obj in self.layers:
-            self.assertTrue(obj.hide_get(), f"{obj.name} is hidden while the layer view is on")
-            self.assertTrue(obj.strata.view_hidden)
+        # Blender's own drawing of the layers is left out of this 3D View only (its local view)
+        self.assertIsNotNone(self.space.local_view, "the layer view's 3D View is in local view")
+        self.assertEqual([o.hide_get() for o in self.layers], [False, True, False], "the outliner's eyes as set")
         # the user's hidden layer is not drawn by the layer view either
         self.assertEqual([o.name for o in self.viewport.visible_layers(bpy.context.scene)],
                          [self.layers[0].name, self.layers[2].name])
         self.toggle()
         self.assertFalse(self.viewport.handler_installed(), "no handler left when the view is off")
+        self.assertIsNone(self.space.local_view, "local view left again")
         self.assertEqual([o.hide_get() for o in self.layers], [False, True, False])
-        self.assertEqual([o.strata.view_hidden for o in self.layers], [False, False, False])
         hidden_before.hide_set(False)
 
     def test_settings_take_effect_on_the_next_redraw(self):
@@ -200,29 +200,38 @@ class LayerViewTest(unittest.TestCase):
         _flat, w, h = self.viewport.renderer().read_composite(self.space.as_pointer())
         self.assertEqual((w, h), size, "back to the old size")
 
-    def test_two_3d_views_draw_only_where_switched_on(self):
-        self.toggle()
+    def test_two_3d_views_draw_only_where_switched_on_and_the_other_shows_the_objects(self):
         other = next(a for a in self.window.screen.areas if a.type == "DOPESHEET_EDITOR")
         other.type = "VIEW_3D"
         try:
-            vh.redraw(1)
             other_space = other.spaces.active
+            region = next(r for r in other.regions if r.type == "WINDOW")
+            with bpy.context.temp_override(window=self.window, area=other, region=region):
+                bpy.ops.view3d.view_all()
+            vh.redraw(1)
+            before = vh.area_pixels(other)
+            self.toggle()
             self.assertFalse(self.viewport.is_enabled(other_space))
             self.assertIsNone(self.viewport.renderer().read_composite(other_space.as_pointer())[0])
-            region = next(r for r in other.regions if r.type == "WINDOW")
+            # the other 3D View, the outliner and renders still see every layer
+            self.assertIsNone(other_space.local_view)
+            self.assertEqual(vh.area_pixels(other), before, "the other 3D View draws the objects as before")
+            self.assertTrue(all(o.visible_get() and not o.hide_get() and not o.hide_render for o in self.layers))
             with bpy.context.temp_override(window=self.window, area=other, region=region):
                 self.assertEqual(bpy.ops.strata.layer_view_toggle(), {"FINISHED"})
             vh.redraw(1)
+            self.assertIsNotNone(other_space.local_view)
             _flat, w, h = self.viewport.renderer().read_composite(other_space.as_pointer())
             self.assertEqual((w, h), (region.width, region.height))
             with bpy.context.temp_override(window=self.window, area=other, region=region):
                 self.assertEqual(bpy.ops.strata.layer_view_toggle(), {"FINISHED"})
+            self.assertIsNone(other_space.local_view)
             self.assertTrue(self.viewport.handler_installed(), "the first view is still on")
-            self.assertTrue(all(o.hide_get() for o in self.layers))
+            self.assertIsNotNone(self.space.local_view)
         finally:
             other.type = "DOPESHEET_EDITOR"
 
-    def test_undo_keeps_the_view_drawing_and_the_layers_hidden(self):
+    def test_undo_keeps_the_view_drawing_and_the_layers_out_of_its_local_view(self):
         self.toggle()
         bpy.ops.ed.undo_push(message="before move")
         self.layers[0].location.x += 0.5
@@ -233,7 +242,8 @@ class LayerViewTest(unittest.TestCase):
         vh.redraw(2)
         self.layers = strata_module("bridge").layer_objects(bpy.context.scene)  # undo replaces the objects
         self.assertEqual(self.layers[0].location.x, 0.0)
-        self.assertTrue(all(o.hide_get() for o in self.layers))
+        self.assertIsNotNone(self.space.local_view)
+        self.assertFalse(any(o.hide_get() for o in self.layers))
         covered, _mean = composite_stats(self.viewport, self.space)
         self.assertGreater(covered, 0)
 
@@ -273,7 +283,7 @@ class LayerViewTest(unittest.TestCase):
         covered, _mean = composite_stats(self.viewport, self.space)
         self.assertGreater(covered, 0, "the inner layers are drawn")
         self.toggle()
-        self.assertTrue(all(not o.hide_get() for o in strata_module("bridge").layer_objects(bpy.context.scene)))
+        self.assertIsNone(self.space.local_view)
         # rebuild the scene for the tests after this one
         self.__class__.setUpClass()
 
@@ -302,43 +312,33 @@ class LayerViewLifecycleTest(unittest.TestCase):
         addon_utils.disable("strata", default_set=True)
         try:
             self.assertFalse(viewport.handler_installed())
-            self.assertFalse(any(bpy.data.objects[n].hide_get() for n in names), "objects shown again")
+            self.assertIsNone(self.area.spaces.active.local_view, "the 3D View shows every object again")
+            self.assertFalse(any(bpy.data.objects[n].hide_get() for n in names))
             vh.redraw(1)  # the viewport still draws (no dangling callback)
         finally:
             self.assertIsNotNone(addon_utils.enable("strata", default_set=True))
         self.assertFalse(strata_module("viewport").handler_installed())
 
-    def test_saving_with_the_view_on_and_reloading_restores_the_objects(self):
+    def test_a_file_saved_with_the_view_on_shows_every_object_in_a_blender_without_strata(self):
         self.toggle()
+        space = self.area.spaces.active
         path = os.path.join(tempfile.mkdtemp(prefix="strata_view_"), "mid_way.blend")
         bpy.ops.wm.save_as_mainfile(filepath=path, copy=True)
+        # after saving, the view is still on and its 3D View still leaves the layers out
+        self.assertTrue(strata_module("viewport").is_enabled(space))
+        self.assertIsNotNone(space.local_view)
         self.toggle()
-        # the file holds the hidden layers and the saved states
-        check = (
-            "import sys, bpy, addon_utils; sys.path.insert(0, sys.argv[-1]); "
-            "addon_utils.enable('strata', default_set=True); "
-            "bpy.ops.wm.open_mainfile(filepath=sys.argv[-2]); "
-            "layers = [o for o in bpy.data.objects if o.strata.is_layer]; "
-            "print('LAYERS', len(layers), sum(o.hide_get() for o in layers), sum(o.strata.view_hidden for o in layers))"
-        )
         import subprocess
 
-        result = subprocess.run(
-            [bpy.app.binary_path, "--background", "--factory-startup", "--python-expr", check, "--", path,
-             os.environ["STRATA_BUILD_DIR"]],
-            capture_output=True, text=True, timeout=300,
-        )
-        line = next((l for l in result.stdout.splitlines() if l.startswith("LAYERS")), None)
-        self.assertIsNotNone(line, result.stdout + result.stderr)
-        self.assertEqual(line.split()[1:], ["3", "0", "0"], "reloaded: 3 layers, none hidden, none marked")
-        with open(path, "rb"):
-            pass
-        # without the add-on's load handler the saved file would show them hidden
+        # a factory-startup Blender: no add-on, no handler can fix anything up
         raw = (
             "import bpy, sys; bpy.ops.wm.open_mainfile(filepath=sys.argv[-1]); "
-            "print('RAW', sum(o.hide_get() for o in bpy.data.objects if o.type == 'MESH'))"
+            "meshes = [o for o in bpy.data.objects if o.type == 'MESH']; "
+            "views = [a.spaces.active for s in bpy.data.screens for a in s.areas if a.type == 'VIEW_3D']; "
+            "print('RAW', len(meshes), sum(o.hide_get() or o.hide_viewport or o.hide_render for o in meshes), "
+            "sum(v.local_view is not None for v in views))"
         )
         result = subprocess.run([bpy.app.binary_path, "--background", "--factory-startup", "--python-expr", raw,
                                  "--", path], capture_output=True, text=True, timeout=300)
         line = next((l for l in result.stdout.splitlines() if l.startswith("RAW")), None)
-        self.assertEqual(line, "RAW 3", "the file was saved mid-way, with the layers hidden by the view")
+        self.assertEqual(line, "RAW 3 0 0", "3 meshes, none hidden, no 3D View in local view\n" + result.stdout)

@@ -44,3 +44,17 @@ def image_stats(path):
 
 def sidebar_region(area):
     return next((r for r in area.regions if r.type == "UI"), None)
+
+
+def area_pixels(area):
+    """The pixels of ``area`` as drawn now (a screenshot of it, read back), for comparisons."""
+    window = bpy.context.window_manager.windows[0]
+    path = os.path.join(os.environ["STRATA_SCREENSHOTS"], "area_pixels.png")
+    redraw(1)
+    with bpy.context.temp_override(window=window, area=area):
+        bpy.ops.screen.screenshot_area(filepath=path)
+    image = bpy.data.images.load(path, check_existing=False)
+    try:
+        return image.pixels[:]
+    finally:
+        bpy.data.images.remove(image)
