@@ -368,7 +368,6 @@ def cli_export(argv):
 
 class STRATA_PT_export(StrataSubPanel, bpy.types.Panel):
     bl_label = "Print Export"
-    bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
         layout = self.layout
@@ -383,7 +382,7 @@ class STRATA_PT_export(StrataSubPanel, bpy.types.Panel):
             formats.prop(settings, prop, toggle=True)
         windows = bridge.window_objects(scene)
         if not windows:
-            layout.label(text="No window yet: Add Window", icon="INFO")
+            layout.label(text="Add a window first", icon="INFO")
         layout.operator(STRATA_OT_export_print.bl_idname, text="Export Print", icon="EXPORT")
         previewing = preview_is_on(scene)
         layout.operator(STRATA_OT_preview_print.bl_idname, text="End Preview" if previewing else "Preview Print",

@@ -328,15 +328,13 @@ def render_figures(context, directory, *, width=0, height=0):
 
 class STRATA_PT_render(StrataSubPanel, bpy.types.Panel):
     bl_label = "Render"
-    bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
         layout = self.layout
-        column = layout.column(align=True)
-        row = column.row(align=True)
-        camera = row.operator(STRATA_OT_render_layer_view.bl_idname, text="Render Camera", icon="RENDER_STILL")
+        column = layout.column(align=True)  # one above the other: side by side they are cut at the sidebar's width
+        camera = column.operator(STRATA_OT_render_layer_view.bl_idname, text="Render Camera", icon="RENDER_STILL")
         camera.use_camera = True
-        view = row.operator(STRATA_OT_render_layer_view.bl_idname, text="Render View", icon="RESTRICT_VIEW_OFF")
+        view = column.operator(STRATA_OT_render_layer_view.bl_idname, text="Render View", icon="RESTRICT_VIEW_OFF")
         view.use_camera = False
         if context.scene.camera is None:
             layout.label(text="No scene camera: Render View uses this 3D View", icon="INFO")

@@ -61,7 +61,9 @@ class STRATA_PT_main(StrataPanel, bpy.types.Panel):
         layout.operator("strata.make_layers", text="Make Layers", icon="MOD_SOLIDIFY")
         if not bridge.layer_objects(scene):
             layout.label(text="Select the layer meshes", icon="INFO")
-            layout.operator_menu_enum("strata.add_sample_artifact", "kind", text="Add Sample", icon="ADD")
+            row = layout.row(align=True)  # one click for the painted vessel, the menu for the others
+            row.operator("strata.add_sample_artifact", text="Add Sample", icon="ADD").kind = "VESSEL"
+            row.operator_menu_enum("strata.add_sample_artifact", "kind", text="", icon="DOWNARROW_HLT")
 
         obj = listed_layer(context)
         if obj is not None:

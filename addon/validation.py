@@ -213,17 +213,16 @@ class STRATA_PT_validation(StrataSubPanel, bpy.types.Panel):
         column = layout.column(align=True)
         for layer in report["layers"]:
             text, icon = summary(layer)
-            row = column.row()
-            row.label(text=layer["name"], icon=icon)
-            row.label(text=text)
-            sub = column.row()
-            sub.enabled = False
-            sub.label(text=f"    {layer['triangle_count']:,} triangles, {layer['border_edges']} open edges, "
-                           f"{layer['self_intersections']} self-intersections")
+            column.label(text=layer["name"], icon=icon)
+            details = column.column(align=True)
+            details.enabled = False  # secondary: greyed, one short line each to read at the sidebar's width
+            details.label(text=f"    {text}")
+            details.label(text=f"    {layer['triangle_count']:,} tris, {layer['border_edges']} open edges")
+            details.label(text=f"    {layer['self_intersections']} self-intersections")
         for pair in report["pairs"]:
             text, icon = pair_summary(pair)
             column.label(text=text, icon=icon)
-        layout.label(text=f"Checked at epoch {report['epoch']:g} in {report['seconds']:.1f} s",
+        layout.label(text=f"Epoch {report['epoch']:g}, {report['seconds']:.1f} s",
                      icon="CHECKMARK" if report["ok"] else "INFO")
 
 
