@@ -14,10 +14,11 @@ demo: setup
 test: setup
 	python3 scripts/run_tests.py
 
-# docs/figures/: the paper's figures from our renderers, screenshots of a real Blender window,
-# and the Figure 5 plots from BENCHMARKS.md
+# docs/figures/: the paper's figures from our renderers, screenshots of a real Blender window
+# (also of the README's first session, clicked through), and the Figure 5 plots from BENCHMARKS.md
 figures: setup
 	xvfb-run -a -s "-screen 0 1280x1024x24" blender --factory-startup --python-exit-code 1 --python scripts/figures.py -- --build build --out docs/figures
+	xvfb-run -a -s "-screen 0 1280x1024x24" blender --factory-startup --python scripts/first_session.py -- --build build --out docs/figures
 	.venv/bin/python scripts/plot_benchmarks.py --benchmarks BENCHMARKS.md --out docs/figures
 
 bench: setup

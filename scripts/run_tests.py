@@ -108,7 +108,7 @@ def plain_python_tests():
         os.remove(path)
     # the project venv's Python: its matplotlib makes the benchmark plots the figure test regenerates
     code = run("plain Python tests", [VENV_PYTHON, os.path.join(folder, "runner.py"), "--build", BUILD,
-                                      "--results", path], 1800)
+                                      "--results", path], 3600)  # make figures twice over, the click-through included
     return from_json(path, code)
 
 
@@ -160,7 +160,8 @@ def main():
             "bpy 4.5 module", [VENV_PYTHON, "tests/blender/runner.py"], "bpy45.json")),
         ("Blender 3.4 window (xvfb)", lambda: blender_tests(
             "Blender 3.4 window (xvfb)", ["xvfb-run", "-a", "-s", "-screen 0 1280x1024x24", BLENDER,
-                                          "--factory-startup"] + viewport_script, "viewport.json")),
+                                          "--factory-startup"] + viewport_script, "viewport.json",
+            timeout=3600)),  # the first session's click-through alone takes up to 15 minutes on 2 cores
         ("plain Python", plain_python_tests),
         ("C++ under ASan + UBSan", sanitized_ctest),
     ]

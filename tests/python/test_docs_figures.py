@@ -45,6 +45,11 @@ class FiguresTest(unittest.TestCase):
              "1", "--python", os.path.join(ROOT, "scripts", "figures.py"), "--", "--build", build, "--out", out],
             cwd=ROOT, capture_output=True, text=True, timeout=1200)
         self.assertEqual(blender.returncode, 0, blender.stdout[-3000:] + blender.stderr[-3000:])
+        session = subprocess.run(
+            ["xvfb-run", "-a", "-s", "-screen 0 1280x1024x24", "blender", "--factory-startup", "--python",
+             os.path.join(ROOT, "scripts", "first_session.py"), "--", "--build", build, "--out", out],
+            cwd=ROOT, capture_output=True, text=True, timeout=1200)
+        self.assertEqual(session.returncode, 0, session.stdout[-3000:] + session.stderr[-3000:])
         plots = subprocess.run([os.path.join(ROOT, ".venv", "bin", "python"),
                                 os.path.join(ROOT, "scripts", "plot_benchmarks.py"), "--benchmarks",
                                 os.path.join(ROOT, "BENCHMARKS.md"), "--out", out],
