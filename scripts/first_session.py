@@ -357,11 +357,13 @@ def session():
     yield from wait_for(lambda: len(strata("bridge").window_objects(bpy.context.scene)) == 1, 20, "one window added")
     yield "add window"
 
-    # 9. Export, into a folder typed into the Folder field (the file is not saved yet)
+    # 9. Export into the default Folder, //print/ next to the .blend: the file is saved first
+    # (the same as Ctrl+S; its file browser is Blender's own, not Strata's)
     folder = tempfile.mkdtemp(prefix="strata_session_")
-    yield from set_field("strata.export_dir", folder + os.sep,
-                         lambda: os.path.normpath(bpy.path.abspath(bpy.context.scene.strata.export_dir)) == folder,
-                         "the folder typed in", fraction=0.5)  # left of its browse button
+    path = os.path.join(folder, "first_session.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    folder = os.path.join(folder, "print")
+    check(bpy.context.scene.strata.export_dir == "//print/", "the default export folder")
     point = yield from find("bpy.ops.strata.export_print(")
     yield from click(point)
     yield from wait_for(lambda: os.path.isfile(os.path.join(folder, "report.json")), 120, "the export wrote report.json")
@@ -430,8 +432,7 @@ def session():
     yield "render"
 
     # 13. save with the view on, and open the file in a Blender without Strata
-    path = os.path.join(folder, "first_session.blend")
-    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.save_mainfile(filepath=path)
     check(strata("viewport").is_enabled(space) and space.local_view is not None, "the view stays on after saving")
     probe_script = (
         "import bpy, sys; bpy.ops.wm.open_mainfile(filepath=sys.argv[-1]); "
