@@ -9,89 +9,6 @@
 namespace strata::py {
 namespace {
 
-// --- argument helpers (each returns false with strata.Error set, naming the argument), as
-// export_binding.cpp has them
-
-bool as_double(PyObject* module, PyObject* o, const std::string& name, double& out) {
-  out = PyFloat_AsDouble(o);
-  if (out == -1.0 && PyErr_Occurred()) {
-    PyErr_Clear();
-    raise_error(module, name + " must be a number");
-    return false;
-  }
-  if (!std::isfinite(out)) {
-    raise_error(module, name + " must be a finite number");
-    return false;
-  }
-  return true;
-}
-
-bool as_string(PyObject* module, PyObject* o, const std::string& name, std::string& out) {
-  if (!PyUnicode_Check(o)) {
-    raise_error(module, name + " must be a str");
-    return false;
-  }
-  Py_ssize_t size = 0;
-  const char* text = PyUnicode_AsUTF8AndSize(o, &size);
-  if (!text) return false;
-  out.assign(text, std::size_t(size));
-  return true;
-}
-
-// a path: str, bytes or os.PathLike
-bool as_path(PyObject* module, PyObject* o, const std::string& name, std::string& out) {
-  PyObject* fs = nullptr;
-  if (!PyUnicode_FSConverter(o, &fs)) {
-    PyErr_Clear();
-    raise_error(module, name + " must be a path (str, bytes or os.PathLike)");
-    return false;
-  }
-  char* bytes = nullptr;
-  Py_ssize_t size = 0;
-  const bool ok = PyBytes_AsStringAndSize(fs, &bytes, &size) == 0;
-  if (ok) out.assign(bytes, std::size_t(size));
-  Py_DECREF(fs);
-  if (!ok) raise_error(module, name + " must be a path");
-  return ok;
-}
-
-// `count` numbers from a sequence; a 4x4 nested sequence (mathutils.Matrix) flattens to 16
-bool numbers(PyObject* module, PyObject* o, const std::string& name, std::size_t count, float* out) {
-  if (!PySequence_Check(o) || PyUnicode_Check(o)) {
-    raise_error(module, name + " must be a sequence of " + std::to_string(count) + " numbers");
-    return false;
-  }
-  const Py_ssize_t n = PySequence_Size(o);
-  if (n < 0) return false;
-  if (count == 16 && n == 4) {  // rows
-    for (Py_ssize_t r = 0; r < 4; ++r) {
-      PyObject* row = PySequence_GetItem(o, r);
-      if (!row) return false;
-      const bool ok = numbers(module, row, name + " row " + std::to_string(r), 4, out + r * 4);
-      Py_DECREF(row);
-      if (!ok) return false;
-    }
-    return true;
-  }
-  if (std::size_t(n) != count) {
-    raise_error(module, name + " must have " + std::to_string(count) + " numbers, got " + std::to_string(n));
-    return false;
-  }
-  for (Py_ssize_t i = 0; i < n; ++i) {
-    PyObject* item = PySequence_GetItem(o, i);
-    if (!item) return false;
-    const double v = PyFloat_AsDouble(item);
-    Py_DECREF(item);
-    if (v == -1.0 && PyErr_Occurred()) {
-      PyErr_Clear();
-      raise_error(module, name + " item " + std::to_string(i) + " must be a number");
-      return false;
-    }
-    out[i] = float(v);
-  }
-  return true;
-}
-
 PyObject* string_list(const std::vector<std::string>& items) {
   PyObject* list = PyList_New(0);
   if (!list) return nullptr;
@@ -108,64 +25,29 @@ PyObject* string_list(const std::vector<std::string>& items) {
 }
 
 
-const char* const layer_keys[] = {"name", "layer_index", "mesh", "tint"};
-
 struct LayerArgs {
   MeshBuffers mesh;
   strata::SectionInput input;
 };
 
-bool parse_layer(PyObject* module, PyObject* dict, std::size_t index, LayerArgs& out) {
-  const std::string where = "layers[" + std::to_string(index) + "]";
-  if (!PyDict_Check(dict)) {
-    raise_error(module, where + " must be a dict");
+bool parse_layer(PyObject* module, PyObject* value, std::size_t index, LayerArgs& out) {
+  PyObject* name_item = PyDict_Check(value) ? PyDict_GetItemString(value, "name") : nullptr;
+  const char* name_text = name_item && PyUnicode_Check(name_item) ? PyUnicode_AsUTF8AndSize(name_item, nullptr) : nullptr;
+  PyErr_Clear();
+  DictArgument dict;
+  if (!dict.open(module, value, item_path("layers", index, name_text ? name_text : ""),
+                 {"name", "layer_index", "mesh", "tint"}))
     return false;
-  }
-  PyObject *key = nullptr, *value = nullptr;
-  Py_ssize_t pos = 0;
-  while (PyDict_Next(dict, &pos, &key, &value)) {
-    bool known = false;
-    for (const char* k : layer_keys) known |= PyUnicode_Check(key) && PyUnicode_CompareWithASCIIString(key, k) == 0;
-    if (!known) {
-      PyObject* text = PyObject_Str(key);
-      const char* k = text ? PyUnicode_AsUTF8AndSize(text, nullptr) : "?";
-      raise_error(module, where + ": unknown key '" + std::string(k ? k : "?") +
-                              "' (expected name, layer_index, mesh, tint)");
-      Py_XDECREF(text);
-      return false;
-    }
-  }
   strata::SectionInput& in = out.input;
   in.name = "layer " + std::to_string(index);
-  if (PyObject* name = PyDict_GetItemString(dict, "name"); name && !as_string(module, name, where + " name", in.name))
-    return false;
-  const std::string what = "layer '" + in.name + "'";
-  if (PyObject* li = PyDict_GetItemString(dict, "layer_index"); li && li != Py_None) {
-    const long v = PyLong_AsLong(li);
-    if (v == -1 && PyErr_Occurred()) {
-      PyErr_Clear();
-      raise_error(module, what + " layer_index must be an int");
-      return false;
-    }
-    if (v < 0 || v > 1 << 20) {
-      raise_error(module, what + " layer_index must be >= 0");
-      return false;
-    }
-    in.layer_index = int(v);
-  }
-  if (PyObject* tint = PyDict_GetItemString(dict, "tint"); tint && tint != Py_None)
-    if (!numbers(module, tint, what + " tint", 3, in.tint.data())) return false;
-  for (float c : in.tint)
-    if (!std::isfinite(c)) {
-      raise_error(module, what + " tint must be finite numbers");
-      return false;
-    }
-  PyObject* mesh = PyDict_GetItemString(dict, "mesh");
-  if (!mesh) {
-    raise_error(module, what + " has no 'mesh'");
-    return false;
-  }
-  if (!parse_mesh(module, mesh, what + " mesh", out.mesh)) return false;
+  if (PyObject* name = dict.get("name"))
+    if (!read_string(module, name, dict.path("name"), in.name)) return false;
+  if (PyObject* layer_index = dict.get("layer_index"))
+    if (!read_int(module, layer_index, dict.path("layer_index"), in.layer_index, 0, max_render_layers)) return false;
+  if (PyObject* tint = dict.get("tint"))
+    if (!read_numbers(module, tint, dict.path("tint"), in.tint.data(), 3, 3)) return false;
+  PyObject* mesh = dict.require("mesh");
+  if (!mesh || !parse_mesh(module, mesh, dict.path("mesh"), out.mesh)) return false;
   in.mesh = out.mesh.view;
   return true;
 }
@@ -180,18 +62,14 @@ struct Held {
 
 bool parse_layers(PyObject* module, PyObject* layers_obj, std::vector<std::unique_ptr<LayerArgs>>& parsed,
                   std::vector<PyObject*>& held, std::vector<strata::SectionInput>& inputs) {
-  if (!PySequence_Check(layers_obj) || PyUnicode_Check(layers_obj) || PyDict_Check(layers_obj)) {
-    raise_error(module, "layers must be a sequence of layer dicts");
-    return false;
-  }
-  const Py_ssize_t n = PySequence_Size(layers_obj);
-  if (n < 0) return false;
-  for (Py_ssize_t i = 0; i < n; ++i) {
-    PyObject* item = PySequence_GetItem(layers_obj, i);
+  std::size_t n = 0;
+  if (!read_list(module, layers_obj, "layers", max_render_layers, n, "layer dicts")) return false;
+  for (std::size_t i = 0; i < n; ++i) {
+    PyObject* item = PySequence_GetItem(layers_obj, Py_ssize_t(i));
     if (!item) return false;
     held.push_back(item);
     parsed.push_back(std::make_unique<LayerArgs>());
-    if (!parse_layer(module, item, std::size_t(i), *parsed.back())) return false;
+    if (!parse_layer(module, item, i, *parsed.back())) return false;
   }
   for (const auto& p : parsed) inputs.push_back(p->input);
   return true;
@@ -290,12 +168,12 @@ PyObject* export_section(PyObject* module, PyObject* args, PyObject* kwargs) {
                                      &layers_obj, &plane_obj, &path_obj, &name_obj, &scale_obj, &progress_obj))
       return nullptr;
     strata::SectionExportOptions options;
-    if (!as_path(module, path_obj, "filepath", options.svg_path)) return nullptr;
-    if (scale_obj && !as_double(module, scale_obj, "unit_scale_mm", options.unit_scale_mm)) return nullptr;
+    if (!read_path(module, path_obj, "filepath", options.svg_path)) return nullptr;
+    if (scale_obj && !read_number(module, scale_obj, "unit_scale_mm", options.unit_scale_mm)) return nullptr;
     std::string plane_name = "section";
-    if (name_obj && !as_string(module, name_obj, "plane_name", plane_name)) return nullptr;
+    if (name_obj && !read_string(module, name_obj, "plane_name", plane_name)) return nullptr;
     float plane[16];
-    if (!numbers(module, plane_obj, "plane", 16, plane)) return nullptr;
+    if (!read_matrix(module, plane_obj, "plane", plane)) return nullptr;
     strata::Progress* progress = nullptr;
     if (!parse_progress(module, progress_obj, &progress)) return nullptr;
     std::vector<std::unique_ptr<LayerArgs>> parsed;
@@ -382,12 +260,12 @@ PyObject* export_section_print(PyObject* module, PyObject* args, PyObject* kwarg
                                      &layers_obj, &plane_obj, &dir_obj, &name_obj, &scale_obj, &progress_obj))
       return nullptr;
     strata::SectionPrintOptions options;
-    if (!as_path(module, dir_obj, "directory", options.directory)) return nullptr;
-    if (scale_obj && !as_double(module, scale_obj, "unit_scale_mm", options.unit_scale_mm)) return nullptr;
+    if (!read_path(module, dir_obj, "directory", options.directory)) return nullptr;
+    if (scale_obj && !read_number(module, scale_obj, "unit_scale_mm", options.unit_scale_mm)) return nullptr;
     std::string plane_name = "section";
-    if (name_obj && !as_string(module, name_obj, "plane_name", plane_name)) return nullptr;
+    if (name_obj && !read_string(module, name_obj, "plane_name", plane_name)) return nullptr;
     float plane[16];
-    if (!numbers(module, plane_obj, "plane", 16, plane)) return nullptr;
+    if (!read_matrix(module, plane_obj, "plane", plane)) return nullptr;
     strata::Progress* progress = nullptr;
     if (!parse_progress(module, progress_obj, &progress)) return nullptr;
     std::vector<std::unique_ptr<LayerArgs>> parsed;
