@@ -42,7 +42,7 @@ class FileMenusTest(unittest.TestCase):
         helpers.reset_scene()
         with self.assertRaises(RuntimeError) as caught:
             bpy.ops.strata.import_rti(filepath="tablet.ptm")
-        self.assertIn("Select the layer mesh to attach the RTI to", str(caught.exception))
+        self.assertIn("Pick the layer to attach the RTI to", str(caught.exception))
 
     def test_the_export_in_the_background_writes_at_once_without_a_browser(self):
         helpers.reset_scene()

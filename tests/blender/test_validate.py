@@ -202,7 +202,7 @@ class ValidationPanelTest(unittest.TestCase):
     def draw(self):
         panel = type("Panel", (), {"layout": FakeLayout()})()
         validation.STRATA_PT_validation.draw(panel, bpy.context)
-        return panel.layout.lines
+        return [(icon, text.strip()) for icon, text in panel.layout.lines]  # details are indented under their layer
 
     def test_panel_shows_per_layer_icons_and_counts(self):
         reset_scene()
@@ -218,7 +218,8 @@ class ValidationPanelTest(unittest.TestCase):
         self.assertIn(("NONE", "4 open edges"), lines)
         self.assertIn(("CHECKMARK", "Inner"), lines)
         self.assertTrue(any(icon == "QUESTION" and "nesting of 'Inner' unknown" in text for icon, text in lines), lines)
-        self.assertTrue(any("12 triangles, 0 open edges, 0 self-intersections" in text for _, text in lines), lines)
+        self.assertIn(("NONE", "12 tris, 0 open edges"), lines)  # the inner cube's counts, short enough for the sidebar
+        self.assertIn(("NONE", "0 self-intersections"), lines)
 
 
 class BindingArgumentTest(unittest.TestCase):
