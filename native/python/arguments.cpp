@@ -15,6 +15,13 @@ std::string item_path(const std::string& path, std::size_t index, const std::str
   return out;
 }
 
+std::string named_item_path(const std::string& path, std::size_t index, PyObject* item) {
+  PyObject* name = PyDict_Check(item) ? PyDict_GetItemString(item, "name") : nullptr;  // borrowed
+  const char* text = name && PyUnicode_Check(name) ? PyUnicode_AsUTF8AndSize(name, nullptr) : nullptr;
+  PyErr_Clear();
+  return item_path(path, index, text ? text : "");
+}
+
 std::string key_path(const std::string& path, const char* key) { return path.empty() ? key : path + "." + key; }
 
 namespace {

@@ -24,6 +24,9 @@ namespace strata::py {
 
 // "layers" + 2 + "Core" -> "layers[2] ('Core')"; the name is left out when empty
 std::string item_path(const std::string& path, std::size_t index, const std::string& name = {});
+// the path of a list's item that is a dict with a 'name': "layers[2] ('Core')" (the name only when
+// it is a str), so every message about the item says which one it is
+std::string named_item_path(const std::string& path, std::size_t index, PyObject* item);
 // "layers[2] ('Core')" + "mesh" -> "layers[2] ('Core').mesh"
 std::string key_path(const std::string& path, const char* key);
 

@@ -63,11 +63,8 @@ struct LayerArgs {
 };
 
 bool parse_layer(PyObject* module, PyObject* value, std::size_t index, LayerArgs& out) {
-  PyObject* name_item = PyDict_Check(value) ? PyDict_GetItemString(value, "name") : nullptr;
-  const char* name_text = name_item && PyUnicode_Check(name_item) ? PyUnicode_AsUTF8AndSize(name_item, nullptr) : nullptr;
-  PyErr_Clear();
   DictArgument dict;
-  if (!dict.open(module, value, item_path("layers", index, name_text ? name_text : ""),
+  if (!dict.open(module, value, named_item_path("layers", index, value),
                  {"name", "layer_index", "mesh", "base_color", "color_space", "source_bits", "source_description",
                   "base_color_factor", "material_colors", "material_names"}))
     return false;

@@ -171,17 +171,9 @@ bool parse_rti_view(PyObject* module, PyObject* value, const std::string& path, 
   return true;
 }
 
-// the layer's name first, so every later message can say which layer it is about
-std::string layer_name(PyObject* value) {
-  PyObject* name = PyDict_Check(value) ? PyDict_GetItemString(value, "name") : nullptr;
-  const char* text = name && PyUnicode_Check(name) ? PyUnicode_AsUTF8AndSize(name, nullptr) : nullptr;
-  PyErr_Clear();
-  return text ? text : "";
-}
-
 bool parse_layer(PyObject* module, PyObject* value, std::size_t index, Inputs& inputs, LayerView& layer) {
   DictArgument dict;
-  if (!dict.open(module, value, item_path("layers", index, layer_name(value)),
+  if (!dict.open(module, value, named_item_path("layers", index, value),
                  {"mesh", "materials", "highlight", "tint", "tint_strength", "name", "rti"}))
     return false;
   if (PyObject* rti = dict.get("rti"))

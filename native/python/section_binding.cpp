@@ -31,11 +31,8 @@ struct LayerArgs {
 };
 
 bool parse_layer(PyObject* module, PyObject* value, std::size_t index, LayerArgs& out) {
-  PyObject* name_item = PyDict_Check(value) ? PyDict_GetItemString(value, "name") : nullptr;
-  const char* name_text = name_item && PyUnicode_Check(name_item) ? PyUnicode_AsUTF8AndSize(name_item, nullptr) : nullptr;
-  PyErr_Clear();
   DictArgument dict;
-  if (!dict.open(module, value, item_path("layers", index, name_text ? name_text : ""),
+  if (!dict.open(module, value, named_item_path("layers", index, value),
                  {"name", "layer_index", "mesh", "tint"}))
     return false;
   strata::SectionInput& in = out.input;
@@ -52,26 +49,39 @@ bool parse_layer(PyObject* module, PyObject* value, std::size_t index, LayerArgs
   return true;
 }
 
-// the layer dicts stay referenced while their buffers are borrowed
-struct Held {
-  std::vector<PyObject*>& items;
-  ~Held() {
-    for (PyObject* o : items) Py_DECREF(o);
+// what both entry points take besides their output: the layers, the plane, its name, the unit
+// scale and the progress. The layer dicts stay referenced while their buffers are borrowed.
+struct SectionArguments {
+  std::vector<std::unique_ptr<LayerArgs>> parsed;
+  std::vector<PyObject*> held;
+  std::vector<strata::SectionInput> inputs;
+  float plane[16] = {};
+  std::string plane_name = "section";
+  double unit_scale_mm = 1000.0;
+  PyObject* progress_object = nullptr;  // null when None
+  strata::Progress* progress = nullptr;
+  ~SectionArguments() {
+    for (PyObject* o : held) Py_DECREF(o);
   }
 };
 
-bool parse_layers(PyObject* module, PyObject* layers_obj, std::vector<std::unique_ptr<LayerArgs>>& parsed,
-                  std::vector<PyObject*>& held, std::vector<strata::SectionInput>& inputs) {
+bool parse_section_arguments(PyObject* module, PyObject* layers, PyObject* plane, PyObject* plane_name,
+                             PyObject* unit_scale_mm, PyObject* progress, SectionArguments& out) {
+  if ((unit_scale_mm && !read_number(module, unit_scale_mm, "unit_scale_mm", out.unit_scale_mm)) ||
+      (plane_name && !read_string(module, plane_name, "plane_name", out.plane_name)) ||
+      !read_matrix(module, plane, "plane", out.plane) || !parse_progress(module, progress, &out.progress))
+    return false;
+  out.progress_object = progress == Py_None ? nullptr : progress;
   std::size_t n = 0;
-  if (!read_list(module, layers_obj, "layers", max_render_layers, n, "layer dicts")) return false;
+  if (!read_list(module, layers, "layers", max_render_layers, n, "layer dicts")) return false;
   for (std::size_t i = 0; i < n; ++i) {
-    PyObject* item = PySequence_GetItem(layers_obj, Py_ssize_t(i));
+    PyObject* item = PySequence_GetItem(layers, Py_ssize_t(i));
     if (!item) return false;
-    held.push_back(item);
-    parsed.push_back(std::make_unique<LayerArgs>());
-    if (!parse_layer(module, item, i, *parsed.back())) return false;
+    out.held.push_back(item);
+    out.parsed.push_back(std::make_unique<LayerArgs>());
+    if (!parse_layer(module, item, i, *out.parsed.back())) return false;
   }
-  for (const auto& p : parsed) inputs.push_back(p->input);
+  for (const auto& p : out.parsed) out.inputs.push_back(p->input);
   return true;
 }
 
@@ -168,22 +178,15 @@ PyObject* export_section(PyObject* module, PyObject* args, PyObject* kwargs) {
                                      &layers_obj, &plane_obj, &path_obj, &name_obj, &scale_obj, &progress_obj))
       return nullptr;
     strata::SectionExportOptions options;
-    if (!read_path(module, path_obj, "filepath", options.svg_path)) return nullptr;
-    if (scale_obj && !read_number(module, scale_obj, "unit_scale_mm", options.unit_scale_mm)) return nullptr;
-    std::string plane_name = "section";
-    if (name_obj && !read_string(module, name_obj, "plane_name", plane_name)) return nullptr;
-    float plane[16];
-    if (!read_matrix(module, plane_obj, "plane", plane)) return nullptr;
-    strata::Progress* progress = nullptr;
-    if (!parse_progress(module, progress_obj, &progress)) return nullptr;
-    std::vector<std::unique_ptr<LayerArgs>> parsed;
-    std::vector<PyObject*> held;  // the layer dicts stay referenced while their buffers are borrowed
-    Held release{held};
-    std::vector<strata::SectionInput> inputs;
-    if (!parse_layers(module, layers_obj, parsed, held, inputs)) return nullptr;
+    SectionArguments section;
+    if (!read_path(module, path_obj, "filepath", options.svg_path) ||
+        !parse_section_arguments(module, layers_obj, plane_obj, name_obj, scale_obj, progress_obj, section))
+      return nullptr;
+    options.unit_scale_mm = section.unit_scale_mm;
     strata::SectionResult result;
-    const strata::Status status = run_without_gil(progress_obj == Py_None ? nullptr : progress_obj, [&] {
-      return strata::export_section(inputs, plane, plane_name, options, result, progress);
+    const strata::Status status = run_without_gil(section.progress_object, [&] {
+      return strata::export_section(section.inputs, section.plane, section.plane_name, options, result,
+                                    section.progress);
     });
     if (!status.ok()) {
       raise_status(module, status);
@@ -260,22 +263,15 @@ PyObject* export_section_print(PyObject* module, PyObject* args, PyObject* kwarg
                                      &layers_obj, &plane_obj, &dir_obj, &name_obj, &scale_obj, &progress_obj))
       return nullptr;
     strata::SectionPrintOptions options;
-    if (!read_path(module, dir_obj, "directory", options.directory)) return nullptr;
-    if (scale_obj && !read_number(module, scale_obj, "unit_scale_mm", options.unit_scale_mm)) return nullptr;
-    std::string plane_name = "section";
-    if (name_obj && !read_string(module, name_obj, "plane_name", plane_name)) return nullptr;
-    float plane[16];
-    if (!read_matrix(module, plane_obj, "plane", plane)) return nullptr;
-    strata::Progress* progress = nullptr;
-    if (!parse_progress(module, progress_obj, &progress)) return nullptr;
-    std::vector<std::unique_ptr<LayerArgs>> parsed;
-    std::vector<PyObject*> held;
-    Held release{held};
-    std::vector<strata::SectionInput> inputs;
-    if (!parse_layers(module, layers_obj, parsed, held, inputs)) return nullptr;
+    SectionArguments section;
+    if (!read_path(module, dir_obj, "directory", options.directory) ||
+        !parse_section_arguments(module, layers_obj, plane_obj, name_obj, scale_obj, progress_obj, section))
+      return nullptr;
+    options.unit_scale_mm = section.unit_scale_mm;
     strata::SectionPrintReport report;
-    const strata::Status status = run_without_gil(progress_obj == Py_None ? nullptr : progress_obj, [&] {
-      return strata::export_section_print(inputs, plane, plane_name, options, report, progress);
+    const strata::Status status = run_without_gil(section.progress_object, [&] {
+      return strata::export_section_print(section.inputs, section.plane, section.plane_name, options, report,
+                                          section.progress);
     });
     if (!status.ok()) {
       raise_status(module, status);
