@@ -283,6 +283,21 @@ bool set_item(PyObject* dict, const char* key, PyObject* value) {
   return rc == 0;
 }
 
+PyObject* string_list(const std::vector<std::string>& items) {
+  PyObject* list = PyList_New(0);
+  if (!list) return nullptr;
+  for (const auto& s : items) {
+    PyObject* text = PyUnicode_DecodeUTF8(s.data(), Py_ssize_t(s.size()), "replace");
+    if (!text || PyList_Append(list, text) < 0) {
+      Py_XDECREF(text);
+      Py_DECREF(list);
+      return nullptr;
+    }
+    Py_DECREF(text);
+  }
+  return list;
+}
+
 PyObject* float_tuple(const float* values, int count) {
   PyObject* tuple = PyTuple_New(count);
   if (!tuple) return nullptr;

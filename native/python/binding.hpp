@@ -105,6 +105,8 @@ strata::Status run_without_gil(PyObject* progress_object, const std::function<st
 // dict helpers that return false with an exception set
 bool set_item(PyObject* dict, const char* key, PyObject* value);  // steals value
 PyObject* float_tuple(const float* values, int count);
+// a list of str from UTF-8 strings (an invalid byte becomes U+FFFD, never an error)
+PyObject* string_list(const std::vector<std::string>& items);
 // a copy of `bytes` bytes as an array.array of `typecode` ("f" float32, "i" int32, "B" uint8):
 // Blender's foreach_set (3.4 refuses memoryviews), numpy.frombuffer and struct all accept it
 PyObject* typed_array(const void* data, std::size_t bytes, const char* typecode);

@@ -136,21 +136,6 @@ strata::Status read_base_color_file(LayerArgs& layer) {
   return encoding_from_name(space, layer.path + ".color_space", in.encoding);
 }
 
-PyObject* string_list(const std::vector<std::string>& items) {
-  PyObject* list = PyList_New(0);
-  if (!list) return nullptr;
-  for (const auto& s : items) {
-    PyObject* text = PyUnicode_DecodeUTF8(s.data(), Py_ssize_t(s.size()), "replace");
-    if (!text || PyList_Append(list, text) < 0) {
-      Py_XDECREF(text);
-      Py_DECREF(list);
-      return nullptr;
-    }
-    Py_DECREF(text);
-  }
-  return list;
-}
-
 PyObject* edges_dict(const strata::EdgeCheck& e) {
   PyObject* d = PyDict_New();
   if (!d) return nullptr;

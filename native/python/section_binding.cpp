@@ -9,21 +9,6 @@
 namespace strata::py {
 namespace {
 
-PyObject* string_list(const std::vector<std::string>& items) {
-  PyObject* list = PyList_New(0);
-  if (!list) return nullptr;
-  for (const auto& s : items) {
-    PyObject* text = PyUnicode_DecodeUTF8(s.data(), Py_ssize_t(s.size()), "replace");
-    if (!text || PyList_Append(list, text) < 0) {
-      Py_XDECREF(text);
-      Py_DECREF(list);
-      return nullptr;
-    }
-    Py_DECREF(text);
-  }
-  return list;
-}
-
 
 struct LayerArgs {
   MeshBuffers mesh;
