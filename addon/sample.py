@@ -192,6 +192,9 @@ def remove_untouched_default_cube(scene):
 
 def select_only(context, objects):
     """``objects`` become the selection, the first one active: Make Layers takes exactly them."""
+    # Blender 5.0 keeps the view layer's object list as it was (the removed default Cube as None,
+    # the new objects missing) until it is updated
+    context.view_layer.update()
     for obj in context.view_layer.objects.selected:
         obj.select_set(False)
     for obj in objects:
