@@ -5,6 +5,7 @@
 #include "strata/image_io.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <condition_variable>
 #include <cxxabi.h>
 #include <deque>
@@ -108,10 +109,18 @@ class Pool {
     std::unique_lock<std::mutex> lock(mutex_);
     job.closed = true;
     queue_.erase(std::remove(queue_.begin(), queue_.end(), &job), queue_.end());
-    job.finished.wait(lock, [&] { return job.running == 0; });
+    wait(job.finished, lock, [&] { return job.running == 0; });
   }
 
  private:
+  // condition_variable::wait(lock) is a GCC 12 symbol (GLIBCXX_3.4.30), over the module's
+  // libstdc++ floor of GCC 11 (docs/packaging.md); wait_for is inline and needs none. A notify
+  // still wakes the waiter at once: the timeout only bounds a wait whose notify came first.
+  template <class Predicate>
+  static void wait(std::condition_variable& condition, std::unique_lock<std::mutex>& lock, Predicate done) {
+    while (!condition.wait_for(lock, std::chrono::milliseconds(200), done)) {
+    }
+  }
   Pool() {
     const unsigned wanted = std::max(1u, std::thread::hardware_concurrency()) - 1;
     for (unsigned t = 0; t < wanted; ++t) {
@@ -127,7 +136,7 @@ class Pool {
     prepare_thread();
     std::unique_lock<std::mutex> lock(mutex_);
     for (;;) {
-      wake_.wait(lock, [&] { return !queue_.empty(); });
+      wait(wake_, lock, [&] { return !queue_.empty(); });
       Job& job = *queue_.front();
       const int number = job.next++;
       if (job.next > job.slots) queue_.pop_front();  // every slot is handed out
