@@ -67,6 +67,42 @@ def sidebar():
     return next(r for r in area.regions if r.type == "UI")
 
 
+def linear_to_srgb(c):
+    return 12.92 * c if c <= 0.0031308 else 1.055 * c ** (1 / 2.4) - 0.055
+
+
+def layer_list_swatches(path, layers):
+    """Where the layer list draws each layer's tint swatch in the window screenshot at ``path``:
+    per layer, (x of the left edge, width, y of the row) of the narrowest run of its tint's sRGB
+    colour in the sidebar (the list's swatch; the layer box's Tint field is wider), in the
+    sidebar's own pixels, bottom-left origin; None where no run of it is drawn."""
+    import bpy
+
+    region = sidebar()
+    image = bpy.data.images.load(path, check_existing=False)
+    try:
+        width, _height = image.size
+        pixels = image.pixels[:]
+    finally:
+        bpy.data.images.remove(image)
+    found = []
+    for obj in layers:
+        wanted = [linear_to_srgb(c) for c in obj.strata.tint]
+        best = None
+        for y in range(region.height):
+            row = (region.y + y) * width + region.x
+            x = 0
+            while x < region.width:
+                start = x
+                while x < region.width and all(abs(pixels[(row + x) * 4 + c] - wanted[c]) < 0.02 for c in range(3)):
+                    x += 1
+                if x - start >= 4 and (best is None or x - start < best[1]):
+                    best = (start, x - start, y)
+                x += 1
+        found.append(best)
+    return found
+
+
 def screen_point(region, x, y):
     """Screen coordinates (top-left origin, the window at the screen's origin) of a point given
     in ``region``'s own coordinates (bottom-left origin)."""
@@ -111,20 +147,31 @@ def probe_slowly(x, y, keys):
 
 def find(wanted, keys="ctrl+c", fraction=0.5):
     """Scans the sidebar from the top at ``fraction`` of its width for the first button whose
-    copied text starts with ``wanted``; returns its screen point. Scrolls down once when it is
-    not in sight."""
-    for _scroll in range(3):
+    copied text starts with ``wanted``; returns its screen point. Scrolls down when it is not in
+    sight, and when the end is reached starts again from the top (a button above the part in
+    sight: the Strata tab is taller than the sidebar)."""
+    for scroll in range(7):
+        if scroll == 3:
+            yield from scroll_sidebar_to_top()
         region = sidebar()
         x, top = screen_point(region, int(region.width * fraction), region.height)
         bottom = top + region.height
+        answered = False
         for y in range(top + 6, bottom - 4, 12):
             text = yield from probe(x, y, keys)
+            answered = answered or bool(text)
             if text.startswith(wanted):
                 # the answer may be late, from a point above: confirm, from the top down
                 for candidate in (y - 24, y - 12, y, y + 12):
                     text = yield from probe_slowly(x, candidate + 3, keys)
                     if text.startswith(wanted):
                         return x, candidate + 3  # a little below the hit: inside the button, not on its edge
+        if not answered:
+            # a Blender this busy answered none of the fast probes in time: scan again, slowly
+            for y in range(top + 9, bottom - 4, 12):
+                text = yield from probe_slowly(x, y, keys)
+                if text.startswith(wanted):
+                    return x, y
         xdo("mousemove", x, top + region.height // 2)
         for _ in range(12):
             xdo("click", 5)  # the mouse wheel: scroll the sidebar down
@@ -281,7 +328,19 @@ def session():
     selected = sorted(o.name for o in bpy.context.view_layer.objects.selected)
     check(selected == ["Clay Core", "Coating", "Painted Surface"], f"the sample is the selection: {selected}")
     check(changed(before, view_pixels()), "the 3D View shows the sample")
-    screenshot("session_01_add_sample.png")
+    path = screenshot("session_01_add_sample.png")
+    # the layer list reads at a glance: each row's tint is a small swatch at its right end, so the
+    # index, the name (most of the row) and the star come first, rows outermost first
+    listed = strata("bridge").layer_objects(bpy.context.scene)
+    swatches = layer_list_swatches(path, listed)
+    width = sidebar().width
+    for obj, swatch in zip(listed, swatches):
+        check(swatch is not None, f"the layer list shows {obj.name}'s tint swatch")
+        x, w, _y = swatch
+        check(w <= 0.12 * width, f"{obj.name}'s swatch is small: {w} px of the {width} px sidebar")
+        check(x >= 0.6 * width, f"{obj.name}'s swatch is at the row's right end ({x} px from the left of {width})")
+    rows = [swatch[2] for swatch in swatches]
+    check(rows == sorted(rows, reverse=True) and len(set(rows)) == len(rows), f"one row per layer, outermost on top: {rows}")
     yield "add sample"
 
     # 2. Make Layers: exactly the three layers of the sample
@@ -344,9 +403,19 @@ def session():
 
     # 7. the picked layer's Tint Strength
     before = view_pixels()
-    yield from set_field("strata.tint_strength", "0.6",
-                         lambda: abs(bpy.context.scene.objects["Coating"].strata.tint_strength - 0.6) < 1e-6,
-                         "Tint Strength typed", top=True)
+    # its Strength slider is the row under Tint. That slider does not answer Ctrl+Shift+C in this
+    # window once the other sub-panels are in the tab (the rows around it do; the cause is not
+    # known), so the field is aimed at one row below the Tint field that does answer
+    typed = lambda: abs(bpy.context.scene.objects["Coating"].strata.tint_strength - 0.6) < 1e-6
+    yield from scroll_sidebar_to_top()
+    x, y = yield from find("strata.tint", keys="ctrl+shift+c", fraction=0.7)
+    for below in (24, 20, 28, 16, 32):
+        yield from type_into((x, y + below), "0.6")
+        if typed():
+            break
+        xdo("key", "Escape")
+        yield 0.5
+    check(typed(), "Tint Strength typed")
     check(changed(before, view_pixels(), share=0.005), "the layer view shows the tint")
     screenshot("session_03_highlight_tint.png")
     yield "tint strength"
