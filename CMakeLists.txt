@@ -179,8 +179,10 @@ target_link_options(_strata PRIVATE -Wl,--exclude-libs,ALL -Wl,--no-undefined
                                     -Wl,--unresolved-symbols=ignore-in-object-files)
 # the libraries it ships beside itself (OpenImageIO's, in lib/ of the staged add-on) are found
 # through its own folder, never through an absolute path of the build machine
-set_target_properties(_strata PROPERTIES SKIP_BUILD_RPATH TRUE)
-target_link_options(_strata PRIVATE "-Wl,-rpath,\$ORIGIN/lib" -Wl,--enable-new-dtags
+# (the RPATH properties, not a -Wl,-rpath option: CMake escapes $ORIGIN in those itself, where a
+# link option's "$" came out doubly escaped, as "$/lib", in the sanitizer build)
+set_target_properties(_strata PROPERTIES BUILD_WITH_INSTALL_RPATH TRUE INSTALL_RPATH "$ORIGIN/lib")
+target_link_options(_strata PRIVATE -Wl,--enable-new-dtags
                                     "-Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/native/compat/module.map")
 set_property(TARGET _strata APPEND PROPERTY LINK_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/native/compat/module.map")
 # its glibc floor is Blender's, 2.28: the references the build machine's newer glibc binds above
