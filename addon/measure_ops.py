@@ -346,7 +346,6 @@ def add_legend(result, scene):
     return result
 
 
-_legend_handler = None
 _legend_textures = {}  # measure kind -> GPUTexture of its colour map, made on first draw
 
 
@@ -435,23 +434,12 @@ class STRATA_PT_measure(StrataSubPanel, bpy.types.Panel):
 
 classes = (STRATA_OT_measure_thickness, STRATA_OT_measure_change, STRATA_PT_measure)
 
-_register_classes, _unregister_classes = class_registration(classes)
-
-
-def register():
-    global _legend_handler
-    _register_classes()
-    if not bpy.app.background:
-        _legend_handler = bpy.types.SpaceView3D.draw_handler_add(_draw_legend, (), "WINDOW", "POST_PIXEL")
+register, _unregister = class_registration(classes, view3d_draws=((_draw_legend, "POST_PIXEL"),))
 
 
 def unregister():
-    global _legend_handler
-    if _legend_handler is not None:
-        bpy.types.SpaceView3D.draw_handler_remove(_legend_handler, "WINDOW")
-        _legend_handler = None
+    _unregister()
     _legend_textures.clear()
-    _unregister_classes()
 
 
 def render_measure_figure(context, path, *, width=0, height=0, highlighted=1, v_alpha=0.8, range_mm=(3.5, 5.5)):

@@ -23,19 +23,27 @@ class StrataSubPanel(StrataPanel):
     bl_parent_id = "STRATA_PT_main"
 
 
-def class_registration(classes, menu_entries=()):
+def class_registration(classes, menu_entries=(), view3d_draws=()):
     """(register, unregister) for a module: register ``classes`` in order, then append each
-    ``(menu_name, draw_function)`` entry to the menu ``bpy.types.<menu_name>``; unregister
-    undoes all of it in reverse order (a class is registered after those it refers to).
-    Menus are looked up when registering, not at import time."""
+    ``(menu_name, draw_function)`` entry to the menu ``bpy.types.<menu_name>``, then add each
+    ``(callback, draw_type)`` of ``view3d_draws`` as a 3D View draw handler of its main region
+    (not in --background, where nothing draws); unregister undoes all of it in reverse order (a
+    class is registered after those it refers to). Menus are looked up when registering, not at
+    import time."""
+    handles = []
 
     def register():
         for cls in classes:
             bpy.utils.register_class(cls)
         for menu_name, draw in menu_entries:
             getattr(bpy.types, menu_name).append(draw)
+        if not bpy.app.background:
+            for callback, draw_type in view3d_draws:
+                handles.append(bpy.types.SpaceView3D.draw_handler_add(callback, (), "WINDOW", draw_type))
 
     def unregister():
+        while handles:
+            bpy.types.SpaceView3D.draw_handler_remove(handles.pop(), "WINDOW")
         for menu_name, draw in reversed(menu_entries):
             getattr(bpy.types, menu_name).remove(draw)
         for cls in reversed(classes):

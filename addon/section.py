@@ -237,7 +237,6 @@ class STRATA_PT_section(StrataSubPanel, bpy.types.Panel):
 # plane itself is drawn here, in every 3D View, over the scene (nothing of this runs in background)
 
 PLANE_COLOUR = (1.0, 0.55, 0.1, 1.0)
-_draw_handle = None
 
 
 def plane_outline(obj):
@@ -274,19 +273,4 @@ def _draw_planes():
 classes = (STRATA_OT_add_section, STRATA_OT_export_section, STRATA_OT_export_section_print, STRATA_PT_section)
 
 
-_register_classes, _unregister_classes = class_registration(classes)
-
-
-def register():
-    global _draw_handle
-    _register_classes()
-    if not bpy.app.background:
-        _draw_handle = bpy.types.SpaceView3D.draw_handler_add(_draw_planes, (), "WINDOW", "POST_VIEW")
-
-
-def unregister():
-    global _draw_handle
-    if _draw_handle is not None:
-        bpy.types.SpaceView3D.draw_handler_remove(_draw_handle, "WINDOW")
-        _draw_handle = None
-    _unregister_classes()
+register, unregister = class_registration(classes, view3d_draws=((_draw_planes, "POST_VIEW"),))
