@@ -12,19 +12,24 @@ bl_info = {
     "category": "3D View",
 }
 
-# Every submodule, each after the ones it imports. A script reload (Reload Scripts, or the add-on
-# disabled and enabled again) re-runs all of them in this order, so none keeps a reference to an
-# old copy of another (tests/blender/test_addon.py checks that the list is complete).
-SUBMODULES = ("layers", "manifest", "materials", "registration", "unavailable", "rti_light", "gpu_shaders", "vdb_file",
-              "measure", "jobs", "bridge", "properties", "aging", "validation", "operators", "sample", "rti", "measure_ops",
-              "viewport", "ui", "render", "export", "section", "importer", "volume", "cli")
+# Every submodule, each after the ones it imports (a package after its own modules). A script
+# reload (Reload Scripts, or the add-on disabled and enabled again) re-runs all of them in this
+# order, so none keeps a reference to an old copy of another (tests/blender/test_addon.py checks
+# that the list is complete). pure/ holds the modules that never import bpy.
+SUBMODULES = ("pure", "pure.layers", "pure.manifest", "pure.materials", "pure.rti_light", "pure.vdb_file",
+              "pure.measure", "registration", "unavailable", "jobs", "bridge", "properties", "aging", "validation",
+              "operators", "sample", "rti", "measure_ops", "viewport.shaders", "viewport.local_view",
+              "viewport.gpu_view", "viewport.cpu_view", "viewport.draw", "viewport", "ui", "render", "export",
+              "section", "importer", "volume", "cli")
 
-if "bpy" in locals():  # a script reload: this package's namespace still holds the old submodules
+if "bpy" in locals():  # a script reload: the old submodules are still in sys.modules
     import importlib
+    import sys
 
     for _name in SUBMODULES:
-        if _name in locals():
-            importlib.reload(locals()[_name])
+        _module = sys.modules.get(f"{__name__}.{_name}")
+        if _module is not None:
+            importlib.reload(_module)
 
 import bpy  # noqa: E402
 
@@ -38,9 +43,8 @@ except (ImportError, OSError) as _core_error:
     unavailable.note_failure(_core_error)
     _modules = (unavailable,)
 else:
-    from . import bridge, layers, materials, operators, properties, sample, ui, viewport  # noqa: E402
-    from . import aging, export, importer, manifest, render, validation  # noqa: E402
-    from . import cli, measure, measure_ops, rti, section, volume  # noqa: E402
+    from . import aging, bridge, cli, export, importer, measure_ops, operators, properties  # noqa: E402
+    from . import render, rti, sample, section, ui, validation, viewport, volume  # noqa: E402
 
     _modules = (properties, operators, sample, viewport, ui, aging, importer, validation, export, section, render,
                 rti, volume, cli, measure_ops)

@@ -23,7 +23,7 @@ import json
 import bpy
 from bpy.app.handlers import persistent
 
-from . import manifest
+from .pure import manifest
 from .registration import StrataSubPanel, class_registration
 
 OBJECT_KEY = "strata_epochs"

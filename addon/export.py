@@ -25,7 +25,8 @@ import os
 import bpy
 from bpy.props import BoolProperty, IntProperty, StringProperty
 
-from . import _strata, bridge, jobs, materials
+from . import _strata, bridge, jobs
+from .pure import materials
 from .registration import StrataSubPanel, class_registration
 
 # the last export's summary per scene name, for the panel (a session's state, not saved)

@@ -16,8 +16,9 @@ from bpy.props import BoolProperty, FloatProperty, FloatVectorProperty, StringPr
 from bpy_extras.io_utils import ImportHelper
 from mathutils import Matrix
 
-from . import _strata, aging, layers, manifest, materials
-from .manifest import ManifestError
+from . import _strata, aging
+from .pure import layers, manifest, materials
+from .pure.manifest import ManifestError
 from .registration import StrataSubPanel, class_registration
 
 # the datablock collections an importer may add to; checked before and after

@@ -26,7 +26,8 @@ from array import array
 import bpy
 from bpy.props import StringProperty
 
-from . import _strata, bridge, materials, measure
+from . import _strata, bridge
+from .pure import materials, measure
 from .registration import StrataSubPanel, class_registration
 
 STATS_KEY = "strata_measure"  # scene custom property: JSON of the last stats per measure

@@ -5,7 +5,8 @@ import bpy
 from bpy.props import EnumProperty
 from mathutils import Vector
 
-from . import bridge, layers, validation
+from . import bridge, validation
+from .pure import layers
 from .registration import class_registration, poll_failed
 
 NO_MESH_SELECTED = "Select the meshes that make up the artifact's layers (click them in the 3D View)"

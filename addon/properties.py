@@ -16,7 +16,7 @@ from bpy.props import (
 )
 from bpy.types import PropertyGroup
 
-from . import layers
+from .pure import layers
 from .registration import class_registration
 
 MAX_LAYERS = layers.MAX_LAYERS

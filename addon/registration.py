@@ -3,7 +3,7 @@
 the register()/unregister() pair for its ``classes`` tuple.
 
 It imports nothing of the add-on, so any module can use it (ui.py cannot be that place: it
-imports viewport.py, which imports rti.py, which has a panel of its own).
+imports the viewport package, which imports rti.py, which has a panel of its own).
 """
 
 import bpy

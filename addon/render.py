@@ -23,7 +23,8 @@ import os
 import bpy
 from bpy.props import BoolProperty, EnumProperty, IntProperty, StringProperty
 
-from . import _strata, bridge, jobs, materials, measure_ops, rti, viewport
+from . import _strata, bridge, jobs, measure_ops, rti, viewport
+from .pure import materials
 from .registration import StrataSubPanel, class_registration
 
 IMAGE_NAME = "Strata Layer View"

@@ -25,7 +25,8 @@ from bpy.props import CollectionProperty, EnumProperty, FloatProperty, IntProper
 from bpy.types import Operator, Panel, PropertyGroup
 from bpy_extras.io_utils import ImportHelper
 
-from . import _strata, bridge, materials, rti_light
+from . import _strata, bridge
+from .pure import materials, rti_light
 from .registration import StrataSubPanel, class_registration, poll_failed
 
 NO_LAYER_FOR_RTI = "Pick the layer to attach the RTI to (a row of the layer list)"

@@ -14,7 +14,8 @@ import bpy
 from bpy.props import EnumProperty, IntProperty
 from mathutils import Vector
 
-from . import _strata, layers
+from . import _strata
+from .pure import layers
 from .registration import class_registration
 
 VESSEL_LAYERS = (

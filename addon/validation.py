@@ -20,7 +20,8 @@ from array import array
 import bpy
 from bpy.props import IntProperty
 
-from . import _strata, bridge, jobs, layers
+from . import _strata, bridge, jobs
+from .pure import layers
 from .registration import NO_LAYERS, StrataSubPanel, class_registration, poll_failed
 
 SCENE_KEY = "strata_validation"

@@ -25,7 +25,8 @@ from bpy.types import Operator, Panel
 from bpy_extras.io_utils import ImportHelper
 from mathutils import Matrix, Vector
 
-from . import _strata, vdb_file
+from . import _strata
+from .pure import vdb_file
 from .registration import StrataSubPanel, class_registration
 
 UNITS = (

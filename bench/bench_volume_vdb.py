@@ -52,7 +52,7 @@ def main():
     import bpy  # first: the bpy module puts Blender's scripts (addon_utils) on sys.path
 
     enable_staged_addon(args.build)
-    from strata import vdb_file
+    from strata.pure import vdb_file
 
     sys.path.insert(0, os.path.join(HERE, "..", "tests", "blender"))
     from test_volume import write_vdb  # the tests' writer: OpenVDB's own Python module

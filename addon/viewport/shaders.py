@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The layer view's GPU shaders, built with ``gpu.shader.create_from_info`` from the GLSL files
-staged next to this package (``shaders/strata_*.glsl``).
+staged in the add-on's ``shaders/`` folder (``shaders/strata_*.glsl``).
 
 One code base for Blender 3.4 through 5.x: no ``bgl``, no direct ``GPUShader(...)``, push
 constants only read in the shaders. The shared library (strata_shading_lib.glsl) is pasted in
@@ -10,7 +10,8 @@ background mode: the caller checks first, and ``gpu`` is imported only inside th
 
 import os
 
-SHADER_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "shaders")
+# the add-on's shaders/ folder, beside this package
+SHADER_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "shaders")
 MAX_LAYERS = 64  # = layers.MAX_LAYERS: one weight per layer in the resolve pass
 
 # bits of the layer pass's map_flags push constant (strata_layer_frag.glsl)

@@ -12,7 +12,8 @@ import addon_utils
 import bpy
 
 import helpers
-from strata import _strata, bridge, layers
+from strata import _strata, bridge
+from strata.pure import layers
 
 
 class RegistrationTest(unittest.TestCase):
@@ -29,14 +30,22 @@ class RegistrationTest(unittest.TestCase):
     def test_a_script_reload_reruns_every_submodule_in_an_order_that_leaves_nothing_stale(self):
         package = sys.modules["strata"]
         folder = os.path.dirname(package.__file__)
-        on_disk = sorted(os.path.splitext(n)[0] for n in os.listdir(folder) if n.endswith(".py") and n != "__init__.py")
-        self.assertEqual(sorted(package.SUBMODULES), on_disk)
+        on_disk = []  # dotted names below the package: a subpackage by its folder, its modules inside it
+        for parent, folders, files in os.walk(folder):
+            folders[:] = [f for f in folders if f != "__pycache__"]
+            prefix = os.path.relpath(parent, folder).replace(os.sep, ".")
+            for name in files:
+                stem = os.path.splitext(name)[0]
+                if not name.endswith(".py") or (prefix == "." and stem == "__init__"):
+                    continue
+                on_disk.append(prefix if stem == "__init__" else stem if prefix == "." else f"{prefix}.{stem}")
+        self.assertEqual(sorted(package.SUBMODULES), sorted(on_disk))
 
         def defined(module):
             return [v for v in vars(module).values()
                     if (inspect.isfunction(v) or inspect.isclass(v)) and v.__module__ == module.__name__]
 
-        # (a submodule imported only when first needed, gpu_shaders in the background, is simply loaded anew)
+        # (a submodule imported only when first needed, viewport.shaders in the background, is simply loaded anew)
         loaded = [name for name in package.SUBMODULES if f"strata.{name}" in sys.modules]
         self.assertGreater(len(loaded), 15)
         old = {name: defined(sys.modules[f"strata.{name}"]) for name in loaded}
@@ -46,6 +55,8 @@ class RegistrationTest(unittest.TestCase):
         for name in loaded:
             module = sys.modules[f"strata.{name}"]
             fresh = defined(module)
+            if not old[name] and name == "pure":
+                continue  # pure/__init__.py only documents the package: nothing to see reloaded
             self.assertTrue(fresh, name)
             self.assertFalse({id(v) for v in fresh} & {id(v) for v in old[name]}, f"{name} was not reloaded")
             # what it took from another submodule (names, base classes) is that module's new copy
@@ -300,7 +311,8 @@ class LayersLogicTest(unittest.TestCase):
 
 class MaterialMapsTest(unittest.TestCase):
     def test_a_linked_image_replaces_the_sockets_own_value_as_in_blender(self):
-        from strata import materials, sample
+        from strata import sample
+        from strata.pure import materials
 
         helpers.reset_scene()
         image = bpy.data.images.new("Paint", 4, 4)

@@ -12,7 +12,8 @@ from array import array
 import bpy
 
 import helpers
-from strata import aging, bridge, materials
+from strata import aging, bridge
+from strata.pure import materials
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 EXAMPLE = os.path.join(HERE, "..", "data", "manifest_example", "manifest.json")

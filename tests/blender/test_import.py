@@ -15,7 +15,7 @@ import zlib
 import bpy
 
 import helpers
-from strata import materials
+from strata.pure import materials
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 EXAMPLE = os.path.join(HERE, "..", "data", "manifest_example")

@@ -1,4 +1,4 @@
-"""The manifest reader (addon/manifest.py) without Blender: the example parses completely, and every
+"""The manifest reader (addon/pure/manifest.py) without Blender: the example parses completely, and every
 malformed field, escaping path, missing or wrong-type file gives one message naming the field.
 
 Runs inside Blender through runner.py, and with plain Python too:
@@ -27,7 +27,7 @@ def _manifest_module():
 
         return manifest
     except ImportError:
-        path = os.path.join(HERE, "..", "..", "addon", "manifest.py")
+        path = os.path.join(HERE, "..", "..", "addon", "pure", "manifest.py")
         spec = importlib.util.spec_from_file_location("strata_manifest", path)
         module = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(module)

@@ -13,7 +13,8 @@ from array import array
 import bpy
 
 import helpers
-from strata import measure, measure_ops
+from strata import measure_ops
+from strata.pure import measure
 
 
 def reset_scene(scale_length=1.0):

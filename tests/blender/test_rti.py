@@ -241,12 +241,12 @@ class RelightRtiLayerTest(unittest.TestCase):
 
 
 class DragLightMappingTest(unittest.TestCase):
-    """The hemisphere widget's mapping (strata.rti_light, no bpy): the disc seen from above."""
+    """The hemisphere widget's mapping (strata.pure.rti_light, no bpy): the disc seen from above."""
 
     def setUp(self):
         import sys
 
-        self.light = sys.modules["strata.rti_light"]
+        self.light = sys.modules["strata.pure.rti_light"]
 
     def test_centre_is_straight_above_and_the_rim_is_the_horizon(self):
         azimuth, elevation = self.light.widget_to_angles(0.0, 0.0)

@@ -15,7 +15,8 @@ import bpy
 
 from helpers import reset_scene, temp_dir
 
-from strata import _strata, vdb_file, volume
+from strata import _strata, volume
+from strata.pure import vdb_file
 
 N = 40
 VOXEL = 0.5  # mm

@@ -2,7 +2,7 @@
 
     python3 tests/python/runner.py [--build DIR] [--results FILE] [-k SUBSTRING]
 
-The bpy-free add-on modules are importable from the staged build (STRATA_BUILD_DIR/strata,
+The bpy-free add-on modules are importable from the staged build (STRATA_BUILD_DIR/strata/pure,
 put on sys.path as plain modules). Exits 1 when a test fails.
 """
 

@@ -1,4 +1,4 @@
-"""The bpy-free half of Measure (addon/measure.py): statistics against hand-computed values, the
+"""The bpy-free half of Measure (addon/pure/measure.py): statistics against hand-computed values, the
 automatic colour range, the report's millimetres, the colour maps' ends, and the histogram and
 legend pictures (valid PNG, drawn)."""
 
@@ -11,7 +11,7 @@ import unittest
 
 import pngcheck
 
-sys.path.insert(0, os.path.join(os.environ.get("STRATA_BUILD_DIR", "build"), "strata"))
+sys.path.insert(0, os.path.join(os.environ.get("STRATA_BUILD_DIR", "build"), "strata", "pure"))
 import measure  # noqa: E402  (the staged add-on's module, imported as a plain module)
 
 

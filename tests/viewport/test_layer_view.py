@@ -248,7 +248,7 @@ class LayerViewTest(unittest.TestCase):
         self.assertGreater(covered, 0)
 
     def test_a_shader_compile_error_shows_one_message_and_the_cpu_image(self):
-        shaders = strata_module("gpu_shaders")
+        shaders = strata_module("viewport.shaders")
         original = shaders.read_source
 
         def broken(name):
@@ -256,7 +256,7 @@ class LayerViewTest(unittest.TestCase):
             return text + "\n#error broken on purpose\n" if name == "strata_layer_frag.glsl" else text
 
         shaders.read_source = broken
-        self.viewport._renderer = None  # the next draw compiles again
+        self.viewport.draw.gpu_renderer = None  # the next draw compiles again
         try:
             self.toggle()
             message = self.viewport.error_message()
@@ -271,8 +271,8 @@ class LayerViewTest(unittest.TestCase):
         finally:
             shaders.read_source = original
             self.toggle()
-            self.viewport._renderer = None
-            self.viewport._error = None
+            self.viewport.draw.gpu_renderer = None
+            self.viewport.draw.gpu_error = None
 
     def test_z_deleting_a_layer_object_while_on_keeps_drawing(self):
         self.toggle()

@@ -1,0 +1,108 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The CPU renderer's image of a 3D View's layer view: the fallback drawn while the GPU path is
+unavailable, and the reference the GPU-equals-CPU tests compare with."""
+
+import bpy
+
+from .. import bridge, measure_ops, rti
+from ..pure import materials
+
+
+def _readable_image(image):
+    """(pixels, width, height, srgb), or None for an image without pixels: the GPU path reads a
+    missing image as no map too."""
+    try:
+        pixels, width, height = materials.image_pixels(image)
+    except ValueError:
+        return None
+    return pixels, width, height, materials.is_srgb(image)
+
+
+def native_layers(objects, depsgraph):
+    """The layers as ``_strata.render`` takes them, read exactly as the GPU path reads them
+    (same meshes, same images and sRGB flags, same factors, same tint rule)."""
+    out = []
+    scene = bpy.context.scene
+    measured = measure_ops.shading_active(scene)
+    for obj in objects:
+        layer_maps = measure_ops.shaded_materials(obj, scene) if measured else materials.layer_materials(obj)
+        mats = [materials.native_material(maps, _readable_image) for maps in layer_maps]
+        layer = {
+            "mesh": bridge.mesh_arrays(obj, depsgraph, uvs=True, normals=True),
+            "materials": mats,
+            "highlight": bool(obj.strata.highlight),
+            "name": obj.name,
+        }
+        if obj.strata.tint_strength > 0.0:
+            layer["tint"] = tuple(obj.strata.tint)
+            layer["tint_strength"] = float(obj.strata.tint_strength)
+        try:
+            relit = rti.layer_input(obj)
+        except rti.RtiError:
+            relit = None  # the GPU path shades an unreadable RTI normally too
+        if relit is not None:
+            layer["rti"] = relit
+        if measured:
+            measure_ops.apply_shading(layer, obj, depsgraph, scene)
+        out.append(layer)
+    return out
+
+
+def native_image(context, objects, width, height):
+    """The CPU renderer's image (sRGB straight-alpha float32 RGBA, bottom row first) of the
+    region's current view with the scene's settings."""
+    from .. import _strata
+
+    settings = context.scene.strata
+    region_data = context.region_data
+    depsgraph = context.evaluated_depsgraph_get()
+    result = _strata.render(
+        native_layers(objects, depsgraph),
+        bridge.matrix_rows(region_data.view_matrix),
+        bridge.matrix_rows(region_data.window_matrix),
+        width,
+        height,
+        mode=settings.view_mode,
+        shading=measure_ops.native_shading(settings.shading),
+        v_alpha=float(settings.v_alpha),
+        blend_opacity=float(settings.blend_opacity) if settings.view_mode == "ALPHA_BLEND" else None,
+    )
+    return result["pixels"]
+
+
+class Fallback:
+    """The CPU renderer's image over the viewport, while the GPU path is unavailable. Rendered
+    again only when the view, the size or the scene changed."""
+
+    def __init__(self):
+        self.key = None
+        self.texture = None
+        self.frames = 0
+        self.error = None
+
+    def draw(self, context, objects, width, height, generation):
+        """``generation``: the count of depsgraph updates so far; the image is redone when it changes."""
+        import gpu
+        from gpu_extras.presets import draw_texture_2d
+        from mathutils import Matrix
+
+        settings = context.scene.strata
+        key = (
+            tuple(v for row in context.region_data.perspective_matrix for v in row),
+            width, height, settings.view_mode, settings.shading, round(settings.v_alpha, 6),
+            round(settings.blend_opacity, 6), generation, measure_ops.view_key(context.scene),
+            tuple((o.name, o.strata.highlight, tuple(o.strata.tint), o.strata.tint_strength) for o in objects),
+            tuple(tuple(rti.shading_parameters(o).values()) for o in objects if rti.has_coefficients(o)),
+        )
+        if key != self.key:
+            pixels = native_image(context, objects, width, height)
+            data = gpu.types.Buffer("FLOAT", len(pixels), pixels)
+            self.texture = gpu.types.GPUTexture((width, height), format="SRGB8_A8", data=data)
+            self.key = key
+        gpu.state.blend_set("ALPHA")
+        gpu.state.depth_test_set("NONE")
+        with gpu.matrix.push_pop(), gpu.matrix.push_pop_projection():
+            gpu.matrix.load_identity()
+            gpu.matrix.load_projection_matrix(Matrix.Identity(4))
+            draw_texture_2d(self.texture, (-1.0, -1.0), 2.0, 2.0)
+        self.frames += 1

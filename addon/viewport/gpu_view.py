@@ -1,0 +1,410 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The layer view's GPU side: per-layer batches and textures, the targets per 3D View, and the
+passes (ARCHITECTURE.md §4), drawn with the ``gpu`` module and the shaders in ``shaders/``.
+
+Per redraw, in every 3D View that has the view on:
+  1. geometry pass: each layer with an ordinary depth test into its own slice of an array
+     texture (shaded colour, facing, depth), one draw per material;
+  2. resolve pass: the selection rule and the weights, one full-screen triangle, into the
+     composite target (sRGB, straight alpha: the CPU renderer's kind of pixel);
+  3. the composite over the viewport, depth tested against the rest of the scene.
+The comparison mode draws the same layers with plain alpha blending instead of 1 and 2.
+
+Resources (shaders, batches, textures, targets) are made on first draw, kept between
+redraws, resized with the region, and rebuilt only for layers whose evaluated mesh or
+material changed (depsgraph updates): orbiting re-uploads nothing. Python work per frame is
+per layer and per material, never per triangle. Nothing here touches ``gpu`` in background
+mode: ``gpu`` is imported when the first Renderer is made.
+"""
+
+from array import array
+
+import bpy
+
+from .. import bridge, measure_ops, rti
+from ..pure import layers, materials
+
+SHADING_MODES = {"GEOMETRY": 0, "NORMAL": 1, "PBR": 2}
+
+
+def object_key(obj):
+    return getattr(obj, "session_uid", None) or obj.as_pointer()
+
+
+def _shaped(values, components):
+    """A flat float32 array.array as an (n, components) memoryview: GPUVertBuf.attr_fill takes
+    it directly (no per-vertex Python work)."""
+    view = memoryview(values).cast("B")
+    return view.cast("f", (len(values) // components, components))
+
+
+class _LayerGPU:
+    """A layer object's GPU batches (one per material) and material parameters."""
+
+    def __init__(self):
+        self.draws = []  # (batch, material dict)
+        self.geometry_dirty = True
+        self.materials_dirty = True
+        self.material_params = []
+        self.triangles = 0
+        self.mesh_pointer = 0
+        self.rti_texture = None  # the RTI's coefficient planes (array texture), None without RTI
+        self.rti_ubo = None
+
+
+_RTI_MODES = {"STANDARD": 0, "SPECULAR": 1, "DIFFUSE_GAIN": 2, "NORMALS": 3}
+_RTI_COLORS = {"RGB": 0, "LRGB": 1, "LUM": 2}
+
+
+def rti_uniforms(entry, planes):
+    """The StrataRti uniform block (shaders.RTI_STRUCT) of a layer's RTI: ``entry`` is
+    rti.shading_parameters() plus 'basis', 'terms', 'color'; the weights come from the native
+    code, so the GPU and the CPU renderer use the same numbers."""
+    from .. import _strata
+
+    weights, _half = _strata.rti_weights(entry["basis"], entry["terms"], entry["light"])
+    values = list(weights) + [0.0] * 3
+    values += list(entry["light"]) + [float(_RTI_MODES.get(entry["mode"], 0))]
+    values += [entry["kd"], entry["ks"], entry["exponent"], entry["gain"]]
+    values += [1.0 if entry["basis"] == "HSH" else 0.0, float(entry["terms"]),
+               float(_RTI_COLORS.get(entry["color"], 0)), float(planes)]
+    return array("f", values)
+
+
+class Renderer:
+    """GPU resources of the layer view, shared by all 3D Views (targets per view)."""
+
+    def __init__(self):
+        import gpu
+
+        from . import shaders
+
+        self.gpu = gpu
+        self.shaders = shaders.create_shaders()
+        self.flags = shaders
+        from gpu_extras.batch import batch_for_shader
+
+        self._batch_for_shader = batch_for_shader
+        self.fullscreen = batch_for_shader(
+            self.shaders["resolve"], "TRIS", {"pos": ((-1.0, -1.0), (3.0, -1.0), (-1.0, 3.0))}
+        )
+        fmt = gpu.types.GPUVertFormat()
+        fmt.attr_add(id="pos", comp_type="F32", len=3, fetch_mode="FLOAT")
+        fmt.attr_add(id="nor", comp_type="F32", len=3, fetch_mode="FLOAT")
+        fmt.attr_add(id="uv", comp_type="F32", len=2, fetch_mode="FLOAT")
+        fmt.attr_add(id="tan", comp_type="F32", len=4, fetch_mode="FLOAT")
+        self.vert_format = fmt
+        self.dummy = gpu.types.GPUTexture((1, 1), format="RGBA8", data=gpu.types.Buffer("FLOAT", 4, [1.0] * 4))
+        self.dummy_rti = gpu.types.GPUTexture((1, 1), layers=1, format="RGBA32F",
+                                              data=gpu.types.Buffer("FLOAT", 4, [0.0] * 4))
+        self.no_rti_ubo = gpu.types.GPUUniformBuf(array("f", [0.0]) * shaders.RTI_FLOATS)
+        self.layers = {}  # object key -> _LayerGPU
+        self.textures = {}  # image pointer -> GPUTexture
+        self.targets = {}  # space pointer -> dict of targets
+        self.weights_array = array("f", [0.0]) * shaders.WEIGHT_FLOATS
+        self.weights_ubo = gpu.types.GPUUniformBuf(self.weights_array)
+        self.view_ubo = gpu.types.GPUUniformBuf(array("f", [0.0]) * shaders.VIEW_FLOATS)
+        self.stats = {"batch_builds": 0, "texture_uploads": 0, "frames": 0}
+
+    # resources --------------------------------------------------------------
+
+    def mark_dirty(self, key=None, geometry=True, material=True):
+        items = self.layers.items() if key is None else [(key, self.layers.get(key))]
+        for _k, layer in items:
+            if layer is None:
+                continue
+            layer.geometry_dirty |= geometry
+            layer.materials_dirty |= material
+
+    def mark_mesh_dirty(self, mesh_pointer):
+        for layer in self.layers.values():
+            if layer.mesh_pointer == mesh_pointer:
+                layer.geometry_dirty = True
+
+    def drop_textures(self):
+        self.textures.clear()
+        self.mark_dirty(geometry=False, material=True)
+
+    def _texture(self, image):
+        if image is None:
+            return None
+        key = image.as_pointer()
+        tex = self.textures.get(key)
+        if tex is not None:
+            return tex
+        gpu = self.gpu
+        try:
+            pixels, width, height = materials.image_pixels(image)
+        except ValueError:
+            return None  # a missing image reads as no map, like an unlinked socket
+        if materials.is_srgb(image):
+            fmt = "SRGB8_A8"  # texelFetch decodes to linear, exact for 8-bit texels
+        elif image.is_float:
+            fmt = "RGBA32F"
+        else:
+            fmt = "RGBA8"
+        data = gpu.types.Buffer("FLOAT", len(pixels), pixels)
+        tex = gpu.types.GPUTexture((width, height), format=fmt, data=data)
+        self.textures[key] = tex
+        self.stats["texture_uploads"] += 1
+        return tex
+
+    def _material_params(self, obj):
+        params = []
+        scene = bpy.context.scene
+        layer_maps = measure_ops.shaded_materials(obj, scene) if measure_ops.shading_active(scene) else None
+        for maps in layer_maps or materials.layer_materials(obj):
+            flags = 0
+            textures = {}
+            for bit, name, sampler in (
+                (self.flags.MAP_BASE_COLOR, "base_color", "base_color_tx"),
+                (self.flags.MAP_NORMAL, "normal", "normal_tx"),
+                (self.flags.MAP_ROUGHNESS, "roughness", "roughness_tx"),
+                (self.flags.MAP_METALLIC, "metallic", "metallic_tx"),
+                (self.flags.MAP_OCCLUSION, "occlusion", "occlusion_tx"),
+            ):
+                tex = self._texture(maps[name])
+                if tex is not None:
+                    flags |= bit
+                textures[sampler] = tex if tex is not None else self.dummy
+            params.append({
+                "flags": flags,
+                "textures": textures,
+                "base_color_factor": tuple(maps["base_color_factor"]),
+                "factors": (float(maps["roughness_factor"]), float(maps["metallic_factor"]),
+                            float(maps["normal_strength"]), 0.0),
+                "channels": (int(maps["roughness_channel"]), int(maps["metallic_channel"]),
+                             int(maps["occlusion_channel"])),
+            })
+        return params
+
+    def _build_batches(self, obj, depsgraph, layer):
+        from .. import _strata
+
+        gpu = self.gpu
+        mesh = bridge.mesh_arrays(obj, depsgraph, uvs=True, normals=True)  # as the CPU renderer reads it
+        if measure_ops.shading_active(bpy.context.scene):
+            mesh["loop_uvs"] = measure_ops.shaded_uvs(obj, depsgraph, bpy.context.scene)
+        corners = _strata.viewport_corners(mesh)
+        draws = []
+        for first, count in corners["materials"]:
+            if count == 0:
+                draws.append(None)
+                continue
+            lo, hi = first * 3, (first + count) * 3
+            vbo = gpu.types.GPUVertBuf(self.vert_format, hi - lo)
+            vbo.attr_fill("pos", _shaped(corners["positions"][lo * 3 : hi * 3], 3))
+            vbo.attr_fill("nor", _shaped(corners["normals"][lo * 3 : hi * 3], 3))
+            vbo.attr_fill("uv", _shaped(corners["uvs"][lo * 2 : hi * 2], 2))
+            vbo.attr_fill("tan", _shaped(corners["tangents"][lo * 4 : hi * 4], 4))
+            draws.append(gpu.types.GPUBatch(type="TRIS", buf=vbo))
+        layer.draws = draws
+        layer.mesh_pointer = obj.data.as_pointer()
+        layer.has_uvs = corners["has_uvs"]
+        layer.triangles = corners["corner_count"] // 3
+        layer.geometry_dirty = False
+        self.stats["batch_builds"] += 1
+
+    def _rti_texture(self, obj, layer):
+        """The layer's RTI coefficient planes as one RGBA32F array texture (None without RTI),
+        uploaded once per set of images (a light change re-uploads nothing)."""
+        layer.rti_texture = None
+        if not rti.has_coefficients(obj):
+            return
+        key = tuple(p.image.as_pointer() for p in obj.strata_rti.coefficients)
+        if layer.rti_ubo is None:
+            layer.rti_ubo = self.gpu.types.GPUUniformBuf(array("f", [0.0]) * self.flags.RTI_FLOATS)
+        layer.rti_texture = self.textures.get(key)
+        if layer.rti_texture is not None:
+            return
+        try:
+            entry = rti.layer_input(obj)
+        except rti.RtiError:
+            return  # unreadable images: the layer is shaded without its RTI, like a missing map
+        data = array("f")
+        for plane in entry["planes"]:
+            data.extend(plane)
+        size = (entry["width"], entry["height"])
+        layer.rti_texture = self.gpu.types.GPUTexture(size, layers=len(entry["planes"]), format="RGBA32F",
+                                                      data=self.gpu.types.Buffer("FLOAT", len(data), data))
+        self.textures[key] = layer.rti_texture
+        self.stats["texture_uploads"] += 1
+
+    def layer_gpu(self, obj, depsgraph):
+        key = object_key(obj)
+        layer = self.layers.get(key)
+        if layer is None:
+            layer = self.layers[key] = _LayerGPU()
+        if layer.geometry_dirty:
+            self._build_batches(obj, depsgraph, layer)
+        if layer.materials_dirty:
+            layer.material_params = self._material_params(obj)
+            self._rti_texture(obj, layer)
+            layer.materials_dirty = False
+        if layer.rti_texture is not None:  # the light may change every frame (the drag widget)
+            settings = obj.strata_rti
+            entry = rti.shading_parameters(obj)
+            entry.update(basis=settings.basis, terms=settings.terms, color=settings.color)
+            layer.rti_ubo.update(rti_uniforms(entry, rti.coefficient_plane_count(obj)))
+        return layer
+
+    def forget_missing(self, keys):
+        for key in list(self.layers):
+            if key not in keys:
+                del self.layers[key]
+
+    def _targets(self, space_key, width, height, k):
+        gpu = self.gpu
+        t = self.targets.get(space_key)
+        if t is not None and t["size"] == (width, height) and t["k"] >= k:
+            return t
+        k_alloc = max(k, t["k"] if t is not None and t["size"] == (width, height) else 0, 1)
+        layer_tx = gpu.types.GPUTexture((width, height), layers=k_alloc, format="RGBA32F")
+        depth_tx = gpu.types.GPUTexture((width, height), format="DEPTH_COMPONENT32F")
+        composite_tx = gpu.types.GPUTexture((width, height), format="RGBA32F")
+        composite_depth_tx = gpu.types.GPUTexture((width, height), format="R32F")
+        accum_tx = gpu.types.GPUTexture((width, height), format="RGBA32F")
+        t = {
+            "size": (width, height),
+            "k": k_alloc,
+            "layer_tx": layer_tx,
+            "depth_tx": depth_tx,
+            "layer_fbs": [
+                gpu.types.GPUFrameBuffer(depth_slot=depth_tx, color_slots=({"texture": layer_tx, "layer": i},))
+                for i in range(k_alloc)
+            ],
+            "composite_tx": composite_tx,
+            "composite_depth_tx": composite_depth_tx,
+            "composite_fb": gpu.types.GPUFrameBuffer(color_slots=(composite_tx, composite_depth_tx)),
+            "accum_tx": accum_tx,
+            "accum_fb": gpu.types.GPUFrameBuffer(color_slots=(accum_tx,)),
+        }
+        self.targets[space_key] = t
+        return t
+
+    # drawing ----------------------------------------------------------------
+
+    def _draw_layer(self, shader, layer, obj, opacity):
+        settings = obj.strata
+        measured = measure_ops.shading_active(bpy.context.scene)  # the colour map alone: no tint, no RTI
+        tint = tuple(settings.tint) + (0.0 if measured else float(settings.tint_strength),)
+        for batch, params in zip(layer.draws, layer.material_params + [layer.material_params[-1]] * len(layer.draws)):
+            if batch is None:
+                continue
+            flags = params["flags"] | (self.flags.HAS_UVS if layer.has_uvs else 0)
+            shader.uniform_int("map_info", (flags,) + params["channels"])
+            shader.uniform_float("base_color_factor", params["base_color_factor"])
+            shader.uniform_float("material_factors", params["factors"][:3] + (opacity,))
+            shader.uniform_float("tint", tint)
+            for sampler, tex in params["textures"].items():
+                shader.uniform_sampler(sampler, tex)
+            has_rti = layer.rti_texture is not None and not measured
+            shader.uniform_block("strata_rti", layer.rti_ubo if has_rti else self.no_rti_ubo)
+            shader.uniform_sampler("rti_coefficients_tx", layer.rti_texture if has_rti else self.dummy_rti)
+            batch.draw(shader)
+
+    def render(self, context, space_key, objects, width, height):
+        """Renders the composite of `objects` for the region's view into the space's composite
+        target. Returns the targets (composite_tx holds the image)."""
+        gpu = self.gpu
+        scene = context.scene
+        settings = scene.strata
+        region_data = context.region_data
+        depsgraph = context.evaluated_depsgraph_get()
+        self.forget_missing({object_key(o) for o in objects})
+        measure_key = measure_ops.view_key(scene)
+        if measure_key != getattr(self, "measure_key", None):  # the colours' UVs and maps change
+            self.mark_dirty(geometry=True, material=True)
+            self.measure_key = measure_key
+        gpus = [self.layer_gpu(o, depsgraph) for o in objects]
+        k = len(objects)
+        weights = layers.weights([o.strata.highlight for o in objects], settings.v_alpha)
+        t = self._targets(space_key, width, height, k)
+
+        view_matrix = region_data.view_matrix
+        inverse = view_matrix.inverted()
+        camera_position = inverse.translation
+        camera_back = inverse.col[2].xyz.normalized()
+        projection = region_data.window_matrix
+        is_perspective = 1 if abs(projection[3][2]) > 1e-12 else 0
+
+        view_projection = projection @ view_matrix
+        view = array("f", [view_projection[row][col] for col in range(4) for row in range(4)])  # std140: columns
+        view.extend((*camera_position, float(is_perspective), *camera_back,
+                     float(SHADING_MODES.get(settings.shading, 2))))
+        self.view_ubo.update(view)
+        shader = self.shaders["layer"]
+        shader.bind()
+        shader.uniform_block("strata_view", self.view_ubo)
+        gpu.state.face_culling_set("NONE")
+
+        if settings.view_mode == "ALPHA_BLEND":
+            with t["accum_fb"].bind():
+                t["accum_fb"].clear(color=(0.0, 0.0, 0.0, 0.0))
+                gpu.state.depth_test_set("NONE")
+                gpu.state.depth_mask_set(False)
+                gpu.state.blend_set("ALPHA_PREMULT")
+                shader.bind()
+                # one opacity for all layers (the panel's Blend Opacity), as the CPU renderer
+                opacity = float(settings.blend_opacity)
+                for obj, layer in zip(objects, gpus):
+                    if opacity > 0.0:
+                        self._draw_layer(shader, layer, obj, opacity)
+                gpu.state.blend_set("NONE")
+            with t["composite_fb"].bind():
+                blend = self.shaders["blend"]
+                blend.bind()
+                blend.uniform_sampler("accum_tx", t["accum_tx"])
+                self.fullscreen.draw(blend)
+        else:
+            gpu.state.blend_set("NONE")
+            for i, (obj, layer, w) in enumerate(zip(objects, gpus, weights)):
+                fb = t["layer_fbs"][i]
+                with fb.bind():
+                    fb.clear(color=(0.0, 0.0, 0.0, -1.0), depth=1.0)
+                    if w <= 0.0:
+                        continue  # weight 0 never contributes: same image, less work
+                    gpu.state.depth_test_set("LESS")
+                    gpu.state.depth_mask_set(True)
+                    shader.bind()
+                    self._draw_layer(shader, layer, obj, -1.0)
+            gpu.state.depth_test_set("NONE")
+            gpu.state.depth_mask_set(False)
+            self.weights_array[: len(weights)] = array("f", weights)
+            self.weights_ubo.update(self.weights_array)
+            with t["composite_fb"].bind():
+                resolve = self.shaders["resolve"]
+                resolve.bind()
+                resolve.uniform_int("layer_count", k)
+                resolve.uniform_block("strata_weights", self.weights_ubo)
+                resolve.uniform_sampler("layer_color_tx", t["layer_tx"])
+                self.fullscreen.draw(resolve)
+        self.stats["frames"] += 1
+        return t
+
+    def draw_over_viewport(self, t):
+        gpu = self.gpu
+        gpu.state.blend_set("ALPHA")
+        gpu.state.depth_test_set("LESS_EQUAL")
+        gpu.state.depth_mask_set(True)
+        composite = self.shaders["composite"]
+        composite.bind()
+        composite.uniform_sampler("composite_tx", t["composite_tx"])
+        composite.uniform_sampler("composite_depth_tx", t["composite_depth_tx"])
+        self.fullscreen.draw(composite)
+
+    def read_composite(self, space_key):
+        """The last composite of a space as a flat list of sRGB straight-alpha floats (RGBA,
+        bottom row first) and its size, for tests and benchmarks."""
+        t = self.targets.get(space_key)
+        if t is None:
+            return None, 0, 0
+        width, height = t["size"]
+        data = t["composite_tx"].read()
+        try:
+            flat = memoryview(data).cast("B").cast("f")
+        except TypeError:  # Blender 3.4's Buffer has no buffer protocol: copy through lists (tests only)
+            from itertools import chain
+
+            flat = memoryview(array("f", chain.from_iterable(chain.from_iterable(data.to_list()))))
+        return flat, width, height
