@@ -2,7 +2,7 @@
 """Operators of the layer model: make layers, reorder them, add a window."""
 
 import bpy
-from bpy.props import EnumProperty
+from bpy.props import EnumProperty, StringProperty
 from mathutils import Vector
 
 from . import bridge, validation
@@ -90,6 +90,26 @@ class STRATA_OT_move_layer(bpy.types.Operator):
         return {"FINISHED"}
 
 
+class STRATA_OT_highlight_layer(bpy.types.Operator):
+    """Star this layer: highlighted layers get the share vα of the layer view's weight (click again to unstar)"""
+
+    # The layer list's star. An icon-only property button would name its undo step after its
+    # tooltip sentence; an operator's step is named after its label, "Highlight Layer"
+    bl_idname = "strata.highlight_layer"
+    bl_label = "Highlight Layer"
+    bl_options = {"REGISTER", "UNDO"}
+
+    layer: StringProperty(name="Layer", description="Name of the layer object to star or unstar")
+
+    def execute(self, context):
+        obj = context.scene.objects.get(self.layer)
+        if obj is None or obj.type != "MESH" or not obj.strata.is_layer:
+            self.report({"ERROR"}, f"'{self.layer}' is not a layer of this scene")
+            return {"CANCELLED"}
+        obj.strata.highlight = not obj.strata.highlight
+        return {"FINISHED"}
+
+
 class STRATA_OT_add_window(bpy.types.Operator):
     """Add a transparent print window: a cube empty that reaches from the front of the
     selection (or of the layers) halfway into it"""
@@ -127,7 +147,7 @@ class STRATA_OT_add_window(bpy.types.Operator):
         return {"FINISHED"}
 
 
-classes = (STRATA_OT_make_layers, STRATA_OT_move_layer, STRATA_OT_add_window)
+classes = (STRATA_OT_make_layers, STRATA_OT_move_layer, STRATA_OT_highlight_layer, STRATA_OT_add_window)
 
 
 register, unregister = class_registration(classes)

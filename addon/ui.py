@@ -12,17 +12,17 @@ class STRATA_UL_layers(bpy.types.UIList):
     """Layer objects of the scene, outermost first"""
 
     def draw_item(self, _context, layout, _data, item, _icon, _active_data, _active_property, _index=0, _flt_flag=0):
-        # at the sidebar's default width the name must read: the index, the star and the tint
-        # swatch get fixed narrow columns and the name takes the rest of the row
+        # at the sidebar's default width the name must read: the star and the tint swatch get
+        # narrow fixed columns and the name takes the rest of the row (the order is the list's
+        # order, outermost first, and the index is in the box below, so it needs no column here)
         settings = item.strata
         row = layout.row(align=True)
-        index = row.row()
-        index.ui_units_x = 1.0
-        index.label(text=f"{settings.layer_index}")
         row.prop(item, "name", text="", emboss=False)
-        row.prop(settings, "highlight", text="", icon="SOLO_ON" if settings.highlight else "SOLO_OFF", emboss=False)
+        star = row.operator("strata.highlight_layer", text="", icon="SOLO_ON" if settings.highlight else "SOLO_OFF",
+                            emboss=False)
+        star.layer = item.name
         swatch = row.row()
-        swatch.ui_units_x = 1.0
+        swatch.ui_units_x = 0.8
         swatch.prop(settings, "tint", text="")
 
     def filter_items(self, _context, data, propname):

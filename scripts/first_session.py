@@ -284,6 +284,15 @@ def wait_for(condition, seconds, message):
 # --- the session
 
 
+def undo_redo(undone, redone, what):
+    """Ctrl+Z over the 3D View takes the last step back (``undone()`` becomes true), Ctrl+Shift+Z
+    gives it again (``redone()``). Undo replaces the objects: the checks look them up by name."""
+    yield from key_over_view("ctrl+z", wait=1.0)
+    yield from wait_for(undone, 20, f"Ctrl+Z takes back {what}")
+    yield from key_over_view("ctrl+shift+z", wait=1.0)
+    yield from wait_for(redone, 20, f"Ctrl+Shift+Z gives {what} again")
+
+
 def strata(name):
     return sys.modules[f"strata.{name}"]
 
@@ -341,6 +350,10 @@ def session():
         check(x >= 0.6 * width, f"{obj.name}'s swatch is at the row's right end ({x} px from the left of {width})")
     rows = [swatch[2] for swatch in swatches]
     check(rows == sorted(rows, reverse=True) and len(set(rows)) == len(rows), f"one row per layer, outermost on top: {rows}")
+    sample = ("Painted Surface", "Coating", "Clay Core")
+    yield from undo_redo(lambda: "Cube" in bpy.context.scene.objects and "Coating" not in bpy.context.scene.objects,
+                         lambda: all(n in bpy.context.scene.objects for n in sample)
+                         and "Cube" not in bpy.context.scene.objects, "Add Sample")
     yield "add sample"
 
     # 2. Make Layers: exactly the three layers of the sample
@@ -349,6 +362,10 @@ def session():
     yield from wait_for(lambda: bpy.ops.strata.make_layers.poll(), 5, "Make Layers stays available")
     check([o.name for o in layers()] == ["Painted Surface", "Coating", "Clay Core"],
           f"three layers, outermost first: {[o.name for o in layers()]}")
+    # the sample's meshes are its layers already, so Make Layers on them changes nothing: Ctrl+Z
+    # takes back that one step and leaves the sample and its three layers (not Add Sample too)
+    three = lambda: [o.name for o in layers()] == ["Painted Surface", "Coating", "Clay Core"]
+    yield from undo_redo(three, three, "Make Layers")
     yield "make layers"
 
     # 3. Layer View: on in this 3D View only
@@ -377,21 +394,21 @@ def session():
     star = None
     region = sidebar()
     row_y = point[1]
-    # the star has no frame, so it copies the list's path: it is the icon just left of the tint swatch
-    for step in range(40, 90, 2):
+    # the star is the operator button of that row (Ctrl+C copies its command): one undo step of
+    # its own, named Highlight Layer
+    for step in range(40, 96, 2):
         x = screen_point(region, int(region.width * step / 100), 0)[0]
-        text = yield from probe(x, row_y, "ctrl+shift+c")
-        if text == "strata.tint":
-            star = (x - 10, row_y)
+        text = yield from probe(x, row_y, "ctrl+c")
+        if text.startswith("bpy.ops.strata.highlight_layer("):
+            star = (x, row_y)
             break
-    check(star is not None, "the row shows the tint swatch and the star")
+    check(star is not None, "the row shows the star")
+    check("Coating" in text, f"the star of row 2 stars Coating: {text}")
     yield from click(star)
     yield from wait_for(lambda: bpy.context.scene.objects["Coating"].strata.highlight, 20, "the star highlights the layer")
-    yield from key_over_view("ctrl+z", wait=1.0)
-    # (undo replaces the objects: look them up again)
-    yield from wait_for(lambda: not bpy.context.scene.objects["Coating"].strata.highlight, 20, "Ctrl+Z takes the star back")
-    yield from key_over_view("ctrl+shift+z", wait=1.0)
-    yield from wait_for(lambda: bpy.context.scene.objects["Coating"].strata.highlight, 20, "Ctrl+Shift+Z stars it again")
+    check(not bpy.context.scene.objects["Clay Core"].strata.highlight, "only the starred layer is highlighted")
+    yield from undo_redo(lambda: not bpy.context.scene.objects["Coating"].strata.highlight,
+                         lambda: bpy.context.scene.objects["Coating"].strata.highlight, "the star")
     yield "star"
 
     # 6. v_alpha towards 1: the highlighted layer dominates
@@ -399,6 +416,8 @@ def session():
     yield from set_field("strata.v_alpha", "0.8", lambda: abs(bpy.context.scene.strata.v_alpha - 0.8) < 1e-6,
                          "v_alpha typed")
     check(changed(before, view_pixels(), share=0.005), "the layer view changed with v_alpha")
+    yield from undo_redo(lambda: abs(bpy.context.scene.strata.v_alpha - 0.8) > 1e-3,
+                         lambda: abs(bpy.context.scene.strata.v_alpha - 0.8) < 1e-6, "v_alpha")
     yield "v_alpha"
 
     # 7. the picked layer's Tint Strength
@@ -418,12 +437,15 @@ def session():
     check(typed(), "Tint Strength typed")
     check(changed(before, view_pixels(), share=0.005), "the layer view shows the tint")
     screenshot("session_03_highlight_tint.png")
+    yield from undo_redo(lambda: not typed(), typed, "Tint Strength")
     yield "tint strength"
 
     # 8. Add Window
     point = yield from find("bpy.ops.strata.add_window(")
     yield from click(point)
-    yield from wait_for(lambda: len(strata("bridge").window_objects(bpy.context.scene)) == 1, 20, "one window added")
+    windows = lambda: len(strata("bridge").window_objects(bpy.context.scene))
+    yield from wait_for(lambda: windows() == 1, 20, "one window added")
+    yield from undo_redo(lambda: windows() == 0, lambda: windows() == 1, "Add Window")
     yield "add window"
 
     # 9. Export into the default Folder, //print/ next to the .blend: the file is saved first

@@ -55,6 +55,26 @@ class FirstSessionTest(unittest.TestCase):
 
         self.assertEqual(ui.listed_layer(bpy.context), core)
 
+    def test_the_lists_star_is_one_undo_step_named_highlight_layer(self):
+        helpers.reset_scene()
+        bpy.ops.strata.add_sample_artifact(kind="VESSEL")
+        bpy.ops.strata.make_layers()
+        coating = bpy.context.scene.objects["Coating"]
+        star = bpy.ops.strata.highlight_layer
+        # the undo history names an operator's step after its label (a property button's after
+        # its tooltip sentence), and UNDO makes it a step of its own
+        self.assertEqual(star.get_rna_type().name, "Highlight Layer")
+        self.assertIn("UNDO", bpy.types.STRATA_OT_highlight_layer.bl_options)
+        self.assertEqual(star(layer="Coating"), {"FINISHED"})
+        self.assertTrue(coating.strata.highlight)
+        self.assertFalse(bpy.context.scene.objects["Clay Core"].strata.highlight, "only the starred row")
+        self.assertEqual(star(layer="Coating"), {"FINISHED"})
+        self.assertFalse(coating.strata.highlight, "a second click unstars it")
+        bpy.ops.mesh.primitive_cube_add()
+        with self.assertRaisesRegex(RuntimeError, "'Cube' is not a layer of this scene"):
+            star(layer="Cube")
+        self.assertFalse(bpy.context.scene.objects["Cube"].strata.highlight)
+
     def test_a_greyed_out_operator_says_why_and_a_script_gets_the_same_sentence(self):
         from strata import operators, registration
 

@@ -27,7 +27,7 @@ class FirstSessionClickThroughTest(unittest.TestCase):
         command = ["xvfb-run", "-a", "-s", "-screen 0 1280x1024x24", bpy.app.binary_path, "--factory-startup",
                    "--python", os.path.join(ROOT, "scripts", "first_session.py"), "--",
                    "--build", build, "--out", out, "--results", results]
-        done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=900)
+        done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=1500)  # 13 min seen at load 7
         log = done.stdout[-4000:] + done.stderr[-2000:]
         self.assertTrue(os.path.isfile(results), "the session wrote no results\n" + log)
         with open(results, encoding="utf-8") as handle:
