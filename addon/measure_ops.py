@@ -139,10 +139,12 @@ def measure_thickness(context, filepath=""):
     if len(objects) < 2:
         raise MeasureError(messages[0] + "; thickness needs at least two visible layers")
     meshes = [_mesh_of(o, depsgraph, "a layer") for o in objects]
+    # all pairs in one call: their trees are built side by side over the worker pool
+    results = _strata.measure_thickness_pairs([
+        {"mesh": mesh, "inner": inner_mesh, "mesh_name": f"layer '{outer.name}'", "inner_name": f"layer '{inner.name}'"}
+        for outer, inner, mesh, inner_mesh in zip(objects, objects[1:], meshes, meshes[1:])])
     pairs, values = [], []
-    for outer, inner, mesh, inner_mesh in zip(objects, objects[1:], meshes, meshes[1:]):
-        result = _strata.measure_thickness(mesh, inner_mesh, mesh_name=f"layer '{outer.name}'",
-                                           inner_name=f"layer '{inner.name}'")
+    for outer, inner, result in zip(objects, objects[1:], results):
         pairs.append({"object": outer, "layer": outer.name, "reference": inner.name,
                       "closest": result["closest"], "along_normal": result["along_normal"],
                       "stats": {"strata_thickness": measure.statistics(result["closest"]),

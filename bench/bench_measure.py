@@ -3,6 +3,7 @@ pymeshlab's cloud-to-mesh distances on the same meshes as peers in the same run.
 
     python3 bench/bench_measure.py [--build build] [--detail 2] [--repeat 5] \\
         [--cloudcompare CloudCompare] [--pymeshlab-python PYTHON]
+    python3 bench/bench_measure.py --build build --baseline OLD_BUILD [--rounds 3] [--repeat 3]
 
 Runs in plain CPython 3.11 (the staged module _strata, no Blender). Pairs: plate 0 over plate 1
 and plate 1 over plate 2 (detail 2: 248,160 triangles per plate, 744,480 in all). Strata's time
@@ -13,6 +14,9 @@ their signed values are compared vertex by vertex with Strata's change: within C
 reported precision, and where not, whose distance is the smaller (a nearer point of the surface
 found). The same comparison with CloudCompare on nested icospheres (well-shaped triangles). A
 peer that is not installed is reported as skipped (BENCHMARKS.md says how to install them).
+Both pairs are one call (measure_thickness_pairs, measure_change_pairs: the pairs' trees built
+side by side) where the module has it. With --baseline, Strata alone: this build against another
+build folder (e.g. an older commit's), in child processes interleaved round by round.
 """
 
 import argparse
@@ -236,6 +240,41 @@ def pymeshlab(python, folder, cloud, mesh):
     return wall, json.loads(printed[-1]), list(values)
 
 
+def measures(_strata, plates):
+    """(thickness of both pairs, change of both pairs): one call for both pairs where the module has
+    it (the pairs' trees built side by side), else one call per pair (modules before it)."""
+    if hasattr(_strata, "measure_thickness_pairs"):
+        return (lambda: _strata.measure_thickness_pairs([{"mesh": plates[i], "inner": plates[i + 1]} for i in range(2)]),
+                lambda: _strata.measure_change_pairs([{"mesh": plates[i], "reference": plates[i + 1]} for i in range(2)]))
+    return (lambda: [_strata.measure_thickness(plates[i], plates[i + 1]) for i in range(2)],
+            lambda: [_strata.measure_change(plates[i], plates[i + 1]) for i in range(2)])
+
+
+def compare_builds(args):
+    """This build against --baseline: --rounds rounds, each one child process per build (this
+    one first, then the baseline, alternating which goes first), --repeat calls of each measure
+    in each; prints the medians over all rounds of the children's medians."""
+    results = {"build": [], "baseline": []}
+    for round_ in range(args.rounds):
+        order = [("build", args.build), ("baseline", args.baseline)]
+        for key, folder in order if round_ % 2 == 0 else reversed(order):
+            command = [sys.executable, os.path.abspath(__file__), "--build", folder, "--detail", str(args.detail),
+                       "--repeat", str(args.repeat), "--times-only"]
+            output = subprocess.run(command, check=True, capture_output=True, text=True).stdout
+            results[key].append(json.loads(output.strip().splitlines()[-1]))
+    print(f"three plates, detail {args.detail}, both pairs; {args.rounds} rounds x {args.repeat} calls per build, "
+          f"interleaved; {os.cpu_count()} cpus, load average {os.getloadavg()[0]:.1f} at the end")
+    print("| measure | build | wall median | wall min | CPU median |")
+    print("| --- | --- | ---: | ---: | ---: |")
+    for measure in ("thickness", "change"):
+        for key, folder in (("baseline", args.baseline), ("build", args.build)):
+            rows = [r[measure] for r in results[key]]
+            how = "one call, pairs side by side" if results[key][0]["pairs_call"] else "one call per pair"
+            print(f"| {measure} | {os.path.basename(os.path.normpath(folder))} ({how}) | "
+                  f"{statistics.median(r[0] for r in rows) * 1000:,.0f} ms | {min(r[1] for r in rows) * 1000:,.0f} ms | "
+                  f"{statistics.median(r[2] for r in rows) * 1000:,.0f} ms |")
+
+
 def main():
     parser = argparse.ArgumentParser(prog="bench_measure.py")
     parser.add_argument("--build", default="build")
@@ -243,21 +282,27 @@ def main():
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--cloudcompare", default=shutil.which("CloudCompare") or shutil.which("cloudcompare"))
     parser.add_argument("--pymeshlab-python", default=None)
+    parser.add_argument("--baseline", default=None,
+                        help="another build folder (e.g. an older commit's): its module is timed in the same run, "
+                             "in child processes interleaved with this build's, --rounds times each")
+    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--times-only", action="store_true", help=argparse.SUPPRESS)  # a child of --baseline
     args = parser.parse_args()
+    if args.baseline:
+        return compare_builds(args)
     _strata = load_strata(args.build)
     plates = [plate(_strata, layer, args.detail) for layer in range(3)]
     triangles = sum(len(p["tri_vertices"]) // 3 for p in plates)
     vertices = ", ".join(f"{len(p['positions']) // 3:,}" for p in plates)
-    print(f"three plates, detail {args.detail}: {triangles:,} triangles, {vertices} vertices; {os.cpu_count()} cpus")
-
-    def thickness_all():
-        return [_strata.measure_thickness(plates[i], plates[i + 1]) for i in range(2)]
-
-    def change_all():
-        return [_strata.measure_change(plates[i], plates[i + 1]) for i in range(2)]
-
+    if not args.times_only:
+        print(f"three plates, detail {args.detail}: {triangles:,} triangles, {vertices} vertices; {os.cpu_count()} cpus")
+    thickness_all, change_all = measures(_strata, plates)
     t_median, t_min, t_cpu, thickness = timed(thickness_all, args.repeat)
     c_median, c_min, c_cpu, change = timed(change_all, args.repeat)
+    if args.times_only:
+        print(json.dumps({"thickness": [t_median, t_min, t_cpu], "change": [c_median, c_min, c_cpu],
+                          "pairs_call": hasattr(_strata, "measure_thickness_pairs")}))
+        return
     print(f"strata measure_thickness, both pairs (closest + normal ray): median {t_median * 1000:.0f} ms, "
           f"min {t_min * 1000:.0f} ms wall; {t_cpu * 1000:.0f} ms CPU")
     print(f"strata measure_change, both pairs (signed closest):          median {c_median * 1000:.0f} ms, "

@@ -1,11 +1,105 @@
-// _strata.measure_thickness, measure_change, measure_map_uvs.
+// _strata.measure_thickness, measure_change (one pair or several), measure_map_uvs.
+#include <deque>
 #include <vector>
+
+#include "strata/limits.hpp"
 
 #include "binding.hpp"
 #include "strata/measure.hpp"
 
 namespace strata::py {
 namespace {
+
+// the pairs of one call: the meshes' buffers (kept alive while measuring), the names and outputs
+struct Pairs {
+  std::deque<MeshBuffers> meshes;
+  std::vector<MeasurePair> pairs;
+  std::deque<std::vector<float>> values, along_normal;
+};
+
+// one pair's meshes and names; `to_key` is 'inner' or 'reference', `path` the pair's path in
+// messages ("pairs[1]", or empty for a single pair's own arguments)
+bool read_pair(PyObject* module, PyObject* mesh_object, PyObject* to_object, PyObject* mesh_name_object,
+               PyObject* to_name_object, const char* to_key, const char* to_default, const std::string& path,
+               Pairs& out) {
+  const std::string prefix = path.empty() ? "" : path + ".";
+  MeasurePair pair;
+  pair.from_name = "mesh";
+  pair.to_name = to_default;
+  if ((mesh_name_object && !read_string(module, mesh_name_object, prefix + "mesh_name", pair.from_name)) ||
+      (to_name_object && !read_string(module, to_name_object, prefix + to_key + "_name", pair.to_name)))
+    return false;
+  MeshBuffers& mesh = out.meshes.emplace_back();
+  MeshBuffers& to = out.meshes.emplace_back();
+  if (!parse_mesh(module, mesh_object, prefix + "mesh ('" + pair.from_name + "')", mesh) ||
+      !parse_mesh(module, to_object, prefix + to_key + " ('" + pair.to_name + "')", to))
+    return false;
+  pair.from = mesh.view;
+  pair.to = to.view;
+  out.pairs.push_back(std::move(pair));
+  return true;
+}
+
+// a list of pair dicts {'mesh', <to_key>, 'mesh_name', '<to_key>_name'}
+bool read_pairs(PyObject* module, PyObject* list, const char* to_key, const char* to_default, Pairs& out) {
+  std::size_t count = 0;
+  if (!read_list(module, list, "pairs", max_render_layers, count, "pair dicts")) return false;
+  const std::string to_name_key = std::string(to_key) + "_name";
+  for (std::size_t i = 0; i < count; ++i) {
+    PyObject* item = PySequence_GetItem(list, Py_ssize_t(i));  // the list keeps it alive too
+    if (!item) return false;
+    Py_DECREF(item);
+    DictArgument pair;
+    if (!pair.open(module, item, item_path("pairs", i), {"mesh", to_key, "mesh_name", to_name_key.c_str()}))
+      return false;
+    PyObject *mesh = pair.require("mesh"), *to = mesh ? pair.require(to_key) : nullptr;
+    if (!mesh || !to ||
+        !read_pair(module, mesh, to, pair.get("mesh_name"), pair.get(to_name_key.c_str()), to_key, to_default,
+                   pair.path(), out))
+      return false;
+  }
+  return true;
+}
+
+// measures the pairs without the GIL (the outputs allocated there)
+Status measure_pairs(Pairs& in, bool thickness, PyObject* progress_object, Progress* progress) {
+  return run_without_gil(progress_object == Py_None ? nullptr : progress_object, [&] {
+    for (MeasurePair& pair : in.pairs) {
+      pair.values = in.values.emplace_back(pair.from.vertex_count).data();
+      if (thickness) pair.along_normal = in.along_normal.emplace_back(pair.from.vertex_count).data();
+    }
+    return thickness ? strata::measure_thickness(in.pairs.data(), in.pairs.size(), {}, progress)
+                     : strata::measure_change(in.pairs.data(), in.pairs.size(), {}, progress);
+  });
+}
+
+// a thickness pair's result dict
+PyObject* thickness_result(const Pairs& in, std::size_t p) {
+  PyObject* out = PyDict_New();
+  if (!out) return nullptr;
+  const bool ok = set_item(out, "closest", vector_array(in.values[p], "f")) &&
+                  set_item(out, "along_normal", vector_array(in.along_normal[p], "f")) &&
+                  set_item(out, "no_hit", PyLong_FromSize_t(in.pairs[p].no_hit));
+  if (!ok) {
+    Py_DECREF(out);
+    return nullptr;
+  }
+  return out;
+}
+
+// the results of all pairs as a list
+PyObject* results_list(const Pairs& in, bool thickness) {
+  PyObject* list = PyList_New(Py_ssize_t(in.pairs.size()));
+  if (!list) return nullptr;
+  for (std::size_t p = 0; p < in.pairs.size(); ++p) {
+    PyObject* item = thickness ? thickness_result(in, p) : vector_array(in.values[p], "f");
+    if (!item || PyList_SetItem(list, Py_ssize_t(p), item) < 0) {
+      Py_DECREF(list);
+      return nullptr;
+    }
+  }
+  return list;
+}
 
 PyDoc_STRVAR(measure_thickness_doc,
              "measure_thickness(mesh, inner, *, mesh_name='mesh', inner_name='inner layer', progress=None) -> dict\n--\n\n"
@@ -26,38 +120,40 @@ PyObject* measure_thickness_entry(PyObject* module, PyObject* args, PyObject* kw
                                      &mesh_object, &inner_object, &mesh_name_object, &inner_name_object,
                                      &progress_object))
       return nullptr;
-    std::string mesh_name = "mesh", inner_name = "inner layer";
-    if ((mesh_name_object && !read_string(module, mesh_name_object, "mesh_name", mesh_name)) ||
-        (inner_name_object && !read_string(module, inner_name_object, "inner_name", inner_name)))
+    Progress* progress = nullptr;
+    if (!parse_progress(module, progress_object, &progress)) return nullptr;
+    Pairs pairs;
+    if (!read_pair(module, mesh_object, inner_object, mesh_name_object, inner_name_object, "inner", "inner layer", "",
+                   pairs))
+      return nullptr;
+    const Status status = measure_pairs(pairs, true, progress_object, progress);
+    if (!status.ok()) return raise_status(module, status), nullptr;
+    return thickness_result(pairs, 0);
+  });
+}
+
+PyDoc_STRVAR(measure_thickness_pairs_doc,
+             "measure_thickness_pairs(pairs, *, progress=None) -> list\n--\n\n"
+             "measure_thickness of several pairs in one call: `pairs` is a list of dicts {'mesh', 'inner',\n"
+             "'mesh_name', 'inner_name'} (the names optional), the result a list of measure_thickness's\n"
+             "dicts in the same order, with the same values. The pairs' trees and normals are built side\n"
+             "by side over the worker pool, then all their vertices are measured in one parallel loop.\n"
+             "Refusals name the first pair at fault (\"pairs[1].inner ('Core')...\"); nothing is measured then.");
+
+PyObject* measure_thickness_pairs_entry(PyObject* module, PyObject* args, PyObject* kwargs) {
+  return guarded(module, [&]() -> PyObject* {
+    static const char* keywords[] = {"pairs", "progress", nullptr};
+    PyObject *pairs_object = nullptr, *progress_object = Py_None;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "O|$O:measure_thickness_pairs", const_cast<char**>(keywords),
+                                     &pairs_object, &progress_object))
       return nullptr;
     Progress* progress = nullptr;
     if (!parse_progress(module, progress_object, &progress)) return nullptr;
-    MeshBuffers mesh, inner;
-    if (!parse_mesh(module, mesh_object, "mesh ('" + mesh_name + "')", mesh) ||
-        !parse_mesh(module, inner_object, "inner ('" + inner_name + "')", inner))
-      return nullptr;
-    MeasureOptions options;
-    options.from_name = mesh_name;
-    options.to_name = inner_name;
-    std::vector<float> closest, along_normal;
-    ThicknessResult result;
-    const Status status = run_without_gil(progress_object == Py_None ? nullptr : progress_object, [&] {
-      closest.resize(mesh.view.vertex_count);
-      along_normal.resize(mesh.view.vertex_count);
-      return strata::measure_thickness(mesh.view, inner.view, closest.data(), along_normal.data(), result, options,
-                                       progress);
-    });
+    Pairs pairs;
+    if (!read_pairs(module, pairs_object, "inner", "inner layer", pairs)) return nullptr;
+    const Status status = measure_pairs(pairs, true, progress_object, progress);
     if (!status.ok()) return raise_status(module, status), nullptr;
-    PyObject* out = PyDict_New();
-    if (!out) return nullptr;
-    const bool ok = set_item(out, "closest", vector_array(closest, "f")) &&
-                    set_item(out, "along_normal", vector_array(along_normal, "f")) &&
-                    set_item(out, "no_hit", PyLong_FromSize_t(result.no_hit));
-    if (!ok) {
-      Py_DECREF(out);
-      return nullptr;
-    }
-    return out;
+    return results_list(pairs, true);
   });
 }
 
@@ -66,7 +162,7 @@ PyDoc_STRVAR(measure_change_doc,
              "Per vertex of `mesh` (a mesh dict, world space): the signed distance to the nearest point\n"
              "of `reference`'s surface in scene units, negative inside it (the side of the closest\n"
              "feature's angle-weighted pseudo-normal), as a float32 array.array. Refusals and progress\n"
-             "as measure_thickness.");
+             "as measure_thickness. The reference's tree and pseudo-normals are built side by side.");
 
 PyObject* measure_change_entry(PyObject* module, PyObject* args, PyObject* kwargs) {
   return guarded(module, [&]() -> PyObject* {
@@ -77,26 +173,39 @@ PyObject* measure_change_entry(PyObject* module, PyObject* args, PyObject* kwarg
                                      &mesh_object, &reference_object, &mesh_name_object, &reference_name_object,
                                      &progress_object))
       return nullptr;
-    std::string mesh_name = "mesh", reference_name = "reference";
-    if ((mesh_name_object && !read_string(module, mesh_name_object, "mesh_name", mesh_name)) ||
-        (reference_name_object && !read_string(module, reference_name_object, "reference_name", reference_name)))
+    Progress* progress = nullptr;
+    if (!parse_progress(module, progress_object, &progress)) return nullptr;
+    Pairs pairs;
+    if (!read_pair(module, mesh_object, reference_object, mesh_name_object, reference_name_object, "reference",
+                   "reference", "", pairs))
+      return nullptr;
+    const Status status = measure_pairs(pairs, false, progress_object, progress);
+    if (!status.ok()) return raise_status(module, status), nullptr;
+    return vector_array(pairs.values[0], "f");
+  });
+}
+
+PyDoc_STRVAR(measure_change_pairs_doc,
+             "measure_change_pairs(pairs, *, progress=None) -> list\n--\n\n"
+             "measure_change of several pairs in one call: `pairs` is a list of dicts {'mesh', 'reference',\n"
+             "'mesh_name', 'reference_name'} (the names optional), the result a list of measure_change's\n"
+             "arrays in the same order, with the same values; built and measured as\n"
+             "measure_thickness_pairs.");
+
+PyObject* measure_change_pairs_entry(PyObject* module, PyObject* args, PyObject* kwargs) {
+  return guarded(module, [&]() -> PyObject* {
+    static const char* keywords[] = {"pairs", "progress", nullptr};
+    PyObject *pairs_object = nullptr, *progress_object = Py_None;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "O|$O:measure_change_pairs", const_cast<char**>(keywords),
+                                     &pairs_object, &progress_object))
       return nullptr;
     Progress* progress = nullptr;
     if (!parse_progress(module, progress_object, &progress)) return nullptr;
-    MeshBuffers mesh, reference;
-    if (!parse_mesh(module, mesh_object, "mesh ('" + mesh_name + "')", mesh) ||
-        !parse_mesh(module, reference_object, "reference ('" + reference_name + "')", reference))
-      return nullptr;
-    MeasureOptions options;
-    options.from_name = mesh_name;
-    options.to_name = reference_name;
-    std::vector<float> distances;
-    const Status status = run_without_gil(progress_object == Py_None ? nullptr : progress_object, [&] {
-      distances.resize(mesh.view.vertex_count);
-      return strata::measure_change(mesh.view, reference.view, distances.data(), options, progress);
-    });
+    Pairs pairs;
+    if (!read_pairs(module, pairs_object, "reference", "reference", pairs)) return nullptr;
+    const Status status = measure_pairs(pairs, false, progress_object, progress);
     if (!status.ok()) return raise_status(module, status), nullptr;
-    return vector_array(distances, "f");
+    return results_list(pairs, false);
   });
 }
 
@@ -142,8 +251,12 @@ PyObject* measure_map_uvs_entry(PyObject* module, PyObject* args, PyObject* kwar
 PyMethodDef measure_methods[] = {
     {"measure_thickness", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(measure_thickness_entry)),
      METH_VARARGS | METH_KEYWORDS, measure_thickness_doc},
+    {"measure_thickness_pairs", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(measure_thickness_pairs_entry)),
+     METH_VARARGS | METH_KEYWORDS, measure_thickness_pairs_doc},
     {"measure_change", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(measure_change_entry)),
      METH_VARARGS | METH_KEYWORDS, measure_change_doc},
+    {"measure_change_pairs", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(measure_change_pairs_entry)),
+     METH_VARARGS | METH_KEYWORDS, measure_change_pairs_doc},
     {"measure_map_uvs", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(measure_map_uvs_entry)),
      METH_VARARGS | METH_KEYWORDS, measure_map_uvs_doc},
     {nullptr, nullptr, 0, nullptr},

@@ -205,6 +205,57 @@ TEST(Measure, ValuesDoNotDependOnTheThreadCount) {
   }
 }
 
+// a layer stack's pairs in one call (trees built side by side, one loop over all vertices) give
+// the values of one call per pair, bit for bit, whatever the thread count
+TEST(Measure, SeveralPairsInOneCallGiveTheValuesOfOneCallPerPair) {
+  const Mesh outer = sphere(0, 0, 0, 1.0, 128, 64), middle = sphere(0, 0, 0, 0.8, 96, 48, 0.2),
+             inner = sphere(0.05, 0, 0, 0.55, 72, 36, 0.4);
+  const Thickness single[2] = {thickness(outer, middle, 1), thickness(middle, inner, 1)};
+  const std::vector<float> single_change[2] = {change(outer, middle), change(middle, inner)};
+  for (unsigned threads : {1u, 3u}) {
+    std::vector<float> closest[2], along[2], signed_distance[2];
+    strata::MeasurePair pairs[2], changes[2];
+    const Mesh* from[2] = {&outer, &middle};
+    const Mesh* to[2] = {&middle, &inner};
+    for (int p = 0; p < 2; ++p) {
+      const std::size_t n = from[p]->positions.size() / 3;
+      closest[p].assign(n, -1.0f);
+      along[p].assign(n, -1.0f);
+      signed_distance[p].assign(n, -1.0f);
+      pairs[p] = {from[p]->view(), to[p]->view(), "from", "to", closest[p].data(), along[p].data()};
+      changes[p] = {from[p]->view(), to[p]->view(), "from", "to", signed_distance[p].data()};
+    }
+    strata::MeasureOptions options;
+    options.threads = threads;
+    ASSERT_TRUE(strata::measure_thickness(pairs, 2, options).ok());
+    ASSERT_TRUE(strata::measure_change(changes, 2, options).ok());
+    for (int p = 0; p < 2; ++p) {
+      EXPECT_EQ(pairs[p].no_hit, single[p].result.no_hit);
+      for (std::size_t v = 0; v < closest[p].size(); ++v) {
+        ASSERT_EQ(closest[p][v], single[p].closest[v]) << "pair " << p << ", vertex " << v;
+        ASSERT_TRUE(along[p][v] == single[p].along_normal[v] ||
+                    (std::isnan(along[p][v]) && std::isnan(single[p].along_normal[v])))
+            << "pair " << p << ", vertex " << v;
+        ASSERT_EQ(signed_distance[p][v], single_change[p][v]) << "pair " << p << ", vertex " << v;
+      }
+    }
+  }
+}
+
+// a bad mesh in a later pair is named, and the call measures nothing
+TEST(Measure, SeveralPairsNameTheFirstPairAtFault) {
+  const Mesh good = sphere(0, 0, 0, 1.0, 16, 8), inner = sphere(0, 0, 0, 0.5, 16, 8);
+  Mesh bad = inner;
+  bad.positions[3 * 2] = std::numeric_limits<float>::quiet_NaN();
+  std::vector<float> a(good.positions.size() / 3, -1.0f), b(a), c(inner.positions.size() / 3, -1.0f), d(c);
+  strata::MeasurePair pairs[2] = {{good.view(), inner.view(), "layer 'Paint'", "layer 'Ground'", a.data(), b.data()},
+                                  {inner.view(), bad.view(), "layer 'Ground'", "layer 'Core'", c.data(), d.data()}};
+  const strata::Status s = strata::measure_thickness(pairs, 2);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("layer 'Core' has a non-finite position"), std::string::npos) << s.message();
+  EXPECT_EQ(a[0], -1.0f);  // the first pair was not measured either
+}
+
 TEST(Measure, RefusesNaNPositionsEmptyMeshesAndSurfacesWithoutAreaNamingTheMesh) {
   const Mesh good = sphere(0, 0, 0, 1.0, 16, 8);
   Mesh bad = good;

@@ -1,6 +1,7 @@
 """The bpy-free half of Measure (addon/measure.py): statistics against hand-computed values, the
 automatic colour range, the report's millimetres, the colour maps' ends, and the histogram and
-legend pictures (valid PNG, drawn)."""
+legend pictures (valid PNG, drawn); and the module's calls over several pairs, which give the
+values of one call per pair."""
 
 import json
 import math
@@ -13,6 +14,7 @@ import pngcheck
 
 sys.path.insert(0, os.path.join(os.environ.get("STRATA_BUILD_DIR", "build"), "strata"))
 import measure  # noqa: E402  (the staged add-on's module, imported as a plain module)
+import _strata  # noqa: E402
 
 
 class StatisticsTest(unittest.TestCase):
@@ -89,6 +91,46 @@ class PicturesTest(unittest.TestCase):
         self.assertEqual(measure.format_value(4.0), "4.00")
         self.assertEqual(measure.format_value(-0.0123), "-0.0123")
         self.assertEqual(measure.format_value(123.4), "123")
+
+
+class PairsCallTest(unittest.TestCase):
+    """measure_thickness_pairs / measure_change_pairs (the add-on's thickness uses the first)."""
+
+    @classmethod
+    def setUpClass(cls):
+        from array import array
+
+        cls.plates = []
+        for layer in range(3):
+            poly = _strata.sample_plate(layer, 0)
+            sizes = poly["face_sizes"]
+            starts = array("i", [sum(sizes[:i]) for i in range(len(sizes))])
+            cls.plates.append(_strata.prepare_mesh(poly["positions"], poly["loop_vertices"], starts, sizes,
+                                                   normals=False))
+
+    def test_both_pairs_in_one_call_give_the_values_of_one_call_per_pair_bit_for_bit(self):
+        p = self.plates
+        thickness = _strata.measure_thickness_pairs([{"mesh": p[0], "inner": p[1]}, {"mesh": p[1], "inner": p[2]}])
+        change = _strata.measure_change_pairs([{"mesh": p[0], "reference": p[1]}, {"mesh": p[1], "reference": p[2]}])
+        self.assertEqual(len(thickness), 2)
+        for i in range(2):
+            single = _strata.measure_thickness(p[i], p[i + 1])
+            self.assertEqual(bytes(thickness[i]["closest"]), bytes(single["closest"]))
+            self.assertEqual(bytes(thickness[i]["along_normal"]), bytes(single["along_normal"]))
+            self.assertEqual(thickness[i]["no_hit"], single["no_hit"])
+            self.assertEqual(bytes(change[i]), bytes(_strata.measure_change(p[i], p[i + 1])))
+            self.assertGreater(min(thickness[i]["closest"]), 0.0)  # the plates are nested, not touching
+
+    def test_a_bad_pair_is_named_and_nothing_is_returned(self):
+        p = self.plates
+        with self.assertRaises(_strata.Error) as caught:
+            _strata.measure_thickness_pairs([{"mesh": p[0], "inner": p[1]}, {"mesh": p[1], "inner": "Core"}])
+        self.assertIn("pairs[1].inner", str(caught.exception))
+        with self.assertRaises(_strata.Error) as caught:
+            _strata.measure_change_pairs([{"mesh": p[0], "reference": p[1], "colour": 1}])
+        self.assertIn("pairs[0]", str(caught.exception))
+        self.assertIn("colour", str(caught.exception))
+        self.assertEqual(_strata.measure_thickness_pairs([]), [])
 
 
 if __name__ == "__main__":

@@ -25,8 +25,10 @@ namespace strata {
 
 struct MeasureOptions {
   unsigned threads = 0;     // 0: one per hardware thread
-  std::string from_name = "mesh";     // names the measured mesh in messages (e.g. "layer 'Paint'")
-  std::string to_name = "reference";  // names the surface measured to
+  // names the measured mesh and the surface measured to in messages (e.g. "layer 'Paint'"); the
+  // calls over several pairs take them from each MeasurePair
+  std::string from_name = "mesh";
+  std::string to_name = "reference";
 };
 
 struct ThicknessResult {
@@ -51,6 +53,27 @@ Status measure_thickness(const MeshView& from, const MeshView& to, float* closes
 // surface's outward side elsewhere. Same refusals as measure_thickness.
 Status measure_change(const MeshView& mesh, const MeshView& reference, float* signed_distance,
                       const MeasureOptions& options = {}, Progress* progress = nullptr);
+
+// One pair of a call that measures several: the measured mesh, the surface measured to, their
+// names for messages and the outputs (vertex_count values of `from` each; along_normal for
+// thickness only, ignored by change).
+struct MeasurePair {
+  MeshView from, to;
+  std::string from_name = "mesh", to_name = "reference";
+  float* values = nullptr;        // thickness: closest; change: signed_distance
+  float* along_normal = nullptr;  // thickness: along_normal
+  std::size_t no_hit = 0;         // out, thickness: NaNs in along_normal
+};
+
+// Both measures over several pairs in one call (a layer stack's pairs): the serial part of each
+// pair (its surface's tree, its pseudo-normals, the measured mesh's vertex normals) runs side by
+// side with the other pairs' over the worker pool, then all pairs' vertices in one parallel loop.
+// Values are bit-identical to one call per pair and do not depend on the thread count. A failure
+// names the first pair's mesh at fault, checked in pair order; nothing is measured then.
+Status measure_thickness(MeasurePair* pairs, std::size_t pair_count, const MeasureOptions& options = {},
+                         Progress* progress = nullptr);
+Status measure_change(MeasurePair* pairs, std::size_t pair_count, const MeasureOptions& options = {},
+                      Progress* progress = nullptr);
 
 // The colour map coordinates of per-vertex values for the MEASURE shading: for each loop l,
 // uv[2l] = the texel-centre coordinate of (value - lo) / (hi - lo) clamped to [0, 1] on a

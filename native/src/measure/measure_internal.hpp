@@ -1,6 +1,6 @@
 // Internals of native/src/measure/: the surface measured to (a CGAL AABB tree over its
 // triangles, with the pseudo-normals that give a closest point its side), the measured mesh's
-// vertex normals, and the chunked worker loop both measures run on.
+// vertex normals, and the worker loops both measures run on.
 #pragma once
 
 #include <CGAL/AABB_traits.h>
@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -42,6 +43,7 @@ std::vector<Vector> vertex_normals(const MeshView& mesh, const std::vector<uint3
 // the surface measured to
 struct Surface {
   std::vector<Triangle> triangles;  // non-degenerate triangles only, in the tree
+  std::vector<std::size_t> kept;    // the mesh's triangle of each of them
   Tree tree;
   // with pseudo-normals (for a signed distance), per kept triangle: the unit face normal, the
   // three edge pseudo-normals (edge i runs from corner i to corner i + 1) and the three corners'
@@ -50,9 +52,17 @@ struct Surface {
   std::vector<std::array<Vector, 3>> edge_normal, corner_normal;
 };
 
-// builds the tree (and the pseudo-normals when `signed_side`); refuses a mesh without a
-// triangle of non-zero area, naming it
-Status build_surface(const MeshView& mesh, const std::string& what, bool signed_side, Surface& out);
+// A surface is made in three steps: collect_surface checks the mesh and keeps its triangles (cheap;
+// it refuses a mesh without a triangle of non-zero area, naming it), then build_tree and, for a
+// signed distance, build_pseudo_normals, independent of each other: a measure runs them as tasks
+// side by side (run_tasks).
+Status collect_surface(const MeshView& mesh, const std::string& what, Surface& out);
+void build_tree(Surface& surface);
+void build_pseudo_normals(const MeshView& mesh, Surface& surface);
+
+// runs the tasks (each serial: a tree, pseudo-normals, a mesh's vertex normals) over the worker
+// pool, in the order given (the longest first keeps the threads busy to the end)
+Status run_tasks(const std::vector<std::function<void()>>& tasks, unsigned threads, Progress* progress);
 
 // the feature of a triangle a closest point lies on
 enum class Feature : uint8_t { face, vertex0, vertex1, vertex2, edge01, edge12, edge20 };
@@ -79,20 +89,27 @@ double first_hit(const Surface& surface, const Point& origin, const Vector& dire
 // on (face, edge or vertex), dotted with the offset; negative inside
 double side(const Surface& surface, const ClosestPoint& closest, const Point& query);
 
-// runs body(first, last) over [0, count) in chunks on the worker pool (strata/workers.hpp: no
-// exception leaves a worker, out of memory becomes "out of memory while measuring: <size>
-// needed"); a cancel stops the chunks not yet started
+// runs body(pair, first, last) over the vertices [0, counts[pair]) of every pair in one loop of
+// chunks on the worker pool (strata/workers.hpp: no exception leaves a worker, out of memory
+// becomes "out of memory while measuring: <size> needed"); a cancel stops the chunks not yet
+// started. Progress goes from `from` to 1.
 template <class Body>
-Status for_chunks(std::size_t count, unsigned threads, Progress* progress, Body&& body) {
-  constexpr std::size_t chunk = 2048;  // fixed: results do not depend on the thread count
-  const std::size_t chunks = (count + chunk - 1) / chunk;
+Status for_chunks(const std::vector<std::size_t>& counts, unsigned threads, Progress* progress, double from,
+                  Body&& body) {
+  // fixed, and each pair's chunks start at its vertex 0: values do not depend on the thread
+  // count, nor on the other pairs of the call
+  constexpr std::size_t chunk = 2048;
+  std::vector<std::size_t> first_chunk(counts.size() + 1, 0);  // of each pair, in the one loop
+  for (std::size_t p = 0; p < counts.size(); ++p) first_chunk[p + 1] = first_chunk[p] + (counts[p] + chunk - 1) / chunk;
   return parallel_for(
-      "measuring", chunks, static_cast<int>(threads),
+      "measuring", first_chunk.back(), static_cast<int>(threads),
       [&](std::size_t c, int) -> Status {
-        body(c * chunk, std::min(count, (c + 1) * chunk));
+        const std::size_t p = std::upper_bound(first_chunk.begin(), first_chunk.end(), c) - first_chunk.begin() - 1;
+        const std::size_t first = (c - first_chunk[p]) * chunk;
+        body(p, first, std::min(counts[p], first + chunk));
         return {};
       },
-      progress);
+      progress, from, 1.0);
 }
 
 }  // namespace strata::measure

@@ -72,31 +72,36 @@ std::vector<Vector> vertex_normals(const MeshView& mesh, const std::vector<uint3
   return normals;
 }
 
-Status build_surface(const MeshView& mesh, const std::string& what, bool signed_side, Surface& out) {
+Status collect_surface(const MeshView& mesh, const std::string& what, Surface& out) {
   STRATA_TRY(check_positions(mesh, what));
-  std::vector<std::size_t> kept;  // mesh triangle of each kept one
-  kept.reserve(mesh.triangle_count);
+  out.kept.reserve(mesh.triangle_count);
   out.triangles.reserve(mesh.triangle_count);
   for (std::size_t t = 0; t < mesh.triangle_count; ++t) {
     const Point a = point(mesh, mesh.vertex(t, 0)), b = point(mesh, mesh.vertex(t, 1)), c = point(mesh, mesh.vertex(t, 2));
     if (degenerate(a, b, c)) continue;
     out.triangles.emplace_back(a, b, c);
-    kept.push_back(t);
+    out.kept.push_back(t);
   }
   if (out.triangles.empty())
     return Status::invalid(what + " has no triangle of non-zero area: there is no surface to measure to");
+  return {};
+}
+
+void build_tree(Surface& out) {
   out.tree.rebuild(out.triangles.begin(), out.triangles.end());
   // now, not lazily under a lock in the first worker's query; no kd-tree of vertices for starting
   // bounds (CGAL's accelerate_distance_queries): each query starts from the previous vertex's
   // answer, and building it cost more than it saved
   out.tree.build();
-  if (!signed_side) return {};
+}
 
+void build_pseudo_normals(const MeshView& mesh, Surface& out) {
+  const std::vector<std::size_t>& kept = out.kept;
   const std::vector<uint32_t> weld = weld_vertices(mesh);
   const std::vector<Vector> normals = vertex_normals(mesh, weld);
   const std::size_t n = kept.size();
   out.face_normal.resize(n);
-  out.edge_normal.assign(n, {});
+  out.edge_normal.assign(n, {Vector(0, 0, 0), Vector(0, 0, 0), Vector(0, 0, 0)});  // each set below
   out.corner_normal.resize(n);
   // edges by their welded end points, so the two triangles of an edge find each other
   struct Edge {
@@ -123,7 +128,16 @@ Status build_surface(const MeshView& mesh, const std::string& what, bool signed_
     for (std::size_t e = i; e < j; ++e) out.edge_normal[edges[e].triangle][edges[e].edge] = sum;
     i = j;
   }
-  return {};
+}
+
+Status run_tasks(const std::vector<std::function<void()>>& tasks, unsigned threads, Progress* progress) {
+  return parallel_for(
+      "measuring", tasks.size(), static_cast<int>(threads),
+      [&](std::size_t task, int) -> Status {
+        tasks[task]();
+        return {};
+      },
+      progress, 0.0, 0.1);
 }
 
 }  // namespace strata::measure
