@@ -4,15 +4,22 @@
 
 Times bpy.ops.strata.validate_layers() (gathering the evaluated meshes through the bridge + the
 native CGAL validation, report stored on the scene) against its own native part alone on the same
-buffers, measured in the same session. Prints medians and the ratio.
+buffers and its gathering alone, measured in the same session, calls interleaved (native,
+gathering, operator, native, ...). Prints the median and the least wall time of each, the median
+CPU time of all threads (on a machine shared with other work the wall time depends on the load,
+the CPU time hardly), and the ratio to the native call. The native call uses the thread count the
+operator uses (scene.render.threads).
 """
 
 import argparse
 import os
+import resource
+import statistics
 import sys
+import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_common import enable_staged_addon, median_time  # noqa: E402
+from bench_common import enable_staged_addon  # noqa: E402
 
 
 def parse_args():
@@ -37,13 +44,30 @@ def main():
     depsgraph = bpy.context.evaluated_depsgraph_get()
     _, _, meshes = validation.gather(scene, depsgraph)
     triangles = sum(len(m["tri_vertices"]) // 3 for m in meshes)
-    native = median_time(lambda: _strata.validate_layers(meshes), args.repeat)
-    operator = median_time(lambda: bpy.ops.strata.validate_layers(), args.repeat)
+    threads = scene.render.threads
+    calls = {"native": lambda: _strata.validate_layers(meshes, threads=threads),
+             "gathering": lambda: validation.gather(scene, bpy.context.evaluated_depsgraph_get()),
+             "operator": lambda: bpy.ops.strata.validate_layers()}
+    wall, cpu = {k: [] for k in calls}, {k: [] for k in calls}
+    for _ in range(args.repeat):
+        for key, call in calls.items():
+            usage = resource.getrusage(resource.RUSAGE_SELF)
+            started, started_cpu = time.perf_counter(), usage.ru_utime + usage.ru_stime
+            call()
+            usage = resource.getrusage(resource.RUSAGE_SELF)
+            wall[key].append(time.perf_counter() - started)
+            cpu[key].append(usage.ru_utime + usage.ru_stime - started_cpu)
     report = validation.last_report(scene)
-    print(f"Blender {bpy.app.version_string}, {len(meshes)} layers, {triangles:,} triangles, median of {args.repeat}")
-    print(f"| native validate_layers | {native * 1000:,.0f} ms | 1.00x |")
-    print(f"| operator (gather + validate + store) | {operator * 1000:,.0f} ms | {operator / native:.2f}x |")
+    native = statistics.median(wall["native"])
+    print(f"Blender {bpy.app.version_string}, {len(meshes)} layers, {triangles:,} triangles, {threads} threads, "
+          f"median of {args.repeat}; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cpus")
+    print("| what | wall median | wall min | CPU median | wall vs native |")
+    print("| --- | ---: | ---: | ---: | ---: |")
+    for key, what in (("native", "native validate_layers"), ("gathering", "gathering alone (validation.gather)"),
+                      ("operator", "operator (gather + validate + store)")):
+        median = statistics.median(wall[key])
+        print(f"| {what} | {median * 1000:,.0f} ms | {min(wall[key]) * 1000:,.0f} ms | "
+              f"{statistics.median(cpu[key]) * 1000:,.0f} ms | {median / native:.2f}x |")
     print(f"result: {'all layers valid and nested' if report['ok'] else 'findings'}")
-
 
 main()

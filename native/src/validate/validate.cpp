@@ -55,6 +55,9 @@ struct Analysed {
   std::vector<uint32_t> component;    // per triangle of soup.tris
   std::unique_ptr<SurfaceMesh> mesh;  // only for closed, manifold, consistently oriented layers
   double bbox_volume = 0.0;
+  // validate_layers counts them in a task of their own, beside the topology's
+  std::size_t self_intersections = 0;
+  bool self_intersections_complete = true;
 };
 
 uint32_t float_bits(float f) {
@@ -334,15 +337,22 @@ Status count_pair_intersections(const Soup& outer, const Soup& inner, const Vali
   return {};
 }
 
-// one vertex per connected piece of `inner`: without intersections a piece is entirely on one side
-void measure_nesting(const Analysed& outer, const Analysed& inner, PairValidation& pair) {
-  if (!outer.mesh || inner.soup.tris.empty()) return;
+// one vertex per connected piece of `inner`: without intersections a piece is entirely on one
+// side. How many pieces lie outside `outer` (0 when `outer` has no closed surface to test against).
+std::size_t pieces_outside(const Analysed& outer, const Analysed& inner) {
+  if (!outer.mesh || inner.soup.tris.empty()) return 0;
   CGAL::Side_of_triangle_mesh<SurfaceMesh, Kernel> side(*outer.mesh);
   std::size_t outside = 0;
   for (uint32_t t = 0; t < inner.soup.tris.size(); ++t) {
     if (inner.component[t] != t) continue;  // the first triangle of each piece is its root
     if (side(inner.soup.points[inner.soup.tris[t][0]]) != CGAL::ON_BOUNDED_SIDE) ++outside;
   }
+  return outside;
+}
+
+// the pair's nesting from its intersections and the pieces outside
+void decide_nesting(const Analysed& outer, const Analysed& inner, std::size_t outside, PairValidation& pair) {
+  if (!outer.mesh || inner.soup.tris.empty()) return;
   pair.components_outside = outside;
   if (pair.intersections > 0 || outside > 0)
     pair.nesting = Nesting::not_inside;
@@ -350,7 +360,9 @@ void measure_nesting(const Analysed& outer, const Analysed& inner, PairValidatio
     pair.nesting = Nesting::inside;
 }
 
-Status analyse(const MeshView& view, const std::string& what, Analysed& a) {
+// the first step of a layer's analysis: checks the mesh and welds it into a soup (all the
+// intersection counts need)
+Status weld_layer(const MeshView& view, const std::string& what, Analysed& a) {
   STRATA_TRY(view.validate(what));
   if (view.vertex_count > UINT32_MAX || view.triangle_count > UINT32_MAX / 3)
     return Status::invalid(what + ": more than 1.4 billion triangles is beyond what validation handles");
@@ -359,6 +371,11 @@ Status analyse(const MeshView& view, const std::string& what, Analysed& a) {
   a.report.vertex_count = a.soup.points.size();
   a.report.triangle_count = view.triangle_count;
   a.report.degenerate_triangles = a.soup.degenerate;
+  return {};
+}
+
+// the rest: topology, the halfedge mesh, orientation, the bounding volume
+void finish_analysis(Analysed& a) {
   analyse_topology(a);
   build_surface_mesh(a);
   measure_orientation(a);
@@ -370,6 +387,11 @@ Status analyse(const MeshView& view, const std::string& what, Analysed& a) {
       hi[k] = i == 0 ? v : std::max(hi[k], v);
     }
   a.bbox_volume = (hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2]);
+}
+
+Status analyse(const MeshView& view, const std::string& what, Analysed& a) {
+  STRATA_TRY(weld_layer(view, what, a));
+  finish_analysis(a);
   return {};
 }
 
@@ -413,26 +435,53 @@ Status validate_layers(const MeshView* layers, std::size_t count, const Validate
     return Progress::step(progress, total > 0 ? done / total : 1.0);
   };
   std::vector<Analysed> analysed(count);
-  // layers are independent, and so are pairs once both layers are analysed
+  // in three steps, each a parallel loop of independent tasks, so that three layers on two cores
+  // do not leave one core idle while the last layer is done: each layer's weld (what the
+  // intersection counts need); then each layer's topology, halfedge mesh and orientation, each
+  // pair's intersections and each layer's self-intersections, longest first; then each pair's
+  // inside test (it needs the outer layer's halfedge mesh and the inner one's pieces)
   STRATA_TRY(parallel_for("validating the layers", count, int(options.threads), [&](std::size_t i, int) -> Status {
-    STRATA_TRY(analyse(layers[i], layer_name(i), analysed[i]));
-    if (!advance(double(layers[i].triangle_count) + 0.5)) return Status::cancelled();
-    STRATA_TRY(count_self_intersections(analysed[i].soup, options, analysed[i].report, progress));
-    if (!advance(double(layers[i].triangle_count) + 0.5)) return Status::cancelled();
+    return weld_layer(layers[i], layer_name(i), analysed[i]);
+  }));
+  const std::size_t pair_count = count > 0 ? count - 1 : 0;
+  out.pairs.resize(pair_count);
+  for (std::size_t i = 0; i < pair_count; ++i) {
+    out.pairs[i].outer = i;
+    out.pairs[i].inner = i + 1;
+  }
+  STRATA_TRY(parallel_for("validating the layers", pair_count + 2 * count, int(options.threads),
+                          [&](std::size_t task, int) -> Status {
+    if (task < pair_count) {
+      const std::size_t i = task;
+      STRATA_TRY(count_pair_intersections(analysed[i].soup, analysed[i + 1].soup, options, out.pairs[i], progress));
+      if (!advance(double(layers[i].triangle_count + layers[i + 1].triangle_count) + 1.0)) return Status::cancelled();
+    } else if (task < pair_count + count) {
+      const std::size_t i = task - pair_count;
+      // counts into a LayerValidation of its own: the topology task fills the report meanwhile
+      LayerValidation counts;
+      STRATA_TRY(count_self_intersections(analysed[i].soup, options, counts, progress));
+      analysed[i].self_intersections = counts.self_intersections;
+      analysed[i].self_intersections_complete = counts.self_intersections_complete;
+      if (!advance(double(layers[i].triangle_count) + 0.5)) return Status::cancelled();
+    } else {
+      const std::size_t i = task - pair_count - count;
+      finish_analysis(analysed[i]);
+      if (!advance(double(layers[i].triangle_count) + 0.5)) return Status::cancelled();
+    }
     return {};
   }));
-  for (const Analysed& a : analysed) out.layers.push_back(a.report);
-  out.pairs.resize(count > 0 ? count - 1 : 0);
-  STRATA_TRY(parallel_for("validating the pairs of layers", out.pairs.size(), int(options.threads),
+  std::vector<std::size_t> outside(pair_count, 0);
+  STRATA_TRY(parallel_for("validating the pairs of layers", pair_count, int(options.threads),
                           [&](std::size_t i, int) -> Status {
-    PairValidation& pair = out.pairs[i];
-    pair.outer = i;
-    pair.inner = i + 1;
-    STRATA_TRY(count_pair_intersections(analysed[i].soup, analysed[i + 1].soup, options, pair, progress));
-    measure_nesting(analysed[i], analysed[i + 1], pair);
-    if (!advance(double(layers[i].triangle_count + layers[i + 1].triangle_count) + 1.0)) return Status::cancelled();
+    outside[i] = pieces_outside(analysed[i], analysed[i + 1]);
     return {};
   }));
+  for (Analysed& a : analysed) {
+    a.report.self_intersections = a.self_intersections;
+    a.report.self_intersections_complete = a.self_intersections_complete;
+  }
+  for (const Analysed& a : analysed) out.layers.push_back(a.report);
+  for (std::size_t i = 0; i < pair_count; ++i) decide_nesting(analysed[i], analysed[i + 1], outside[i], out.pairs[i]);
   Progress::step(progress, 1.0);
   return {};
 }
