@@ -245,6 +245,22 @@ TEST(ValidateLayers, NestingAgreesWithIndependentRayParityOnSpheres) {
   }
 }
 
+// the inside test casts a vertical ray from one vertex of each inner piece; where it runs through
+// an edge or a vertex of the outer layer (degenerate), the answer is still exact
+TEST(ValidateLayers, NestingIsFoundWhereTheVerticalRayRunsThroughAnEdgeOrAVertex) {
+  // the inner box's first vertex (-1, -1, -1) lies under the diagonal edge (x == y) of the outer
+  // box's -z face; the inner sphere's poles lie on the outer sphere's axis, through its pole vertices
+  EXPECT_EQ(validate_all({vf::box(0, 0, 0, 2), vf::box(0, 0, 0, 1)}).pairs[0].nesting, Nesting::inside);
+  EXPECT_EQ(validate_all({vf::sphere(0, 0, 0, 1.0, 24, 12), vf::sphere(0, 0, 0, 0.5, 16, 8)}).pairs[0].nesting,
+            Nesting::inside);
+  // and a piece beside the outer layer, under none of its faces, is outside
+  Mesh inner = vf::box(0, 0, 0, 0.5f);
+  inner.append(vf::box(1.5f, 1.5f, 5, 0.25f));
+  const ValidationReport report = validate_all({vf::box(0, 0, 0, 2), inner});
+  EXPECT_EQ(report.pairs[0].components_outside, 1u);
+  EXPECT_EQ(report.pairs[0].nesting, Nesting::not_inside);
+}
+
 TEST(ValidateLayers, ParallelValidationGivesTheSameReportAsOneThread) {
   Mesh open = vf::box(0, 0, 0, 4);
   open.drop_triangles(0, 2);

@@ -8,6 +8,9 @@
 #include "strata/validate.hpp"
 #include "strata/workers.hpp"
 
+#include <CGAL/AABB_face_graph_triangle_primitive.h>
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/orientation.h>
 #include <CGAL/Side_of_triangle_mesh.h>
@@ -337,11 +340,71 @@ Status count_pair_intersections(const Soup& outer, const Soup& inner, const Vali
   return {};
 }
 
+using Side = CGAL::Side_of_triangle_mesh<SurfaceMesh, Kernel>;
+using FaceTree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, CGAL::AABB_face_graph_triangle_primitive<SurfaceMesh>>>;
+
+// CGAL's inside test (Side_of_triangle_mesh: the parity of a vertical ray's crossings, exact
+// predicates) for a few points, without its AABB tree over the whole mesh (building that was most
+// of the inside test's time, for one point per piece): the vertical ray from a point can only meet
+// faces whose box holds the point's x and y, so a tree of those faces alone sees the same
+// crossings. Where that ray is degenerate (through an edge or a vertex), CGAL's own test over the
+// whole mesh (random rays) answers. Many points: CGAL's own test for all of them.
+class InsideTest {
+ public:
+  InsideTest(const SurfaceMesh& mesh, std::size_t points) : mesh_(mesh) {
+    if (points > few_points) return;
+    face_boxes_.reserve(mesh.number_of_faces());
+    for (SurfaceMesh::Face_index f : mesh.faces()) {
+      CGAL::Bbox_3 box;
+      for (SurfaceMesh::Vertex_index v : CGAL::vertices_around_face(mesh.halfedge(f), mesh)) box += mesh.point(v).bbox();
+      face_boxes_.push_back(box);
+      box_ += box;
+    }
+  }
+  CGAL::Bounded_side operator()(const Point& p) {
+    if (face_boxes_.empty()) return full()(p);
+    if (p.x() < box_.xmin() || p.x() > box_.xmax() || p.y() < box_.ymin() || p.y() > box_.ymax() ||
+        p.z() < box_.zmin() || p.z() > box_.zmax())
+      return CGAL::ON_UNBOUNDED_SIDE;
+    std::vector<SurfaceMesh::Face_index> faces;
+    for (std::size_t f = 0; f < face_boxes_.size(); ++f) {
+      const CGAL::Bbox_3& b = face_boxes_[f];
+      if (p.x() >= b.xmin() && p.x() <= b.xmax() && p.y() >= b.ymin() && p.y() <= b.ymax())
+        faces.push_back(SurfaceMesh::Face_index(SurfaceMesh::size_type(f)));
+    }
+    if (faces.empty()) return CGAL::ON_UNBOUNDED_SIDE;  // the vertical ray meets no face
+    FaceTree tree(faces.begin(), faces.end(), mesh_);
+    tree.build();
+    // CGAL's vertical ray, towards the nearer end of the mesh's box (Point_inside_vertical_ray_cast)
+    const Kernel::Ray_3 ray(p, Kernel::Vector_3(0, 0, 2 * p.z() < box_.zmax() + box_.zmin() ? -1 : 1));
+    std::pair<boost::logic::tribool, std::size_t> status(boost::logic::tribool(boost::logic::indeterminate), 0);
+    CGAL::internal::Default_tree_helper<FaceTree> helper;
+    CGAL::internal::Ray_3_Triangle_3_traversal_traits<FaceTree::AABB_traits, Kernel,
+                                                      CGAL::internal::Default_tree_helper<FaceTree>, CGAL::Tag_true>
+        traits(status, tree.traits(), helper);
+    tree.traversal(ray, traits);
+    if (boost::logic::indeterminate(status.first)) return full()(p);
+    if (!status.first) return CGAL::ON_BOUNDARY;
+    return (status.second & 1) == 1 ? CGAL::ON_BOUNDED_SIDE : CGAL::ON_UNBOUNDED_SIDE;
+  }
+
+ private:
+  static constexpr std::size_t few_points = 64;
+  Side& full() {
+    if (!full_) full_ = std::make_unique<Side>(mesh_);
+    return *full_;
+  }
+  const SurfaceMesh& mesh_;
+  std::vector<CGAL::Bbox_3> face_boxes_;  // per face index; empty: CGAL's own test for every point
+  CGAL::Bbox_3 box_;                      // of the faces
+  std::unique_ptr<Side> full_;
+};
+
 // one vertex per connected piece of `inner`: without intersections a piece is entirely on one
 // side. How many pieces lie outside `outer` (0 when `outer` has no closed surface to test against).
 std::size_t pieces_outside(const Analysed& outer, const Analysed& inner) {
   if (!outer.mesh || inner.soup.tris.empty()) return 0;
-  CGAL::Side_of_triangle_mesh<SurfaceMesh, Kernel> side(*outer.mesh);
+  InsideTest side(*outer.mesh, inner.report.components);
   std::size_t outside = 0;
   for (uint32_t t = 0; t < inner.soup.tris.size(); ++t) {
     if (inner.component[t] != t) continue;  // the first triangle of each piece is its root
@@ -497,12 +560,11 @@ Status nesting_order(const MeshView* meshes, std::size_t count, std::vector<std:
     if (!analysed[i].mesh) open_out.push_back(i);
     if (!Progress::step(progress, 0.5 * double(i + 1) / double(count))) return Status::cancelled();
   }
-  std::vector<std::unique_ptr<CGAL::Side_of_triangle_mesh<SurfaceMesh, Kernel>>> sides(count);
-  for (std::size_t i = 0; i < count; ++i)
-    if (analysed[i].mesh)
-      sides[i] = std::make_unique<CGAL::Side_of_triangle_mesh<SurfaceMesh, Kernel>>(*analysed[i].mesh);
-  std::vector<std::size_t> depth(count, 0);
   constexpr std::size_t samples = 7;
+  std::vector<std::unique_ptr<InsideTest>> sides(count);
+  for (std::size_t i = 0; i < count; ++i)
+    if (analysed[i].mesh) sides[i] = std::make_unique<InsideTest>(*analysed[i].mesh, samples * count);
+  std::vector<std::size_t> depth(count, 0);
   for (std::size_t b = 0; b < count; ++b) {
     const std::vector<Point>& points = analysed[b].soup.points;
     if (points.empty()) continue;
