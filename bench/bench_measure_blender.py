@@ -57,8 +57,10 @@ def main():
     depsgraph = bpy.context.evaluated_depsgraph_get()
     meshes = [bridge.mesh_arrays(o, depsgraph, uvs=False, normals=False) for o in plates]
     triangles = sum(len(m["tri_vertices"]) // 3 for m in meshes)
-    native_thickness = median_times(lambda: [_strata.measure_thickness(meshes[i], meshes[i + 1]) for i in range(2)],
-                                   args.repeat)
+    # the operator's own native call: both pairs at once
+    native_thickness = median_times(
+        lambda: _strata.measure_thickness_pairs([{"mesh": meshes[i], "inner": meshes[i + 1]} for i in range(2)]),
+        args.repeat)
     operator_thickness = median_times(lambda: bpy.ops.strata.measure_thickness(), args.repeat)
     for obj in bpy.context.view_layer.objects:
         obj.select_set(obj in plates[:2])
