@@ -8,6 +8,9 @@
 #include "strata/validate.hpp"
 #include "strata/workers.hpp"
 
+#include <CGAL/AABB_face_graph_triangle_primitive.h>
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/orientation.h>
 #include <CGAL/Side_of_triangle_mesh.h>
@@ -55,6 +58,9 @@ struct Analysed {
   std::vector<uint32_t> component;    // per triangle of soup.tris
   std::unique_ptr<SurfaceMesh> mesh;  // only for closed, manifold, consistently oriented layers
   double bbox_volume = 0.0;
+  // validate_layers counts them in a task of their own, beside the topology's
+  std::size_t self_intersections = 0;
+  bool self_intersections_complete = true;
 };
 
 uint32_t float_bits(float f) {
@@ -334,15 +340,82 @@ Status count_pair_intersections(const Soup& outer, const Soup& inner, const Vali
   return {};
 }
 
-// one vertex per connected piece of `inner`: without intersections a piece is entirely on one side
-void measure_nesting(const Analysed& outer, const Analysed& inner, PairValidation& pair) {
-  if (!outer.mesh || inner.soup.tris.empty()) return;
-  CGAL::Side_of_triangle_mesh<SurfaceMesh, Kernel> side(*outer.mesh);
+using Side = CGAL::Side_of_triangle_mesh<SurfaceMesh, Kernel>;
+using FaceTree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, CGAL::AABB_face_graph_triangle_primitive<SurfaceMesh>>>;
+
+// CGAL's inside test (Side_of_triangle_mesh: the parity of a vertical ray's crossings, exact
+// predicates) for a few points, without its AABB tree over the whole mesh (building that was most
+// of the inside test's time, for one point per piece): the vertical ray from a point can only meet
+// faces whose box holds the point's x and y, so a tree of those faces alone sees the same
+// crossings. Where that ray is degenerate (through an edge or a vertex), CGAL's own test over the
+// whole mesh (random rays) answers. Many points: CGAL's own test for all of them.
+class InsideTest {
+ public:
+  InsideTest(const SurfaceMesh& mesh, std::size_t points) : mesh_(mesh) {
+    if (points > few_points) return;
+    face_boxes_.reserve(mesh.number_of_faces());
+    for (SurfaceMesh::Face_index f : mesh.faces()) {
+      CGAL::Bbox_3 box;
+      for (SurfaceMesh::Vertex_index v : CGAL::vertices_around_face(mesh.halfedge(f), mesh)) box += mesh.point(v).bbox();
+      face_boxes_.push_back(box);
+      box_ += box;
+    }
+  }
+  CGAL::Bounded_side operator()(const Point& p) {
+    if (face_boxes_.empty()) return full()(p);
+    if (p.x() < box_.xmin() || p.x() > box_.xmax() || p.y() < box_.ymin() || p.y() > box_.ymax() ||
+        p.z() < box_.zmin() || p.z() > box_.zmax())
+      return CGAL::ON_UNBOUNDED_SIDE;
+    std::vector<SurfaceMesh::Face_index> faces;
+    for (std::size_t f = 0; f < face_boxes_.size(); ++f) {
+      const CGAL::Bbox_3& b = face_boxes_[f];
+      if (p.x() >= b.xmin() && p.x() <= b.xmax() && p.y() >= b.ymin() && p.y() <= b.ymax())
+        faces.push_back(SurfaceMesh::Face_index(SurfaceMesh::size_type(f)));
+    }
+    if (faces.empty()) return CGAL::ON_UNBOUNDED_SIDE;  // the vertical ray meets no face
+    FaceTree tree(faces.begin(), faces.end(), mesh_);
+    tree.build();
+    // CGAL's vertical ray, towards the nearer end of the mesh's box (Point_inside_vertical_ray_cast)
+    const Kernel::Ray_3 ray(p, Kernel::Vector_3(0, 0, 2 * p.z() < box_.zmax() + box_.zmin() ? -1 : 1));
+    std::pair<boost::logic::tribool, std::size_t> status(boost::logic::tribool(boost::logic::indeterminate), 0);
+    CGAL::internal::Default_tree_helper<FaceTree> helper;
+    CGAL::internal::Ray_3_Triangle_3_traversal_traits<FaceTree::AABB_traits, Kernel,
+                                                      CGAL::internal::Default_tree_helper<FaceTree>, CGAL::Tag_true>
+        traits(status, tree.traits(), helper);
+    tree.traversal(ray, traits);
+    if (boost::logic::indeterminate(status.first)) return full()(p);
+    if (!status.first) return CGAL::ON_BOUNDARY;
+    return (status.second & 1) == 1 ? CGAL::ON_BOUNDED_SIDE : CGAL::ON_UNBOUNDED_SIDE;
+  }
+
+ private:
+  static constexpr std::size_t few_points = 64;
+  Side& full() {
+    if (!full_) full_ = std::make_unique<Side>(mesh_);
+    return *full_;
+  }
+  const SurfaceMesh& mesh_;
+  std::vector<CGAL::Bbox_3> face_boxes_;  // per face index; empty: CGAL's own test for every point
+  CGAL::Bbox_3 box_;                      // of the faces
+  std::unique_ptr<Side> full_;
+};
+
+// one vertex per connected piece of `inner`: without intersections a piece is entirely on one
+// side. How many pieces lie outside `outer` (0 when `outer` has no closed surface to test against).
+std::size_t pieces_outside(const Analysed& outer, const Analysed& inner) {
+  if (!outer.mesh || inner.soup.tris.empty()) return 0;
+  InsideTest side(*outer.mesh, inner.report.components);
   std::size_t outside = 0;
   for (uint32_t t = 0; t < inner.soup.tris.size(); ++t) {
     if (inner.component[t] != t) continue;  // the first triangle of each piece is its root
     if (side(inner.soup.points[inner.soup.tris[t][0]]) != CGAL::ON_BOUNDED_SIDE) ++outside;
   }
+  return outside;
+}
+
+// the pair's nesting from its intersections and the pieces outside
+void decide_nesting(const Analysed& outer, const Analysed& inner, std::size_t outside, PairValidation& pair) {
+  if (!outer.mesh || inner.soup.tris.empty()) return;
   pair.components_outside = outside;
   if (pair.intersections > 0 || outside > 0)
     pair.nesting = Nesting::not_inside;
@@ -350,7 +423,9 @@ void measure_nesting(const Analysed& outer, const Analysed& inner, PairValidatio
     pair.nesting = Nesting::inside;
 }
 
-Status analyse(const MeshView& view, const std::string& what, Analysed& a) {
+// the first step of a layer's analysis: checks the mesh and welds it into a soup (all the
+// intersection counts need)
+Status weld_layer(const MeshView& view, const std::string& what, Analysed& a) {
   STRATA_TRY(view.validate(what));
   if (view.vertex_count > UINT32_MAX || view.triangle_count > UINT32_MAX / 3)
     return Status::invalid(what + ": more than 1.4 billion triangles is beyond what validation handles");
@@ -359,6 +434,11 @@ Status analyse(const MeshView& view, const std::string& what, Analysed& a) {
   a.report.vertex_count = a.soup.points.size();
   a.report.triangle_count = view.triangle_count;
   a.report.degenerate_triangles = a.soup.degenerate;
+  return {};
+}
+
+// the rest: topology, the halfedge mesh, orientation, the bounding volume
+void finish_analysis(Analysed& a) {
   analyse_topology(a);
   build_surface_mesh(a);
   measure_orientation(a);
@@ -370,6 +450,11 @@ Status analyse(const MeshView& view, const std::string& what, Analysed& a) {
       hi[k] = i == 0 ? v : std::max(hi[k], v);
     }
   a.bbox_volume = (hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2]);
+}
+
+Status analyse(const MeshView& view, const std::string& what, Analysed& a) {
+  STRATA_TRY(weld_layer(view, what, a));
+  finish_analysis(a);
   return {};
 }
 
@@ -413,26 +498,53 @@ Status validate_layers(const MeshView* layers, std::size_t count, const Validate
     return Progress::step(progress, total > 0 ? done / total : 1.0);
   };
   std::vector<Analysed> analysed(count);
-  // layers are independent, and so are pairs once both layers are analysed
+  // in three steps, each a parallel loop of independent tasks, so that three layers on two cores
+  // do not leave one core idle while the last layer is done: each layer's weld (what the
+  // intersection counts need); then each layer's topology, halfedge mesh and orientation, each
+  // pair's intersections and each layer's self-intersections, longest first; then each pair's
+  // inside test (it needs the outer layer's halfedge mesh and the inner one's pieces)
   STRATA_TRY(parallel_for("validating the layers", count, int(options.threads), [&](std::size_t i, int) -> Status {
-    STRATA_TRY(analyse(layers[i], layer_name(i), analysed[i]));
-    if (!advance(double(layers[i].triangle_count) + 0.5)) return Status::cancelled();
-    STRATA_TRY(count_self_intersections(analysed[i].soup, options, analysed[i].report, progress));
-    if (!advance(double(layers[i].triangle_count) + 0.5)) return Status::cancelled();
+    return weld_layer(layers[i], layer_name(i), analysed[i]);
+  }));
+  const std::size_t pair_count = count > 0 ? count - 1 : 0;
+  out.pairs.resize(pair_count);
+  for (std::size_t i = 0; i < pair_count; ++i) {
+    out.pairs[i].outer = i;
+    out.pairs[i].inner = i + 1;
+  }
+  STRATA_TRY(parallel_for("validating the layers", pair_count + 2 * count, int(options.threads),
+                          [&](std::size_t task, int) -> Status {
+    if (task < pair_count) {
+      const std::size_t i = task;
+      STRATA_TRY(count_pair_intersections(analysed[i].soup, analysed[i + 1].soup, options, out.pairs[i], progress));
+      if (!advance(double(layers[i].triangle_count + layers[i + 1].triangle_count) + 1.0)) return Status::cancelled();
+    } else if (task < pair_count + count) {
+      const std::size_t i = task - pair_count;
+      // counts into a LayerValidation of its own: the topology task fills the report meanwhile
+      LayerValidation counts;
+      STRATA_TRY(count_self_intersections(analysed[i].soup, options, counts, progress));
+      analysed[i].self_intersections = counts.self_intersections;
+      analysed[i].self_intersections_complete = counts.self_intersections_complete;
+      if (!advance(double(layers[i].triangle_count) + 0.5)) return Status::cancelled();
+    } else {
+      const std::size_t i = task - pair_count - count;
+      finish_analysis(analysed[i]);
+      if (!advance(double(layers[i].triangle_count) + 0.5)) return Status::cancelled();
+    }
     return {};
   }));
-  for (const Analysed& a : analysed) out.layers.push_back(a.report);
-  out.pairs.resize(count > 0 ? count - 1 : 0);
-  STRATA_TRY(parallel_for("validating the pairs of layers", out.pairs.size(), int(options.threads),
+  std::vector<std::size_t> outside(pair_count, 0);
+  STRATA_TRY(parallel_for("validating the pairs of layers", pair_count, int(options.threads),
                           [&](std::size_t i, int) -> Status {
-    PairValidation& pair = out.pairs[i];
-    pair.outer = i;
-    pair.inner = i + 1;
-    STRATA_TRY(count_pair_intersections(analysed[i].soup, analysed[i + 1].soup, options, pair, progress));
-    measure_nesting(analysed[i], analysed[i + 1], pair);
-    if (!advance(double(layers[i].triangle_count + layers[i + 1].triangle_count) + 1.0)) return Status::cancelled();
+    outside[i] = pieces_outside(analysed[i], analysed[i + 1]);
     return {};
   }));
+  for (Analysed& a : analysed) {
+    a.report.self_intersections = a.self_intersections;
+    a.report.self_intersections_complete = a.self_intersections_complete;
+  }
+  for (const Analysed& a : analysed) out.layers.push_back(a.report);
+  for (std::size_t i = 0; i < pair_count; ++i) decide_nesting(analysed[i], analysed[i + 1], outside[i], out.pairs[i]);
   Progress::step(progress, 1.0);
   return {};
 }
@@ -448,12 +560,11 @@ Status nesting_order(const MeshView* meshes, std::size_t count, std::vector<std:
     if (!analysed[i].mesh) open_out.push_back(i);
     if (!Progress::step(progress, 0.5 * double(i + 1) / double(count))) return Status::cancelled();
   }
-  std::vector<std::unique_ptr<CGAL::Side_of_triangle_mesh<SurfaceMesh, Kernel>>> sides(count);
-  for (std::size_t i = 0; i < count; ++i)
-    if (analysed[i].mesh)
-      sides[i] = std::make_unique<CGAL::Side_of_triangle_mesh<SurfaceMesh, Kernel>>(*analysed[i].mesh);
-  std::vector<std::size_t> depth(count, 0);
   constexpr std::size_t samples = 7;
+  std::vector<std::unique_ptr<InsideTest>> sides(count);
+  for (std::size_t i = 0; i < count; ++i)
+    if (analysed[i].mesh) sides[i] = std::make_unique<InsideTest>(*analysed[i].mesh, samples * count);
+  std::vector<std::size_t> depth(count, 0);
   for (std::size_t b = 0; b < count; ++b) {
     const std::vector<Point>& points = analysed[b].soup.points;
     if (points.empty()) continue;
