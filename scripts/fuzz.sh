@@ -1,21 +1,42 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets with clang into build-fuzz/ and runs each for a bounded time.
+# Builds the libFuzzer targets with clang into build-fuzz/ and runs them.
 #
-#   scripts/fuzz.sh [SECONDS] [TARGET ...]     default: 60 seconds each, every target
+#   scripts/fuzz.sh [SECONDS] [TARGET ...]   a campaign: each target for SECONDS (default 60)
+#   scripts/fuzz.sh --smoke [SECONDS]        make test's smoke: each target SECONDS (default 30)
+#                                            over its committed corpus; exit 1 on any finding
+#   scripts/fuzz.sh --merge [TARGET ...]     minimise the committed corpus with what the
+#                                            campaigns found (libFuzzer -merge=1)
 #   e.g. scripts/fuzz.sh 30 fuzz_clip fuzz_render
+#        STRATA_FUZZ_RUNS=1000000 scripts/fuzz.sh 7200 fuzz_clip   (stop at 10^6 executions)
 #
-# Targets run one after another, one process each (-rss_limit_mb=4096, -timeout=10 s per
-# input). Corpora grow in build-fuzz/corpus/<target>/ (seeded by tests/fuzz/make_corpus.py from
-# the test fixtures), findings (crash-*, leak-*, timeout-*, oom-*) land in
-# build-fuzz/findings/<target>/. The summary (target, seconds, executions, findings) is printed
-# and written to build-fuzz/fuzz-summary.txt; a finding makes the script exit 1.
+# Targets run one after another, one process each (-rss_limit_mb=4096, -timeout=10 s per input,
+# -max_len per target, see max_len_of). The committed corpus of a target is
+# tests/fuzz/corpus/<target>/ (its inputs, and every input that ever crashed it, minimised with
+# -merge=1; tests/fuzz/make_corpus.py made its first seeds from the test fixtures). A campaign
+# reads it and writes what it finds to build-fuzz/corpus/<target>/; --merge folds that back in.
+# Findings (crash-*, leak-*, timeout-*, oom-*) land in build-fuzz/findings/<target>/. The summary
+# (target, seconds, executions, exec/s, libFuzzer's final cov and ft, findings, corpus size) is
+# printed and written to build-fuzz/fuzz-summary.txt; a finding makes the script exit 1. With
+# STRATA_FUZZ_RESULTS=FILE it also writes {"passed", "failed", "skipped"} there (one per target);
+# STRATA_FUZZ_SUMMARY=FILE puts the summary elsewhere (two campaigns side by side).
 # Reproduce one: build-fuzz/<target> build-fuzz/findings/<target>/crash-...
 set -euo pipefail
 cd "$(dirname "$0")/.."
-SECONDS_EACH=${1:-60}
-shift || true
+MODE=campaign
+case "${1:-}" in
+  --smoke) MODE=smoke; shift ;;
+  --merge) MODE=merge; shift ;;
+esac
+if [ "$MODE" = merge ]; then
+  SECONDS_EACH=0
+else
+  SECONDS_EACH=${1:-$([ "$MODE" = smoke ] && echo 30 || echo 60)}
+  shift || true
+fi
 BUILD=${STRATA_FUZZ_BUILD_DIR:-build-fuzz}
 JOBS=${STRATA_FUZZ_JOBS:-2}
+RUNS=${STRATA_FUZZ_RUNS:--1}
+COMMITTED=tests/fuzz/corpus
 
 if ! command -v clang++ >/dev/null; then
   echo "fuzz.sh: needs clang and its libFuzzer runtime: apt-get install clang libclang-rt-14-dev" >&2
@@ -31,34 +52,77 @@ targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
   for src in tests/fuzz/fuzz_*.cpp; do targets+=("$(basename "$src" .cpp)"); done
 fi
-python3 tests/fuzz/make_corpus.py "$BUILD/seeds" >/dev/null
+
+# The file readers' inputs are small images and RTI/volume files (the seeds are 8 x 8 images and
+# 2 x 2 RTIs); the structured targets consume at most a few kB (their meshes and maps are capped
+# in the target). Longer inputs only make each execution slower.
+max_len_of() {
+  case "$1" in
+    fuzz_image_read|fuzz_volume_read|fuzz_rti_read) echo 4096 ;;
+    *) echo 8192 ;;
+  esac
+}
 
 export ASAN_OPTIONS=${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1:allocator_may_return_null=1}
-export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/tests/fuzz/lsan.supp:print_suppressions=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
-summary="$BUILD/fuzz-summary.txt"
-printf '%-24s %8s %12s %9s %8s\n' target seconds executions findings corpus | tee "$summary"
-found_any=0
+
+if [ "$MODE" = merge ]; then
+  for target in "${targets[@]}"; do
+    merged="$BUILD/merged/$target"
+    rm -rf "$merged" && mkdir -p "$merged" "$COMMITTED/$target" "$BUILD/corpus/$target"
+    "$BUILD/$target" -merge=1 -rss_limit_mb=4096 -timeout=30 -max_len="$(max_len_of "$target")" \
+      "$merged" "$COMMITTED/$target" "$BUILD/corpus/$target" >"$BUILD/merged/$target.log" 2>&1
+    rm -rf "$COMMITTED/$target" && mv "$merged" "$COMMITTED/$target"
+    printf '%-24s %6s files %8s\n' "$target" "$(ls "$COMMITTED/$target" | wc -l)" \
+      "$(du -sh "$COMMITTED/$target" | cut -f1)"
+  done
+  exit 0
+fi
+
+summary=${STRATA_FUZZ_SUMMARY:-$BUILD/fuzz-summary.txt}
+mkdir -p "$BUILD"
+printf '%-24s %8s %12s %8s %6s %7s %9s %8s\n' target seconds executions exec/s cov ft findings corpus | tee "$summary"
+found_any=0 passed=0 failed=0
 for target in "${targets[@]}"; do
-  corpus="$BUILD/corpus/$target" findings="$BUILD/findings/$target" log="$BUILD/logs/$target.log"
-  mkdir -p "$corpus" "$findings" "$(dirname "$log")"
-  seeds=()
-  [ -d "$BUILD/seeds/$target" ] && seeds=("$BUILD/seeds/$target")
+  findings="$BUILD/findings/$target" log="$BUILD/logs/$target.log"
+  if [ "$MODE" = smoke ]; then
+    # the smoke writes nothing into the repository: new inputs go to a scratch folder
+    corpus="$BUILD/smoke/$target" log="$BUILD/logs/$target.smoke.log"
+    rm -rf "$corpus"
+    timeout=25  # a loaded test machine must not turn a slow input into a finding
+  else
+    corpus="$BUILD/corpus/$target"
+    timeout=10
+  fi
+  mkdir -p "$corpus" "$findings" "$(dirname "$log")" "$COMMITTED/$target"
   before=$(find "$findings" -type f | wc -l)
   started=$(date +%s)
   # -fork would use more cores than we have; one process, stop at the first finding
-  # OpenImageIO is not built with frame pointers: a full unwind lets lsan.supp match its leak
-  unwind=""
-  case "$target" in fuzz_image_read|fuzz_volume_read|fuzz_rti_read) unwind=":fast_unwind_on_malloc=0" ;; esac
-  ASAN_OPTIONS="$ASAN_OPTIONS$unwind" \
-  "$BUILD/$target" -max_total_time="$SECONDS_EACH" -rss_limit_mb=4096 -timeout=10 -max_len=65536 \
-    -print_final_stats=1 -artifact_prefix="$findings/" "$corpus" "${seeds[@]}" >"$log" 2>&1 || true
+  "$BUILD/$target" -max_total_time="$SECONDS_EACH" -runs="$RUNS" -rss_limit_mb=4096 -timeout="$timeout" \
+    -max_len="$(max_len_of "$target")" -print_final_stats=1 -artifact_prefix="$findings/" \
+    "$corpus" "$COMMITTED/$target" >"$log" 2>&1 && code=0 || code=$?
   elapsed=$(( $(date +%s) - started ))
-  execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -n 1)
+  execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -n 1 || true)
+  rate=$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -n 1 || true)
+  # libFuzzer's last status line (DONE, or the last one before a finding): cov: N ft: N
+  status_line=$(grep -E '^#[0-9]+.*cov: [0-9]+ ft: [0-9]+' "$log" | tail -n 1 || true)
+  cov=$(sed -nE 's/.*cov: ([0-9]+).*/\1/p' <<<"$status_line")
+  ft=$(sed -nE 's/.*ft: ([0-9]+).*/\1/p' <<<"$status_line")
   after=$(find "$findings" -type f | wc -l)
   new=$(( after - before ))
-  [ "$new" -gt 0 ] && found_any=1
-  printf '%-24s %8s %12s %9s %8s\n' "$target" "$elapsed" "${execs:-?}" "$new" "$(ls "$corpus" | wc -l)" | tee -a "$summary"
+  # a finding, or a target that did not run to its end (it could not start, or died untold)
+  if [ "$new" -gt 0 ] || [ "$code" -ne 0 ] || [ -z "$execs" ]; then
+    found_any=1 failed=$((failed + 1))
+  else
+    passed=$((passed + 1))
+  fi
+  printf '%-24s %8s %12s %8s %6s %7s %9s %8s\n' "$target" "$elapsed" "${execs:-?}" "${rate:-?}" "${cov:-?}" \
+    "${ft:-?}" "$new" "$(find "$corpus" "$COMMITTED/$target" -type f | wc -l)" | tee -a "$summary"
+  [ "$code" -ne 0 ] && [ "$new" -eq 0 ] && echo "fuzz.sh: $target exited $code: see $log" >&2
 done
+[ "$MODE" = smoke ] && rm -rf "$BUILD/smoke"
+if [ -n "${STRATA_FUZZ_RESULTS:-}" ]; then
+  printf '{"passed": %d, "failed": %d, "skipped": 0}\n' "$passed" "$failed" >"$STRATA_FUZZ_RESULTS"
+fi
 echo "fuzz.sh: logs in $BUILD/logs/, findings in $BUILD/findings/"
 exit $found_any

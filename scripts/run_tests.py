@@ -13,6 +13,8 @@
 7. tests/python/ (code and files that need no Blender: docs, figures, the zip's ELF files)
 8. the C++ unit tests again, built with ASan + UBSan (scripts/sanitize.sh --blender, build-asan/),
    then tests/blender/ in Blender 3.4 and bpy 4.5 against that module (ASan runtime preloaded)
+9. a 30-second smoke of each libFuzzer target over its corpus tests/fuzz/corpus/<target>/
+   (scripts/fuzz.sh --smoke, clang build in build-fuzz/); a crash, leak or hang fails it
 
 Each runner's counts are collected; the last line is "N passed, N failed[, N skipped]".
 Exits 1 when anything failed or a runner could not report. Run scripts/setup.sh first
@@ -217,6 +219,23 @@ def sanitized_ctest():
 # --- end of sanitizers
 
 
+def fuzz_smoke():
+    """Each fuzz target for 30 s over its committed corpus (docs/hardening.md, "Fuzzing"): one
+    test per target, failed by any finding or by a target that did not run to its end."""
+    path = os.path.join(RESULTS, "fuzz-smoke.json")
+    if os.path.exists(path):
+        os.remove(path)
+    print("\n=== fuzz smoke: scripts/fuzz.sh --smoke 30", flush=True)
+    started = time.monotonic()
+    try:
+        code = subprocess.run(["scripts/fuzz.sh", "--smoke", "30"], cwd=ROOT, timeout=7200,
+                              env=dict(os.environ, STRATA_FUZZ_RESULTS=path)).returncode
+    except subprocess.TimeoutExpired:
+        code = -1
+    print(f"=== fuzz smoke: exit {code} in {time.monotonic() - started:.1f} s", flush=True)
+    return from_json(path, code)
+
+
 def main():
     os.makedirs(RESULTS, exist_ok=True)
     blender_script = ["--python-exit-code", "1", "--python", "tests/blender/runner.py", "--"]
@@ -237,6 +256,7 @@ def main():
             timeout=3600)),  # the first session's click-through alone takes up to 15 minutes on 2 cores
         ("plain Python", plain_python_tests),
         ("C++ under ASan + UBSan", sanitized_ctest),
+        ("fuzz smoke (30 s a target)", fuzz_smoke),
     ]
     totals = [0, 0, 0]
     rows = []

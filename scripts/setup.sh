@@ -10,6 +10,7 @@ cd "$(dirname "$0")/.."
 APT_PACKAGES=(
   build-essential ninja-build pkg-config python3-dev python3-venv
   clang  # make test builds the core and its C++ tests with clang too (build-clang/)
+  libclang-rt-14-dev  # libFuzzer and the sanitizer runtimes of clang: make test's fuzz smoke (build-fuzz/)
   libfmt-dev libimath-dev libglm-dev libcgal-dev libgmp-dev libmpfr-dev  # OpenImageIO: see .deps below
   openimageio-tools  # tests only: oiiotool and idiff check our images
   lib3mf-dev libzip-dev zlib1g-dev libgtest-dev libgmock-dev libbenchmark-dev libembree-dev
