@@ -18,7 +18,7 @@ bl_info = {
 # that the list is complete). pure/ holds the modules that never import bpy.
 SUBMODULES = ("pure", "pure.layers", "pure.manifest", "pure.materials", "pure.rti_light", "pure.vdb_file",
               "pure.measure", "registration", "unavailable", "jobs", "bridge", "properties", "aging", "validation",
-              "operators", "sample", "rti", "measure_ops", "viewport.shaders", "viewport.local_view",
+              "operators", "sample", "rti", "measure_ops", "gather", "viewport.shaders", "viewport.local_view",
               "viewport.gpu_view", "viewport.cpu_view", "viewport.draw", "viewport", "ui", "render", "export",
               "section", "importer", "volume", "cli")
 
@@ -43,11 +43,11 @@ except (ImportError, OSError) as _core_error:
     unavailable.note_failure(_core_error)
     _modules = (unavailable,)
 else:
-    from . import aging, bridge, cli, export, importer, measure_ops, operators, properties  # noqa: E402
+    from . import aging, bridge, cli, export, gather, importer, measure_ops, operators, properties  # noqa: E402
     from . import render, rti, sample, section, ui, validation, viewport, volume  # noqa: E402
 
-    _modules = (properties, operators, sample, viewport, ui, aging, importer, validation, export, section, render,
-                rti, volume, cli, measure_ops)
+    _modules = (properties, operators, sample, gather, viewport, ui, aging, importer, validation, export, section,
+                render, rti, volume, cli, measure_ops)
 
 
 def register():

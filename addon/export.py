@@ -25,7 +25,7 @@ import os
 import bpy
 from bpy.props import BoolProperty, IntProperty, StringProperty
 
-from . import _strata, bridge, jobs
+from . import _strata, bridge, gather, jobs
 from .pure import materials
 from .registration import StrataSubPanel, class_registration
 
@@ -53,12 +53,10 @@ def export_directory(scene, directory=""):
     return os.path.normpath(bpy.path.abspath(path))
 
 
-def image_source(image):
-    """(base_color, color_space, bits, description) of a Blender image for the native export."""
-    try:
-        pixels, width, height = materials.image_pixels(image)
-    except ValueError as error:
-        raise ExportError(str(error)) from None
+def image_source(image, pixels):
+    """(base_color, color_space, bits, description) of a Blender image and its (pixels, width,
+    height) for the native export."""
+    pixels, width, height = pixels
     if image.is_float:
         space = "Linear Rec.709"  # float buffers hold scene-linear values
     else:
@@ -76,13 +74,15 @@ def image_source(image):
 
 
 def gather_layers(scene, depsgraph):
-    """One dict per layer object for ``_strata.export_print`` (outermost first)."""
+    """One dict per layer object for ``_strata.export_print`` (outermost first), read through the
+    gatherer (gather.py: an unreadable image refuses the export, naming the layer and the image)."""
     objects = bridge.layer_objects(scene)
     if not objects:
         raise ExportError("There are no layers: select the layer meshes and use Make Layers")
+    gatherer = gather.Gatherer(scene, depsgraph)
     layers = []
     for obj in objects:
-        maps = materials.layer_materials(obj)
+        maps = materials.layer_materials(obj)  # the print's colours are the materials', whatever the view shows
         images = []
         for m in maps:
             if m["base_color"] is not None and m["base_color"] not in images:
@@ -91,7 +91,7 @@ def gather_layers(scene, depsgraph):
             names = ", ".join(f"'{i.name}'" for i in images)
             raise ExportError(f"Layer '{obj.name}' uses {len(images)} base-colour images ({names}); the print "
                               "export writes one texture per layer: bake them into one image first")
-        mesh = bridge.mesh_arrays(obj, depsgraph, uvs=True, normals=False)
+        mesh = gatherer.mesh(obj, uvs=True, normals=False)
         layer = {
             "name": obj.name,
             "layer_index": obj.strata.layer_index,
@@ -103,7 +103,11 @@ def gather_layers(scene, depsgraph):
             if "loop_uvs" not in mesh:
                 raise ExportError(f"Layer '{obj.name}' has a base-colour image but no UV map: add a UV map "
                                   "(or remove the image)")
-            base, space, bits, description = image_source(images[0])
+            try:
+                read = gatherer.image_pixels(obj, images[0])
+            except gather.GatherError as error:
+                raise ExportError(str(error)) from None
+            base, space, bits, description = image_source(images[0], read)
             layer.update(base_color=base, color_space=space, source_bits=bits, source_description=description)
         layers.append(layer)
     return layers

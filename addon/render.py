@@ -23,8 +23,7 @@ import os
 import bpy
 from bpy.props import BoolProperty, EnumProperty, IntProperty, StringProperty
 
-from . import _strata, bridge, jobs, measure_ops, rti, viewport
-from .pure import materials
+from . import _strata, bridge, gather, jobs, measure_ops
 from .registration import StrataSubPanel, class_registration
 
 IMAGE_NAME = "Strata Layer View"
@@ -38,54 +37,19 @@ class RenderError(Exception):
 # --- gathering (main thread)
 
 
-def _image_entry(image, cache):
-    """(pixels, width, height, srgb) of a Blender image, read once per render."""
-    key = image.name
-    if key not in cache:
-        pixels, width, height = materials.image_pixels(image)
-        cache[key] = (pixels, width, height, materials.is_srgb(image))
-    return cache[key]
-
-
-def material_dict(maps, cache):
-    """A materials.material_maps() dict with its images as pixel buffers, for _strata.render
-    (an unreadable image is an error here: the render would not show what the user sees)."""
-    return materials.native_material(maps, lambda image: _image_entry(image, cache))
-
-
 def gather_layers(context, depsgraph):
-    """The visible layer objects as _strata.render layer dicts, outermost first."""
-    objects = viewport.visible_layers(context.scene)
+    """The visible layer objects as _strata.render layer dicts, outermost first, read through the
+    gatherer (gather.py: an unreadable image or RTI refuses the render, naming the layer), kept
+    between renders until the depsgraph says they changed."""
+    scene = context.scene
+    objects = gather.visible_layers(scene)
     if not objects:
         raise RenderError("No visible layers: make layers from the selected meshes first (Make Layers)")
-    cache = {}
-    out = []
-    scene = context.scene
-    measured = measure_ops.shading_active(scene)
-    for obj in objects:
-        try:
-            layer_maps = measure_ops.shaded_materials(obj, scene) if measured else materials.layer_materials(obj)
-            maps = [material_dict(m, cache) for m in layer_maps]
-        except ValueError as error:
-            raise RenderError(f"layer '{obj.name}': {error}") from error
-        layer = {
-            "name": obj.name,
-            "mesh": bridge.mesh_arrays(obj, depsgraph, uvs=True, normals=True),
-            "materials": maps,
-            "highlight": bool(obj.strata.highlight),
-            "tint": tuple(obj.strata.tint),
-            "tint_strength": float(obj.strata.tint_strength),
-        }
-        try:
-            relit = rti.layer_input(obj, cache)  # an RTI layer: relit for the panel's light and mode
-        except rti.RtiError as error:
-            raise RenderError(str(error)) from error
-        if relit is not None:
-            layer["rti"] = relit
-        if measured:
-            measure_ops.apply_shading(layer, obj, depsgraph, scene)
-        out.append(layer)
-    return out
+    try:
+        layers, _notes = gather.render_layers(scene, depsgraph, objects, keep=True)
+    except (gather.GatherError, ValueError) as error:
+        raise RenderError(str(error)) from error
+    return layers
 
 
 def _view3d_region(context):

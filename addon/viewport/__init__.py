@@ -2,7 +2,8 @@
 """The live layer view in Blender's 3D Viewport (ARCHITECTURE.md §4): its operator, its panel
 rows and the handlers that keep it in step with the scene. One job per module:
 
-- ``local_view``: which objects are layers, and hiding Blender's own drawing of them per 3D View;
+- ``local_view``: hiding Blender's own drawing of the layers per 3D View (which layers it draws,
+  and how they are read, is the gatherer's: ``strata.gather``);
 - ``gpu_view``: the GPU resources and passes; ``shaders``: building its GLSL;
 - ``cpu_view``: the CPU renderer's image of the same view (the fallback, and the tests' reference);
 - ``draw``: the draw handler and the state of which 3D Views show the view.
@@ -11,19 +12,21 @@ rows and the handlers that keep it in step with the scene. One job per module:
 import bpy
 from bpy.app.handlers import persistent
 
-from .. import bridge
+from .. import bridge, gather
 from ..registration import NO_LAYERS, class_registration, poll_failed
 from . import cpu_view, draw, gpu_view, local_view
-from .cpu_view import native_image, native_layers
-from .draw import (disable_all, error_message, fallback, frame_time_ms, handler_installed, is_enabled, renderer,
-                   set_enabled, sync_display)
-from .local_view import restore_all, visible_layers
+from .cpu_view import native_image
+from .draw import (disable_all, error_message, fallback, frame_time_ms, handler_installed, is_enabled, notes,
+                   renderer, set_enabled, sync_display)
+from .local_view import restore_all
+
+visible_layers = gather.visible_layers  # for measure_ops, which asks the viewport
 
 NEEDS_3D_VIEW = "The layer view draws in a 3D View of Blender's window (not in --background)"
 
 __all__ = ("cpu_view", "disable_all", "draw", "draw_panel", "error_message", "fallback", "frame_time_ms",
-           "gpu_view", "handler_installed", "is_enabled", "local_view", "native_image", "native_layers",
-           "renderer", "restore_all", "set_enabled", "sync_display", "visible_layers")
+           "gpu_view", "handler_installed", "is_enabled", "local_view", "native_image", "notes", "renderer",
+           "restore_all", "set_enabled", "sync_display", "visible_layers")
 
 
 class STRATA_OT_layer_view_toggle(bpy.types.Operator):
@@ -65,11 +68,18 @@ def draw_panel(layout, context):
         box.label(text=draw.gpu_error[:200])
         if draw.fallback_view.error is not None:
             box.label(text=draw.fallback_view.error[:200])
-    elif on and not visible_layers(context.scene):
+    elif on and not gather.visible_layers(context.scene):
         layout.label(text="No visible layers", icon="INFO")
     elif on:
         ms = frame_time_ms(space)
         layout.label(text=f"Frame time: {ms:.1f} ms" if ms is not None else "Frame time: -", icon="TIME")
+    left_out = notes() if on else []
+    if left_out:  # the view draws on without what it cannot read; a render or an export would refuse
+        box = layout.box()
+        for note in left_out[:6]:
+            box.label(text=note[:200], icon="ERROR")
+        if len(left_out) > 6:
+            box.label(text=f"... and {len(left_out) - 6} more")
 
 
 # --- handlers: depsgraph changes, undo, file load

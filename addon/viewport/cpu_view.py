@@ -2,62 +2,23 @@
 """The CPU renderer's image of a 3D View's layer view: the fallback drawn while the GPU path is
 unavailable, and the reference the GPU-equals-CPU tests compare with."""
 
-import bpy
-
-from .. import bridge, measure_ops, rti
-from ..pure import materials
+from .. import bridge, gather, measure_ops, rti
 
 
-def _readable_image(image):
-    """(pixels, width, height, srgb), or None for an image without pixels: the GPU path reads a
-    missing image as no map too."""
-    try:
-        pixels, width, height = materials.image_pixels(image)
-    except ValueError:
-        return None
-    return pixels, width, height, materials.is_srgb(image)
-
-
-def native_layers(objects, depsgraph):
-    """The layers as ``_strata.render`` takes them, read exactly as the GPU path reads them
-    (same meshes, same images and sRGB flags, same factors, same tint rule)."""
-    out = []
-    scene = bpy.context.scene
-    measured = measure_ops.shading_active(scene)
-    for obj in objects:
-        layer_maps = measure_ops.shaded_materials(obj, scene) if measured else materials.layer_materials(obj)
-        mats = [materials.native_material(maps, _readable_image) for maps in layer_maps]
-        layer = {
-            "mesh": bridge.mesh_arrays(obj, depsgraph, uvs=True, normals=True),
-            "materials": mats,
-            "highlight": bool(obj.strata.highlight),
-            "name": obj.name,
-        }
-        if obj.strata.tint_strength > 0.0:
-            layer["tint"] = tuple(obj.strata.tint)
-            layer["tint_strength"] = float(obj.strata.tint_strength)
-        try:
-            relit = rti.layer_input(obj)
-        except rti.RtiError:
-            relit = None  # the GPU path shades an unreadable RTI normally too
-        if relit is not None:
-            layer["rti"] = relit
-        if measured:
-            measure_ops.apply_shading(layer, obj, depsgraph, scene)
-        out.append(layer)
-    return out
-
-
-def native_image(context, objects, width, height):
+def native_image(context, objects, width, height, notes=None):
     """The CPU renderer's image (sRGB straight-alpha float32 RGBA, bottom row first) of the
-    region's current view with the scene's settings."""
+    region's current view with the scene's settings, from the layers as the GPU path reads them
+    (gather.py, the live view's rule: what cannot be read is left out and appended to ``notes``)."""
     from .. import _strata
 
     settings = context.scene.strata
     region_data = context.region_data
     depsgraph = context.evaluated_depsgraph_get()
+    layers, left_out = gather.render_layers(context.scene, depsgraph, objects, lenient=True)
+    if notes is not None:
+        notes.extend(left_out)
     result = _strata.render(
-        native_layers(objects, depsgraph),
+        layers,
         bridge.matrix_rows(region_data.view_matrix),
         bridge.matrix_rows(region_data.window_matrix),
         width,
@@ -79,6 +40,7 @@ class Fallback:
         self.texture = None
         self.frames = 0
         self.error = None
+        self.notes = []  # what the last image left out (gather.py's live-view rule), for the panel
 
     def draw(self, context, objects, width, height, generation):
         """``generation``: the count of depsgraph updates so far; the image is redone when it changes."""
@@ -95,7 +57,9 @@ class Fallback:
             tuple(tuple(rti.shading_parameters(o).values()) for o in objects if rti.has_coefficients(o)),
         )
         if key != self.key:
-            pixels = native_image(context, objects, width, height)
+            notes = []
+            pixels = native_image(context, objects, width, height, notes)
+            self.notes = notes
             data = gpu.types.Buffer("FLOAT", len(pixels), pixels)
             self.texture = gpu.types.GPUTexture((width, height), format="SRGB8_A8", data=data)
             self.key = key

@@ -6,6 +6,7 @@ import time
 
 import bpy
 
+from .. import gather
 from . import cpu_view, gpu_view, local_view
 
 enabled_spaces = set()  # pointers of the spaces that show the layer view
@@ -66,7 +67,7 @@ def _draw_callback():
             gpu.state.depth_mask_get(),
             gpu.state.viewport_get(),
         )
-        objects = local_view.visible_layers(context.scene)
+        objects = gather.visible_layers(context.scene)
         if not objects:
             frame_ms[space.as_pointer()] = 0.0
             return
@@ -105,6 +106,14 @@ def _draw_callback():
             gpu.state.depth_mask_set(saved[2])
             gpu.state.face_culling_set("NONE")
             gpu.state.viewport_set(*saved[3])
+
+
+def notes():
+    """What the view leaves out of the layers it draws (gather.py's live-view rule: an unreadable
+    map or RTI), one line per thing, for the panel."""
+    if gpu_error is None:
+        return gpu_renderer.notes() if gpu_renderer is not None else []
+    return list(fallback_view.notes)
 
 
 def _describe(error):

@@ -21,14 +21,13 @@ from array import array
 
 import bpy
 
-from .. import bridge, measure_ops, rti
+from .. import gather, measure_ops, rti
 from ..pure import layers, materials
 
 SHADING_MODES = {"GEOMETRY": 0, "NORMAL": 1, "PBR": 2}
 
 
-def object_key(obj):
-    return getattr(obj, "session_uid", None) or obj.as_pointer()
+object_key = gather.object_key
 
 
 def _shaped(values, components):
@@ -50,6 +49,7 @@ class _LayerGPU:
         self.mesh_pointer = 0
         self.rti_texture = None  # the RTI's coefficient planes (array texture), None without RTI
         self.rti_ubo = None
+        self.notes = []  # what the gatherer left out of this layer (an unreadable map or RTI), for the panel
 
 
 _RTI_MODES = {"STANDARD": 0, "SPECULAR": 1, "DIFFUSE_GAIN": 2, "NORMALS": 3}
@@ -125,7 +125,7 @@ class Renderer:
         self.textures.clear()
         self.mark_dirty(geometry=False, material=True)
 
-    def _texture(self, image):
+    def _texture(self, gatherer, obj, image):
         if image is None:
             return None
         key = image.as_pointer()
@@ -133,10 +133,10 @@ class Renderer:
         if tex is not None:
             return tex
         gpu = self.gpu
-        try:
-            pixels, width, height = materials.image_pixels(image)
-        except ValueError:
-            return None  # a missing image reads as no map, like an unlinked socket
+        read = gatherer.image_pixels(obj, image)
+        if read is None:
+            return None  # unreadable: the layer is drawn without that map, and the panel says so
+        pixels, width, height = read
         if materials.is_srgb(image):
             fmt = "SRGB8_A8"  # texelFetch decodes to linear, exact for 8-bit texels
         elif image.is_float:
@@ -149,11 +149,9 @@ class Renderer:
         self.stats["texture_uploads"] += 1
         return tex
 
-    def _material_params(self, obj):
+    def _material_params(self, gatherer, obj):
         params = []
-        scene = bpy.context.scene
-        layer_maps = measure_ops.shaded_materials(obj, scene) if measure_ops.shading_active(scene) else None
-        for maps in layer_maps or materials.layer_materials(obj):
+        for maps in gatherer.material_maps(obj):
             flags = 0
             textures = {}
             for bit, name, sampler in (
@@ -163,7 +161,7 @@ class Renderer:
                 (self.flags.MAP_METALLIC, "metallic", "metallic_tx"),
                 (self.flags.MAP_OCCLUSION, "occlusion", "occlusion_tx"),
             ):
-                tex = self._texture(maps[name])
+                tex = self._texture(gatherer, obj, maps[name])
                 if tex is not None:
                     flags |= bit
                 textures[sampler] = tex if tex is not None else self.dummy
@@ -178,11 +176,11 @@ class Renderer:
             })
         return params
 
-    def _build_batches(self, obj, depsgraph, layer):
+    def _build_batches(self, gatherer, obj, depsgraph, layer):
         from .. import _strata
 
         gpu = self.gpu
-        mesh = bridge.mesh_arrays(obj, depsgraph, uvs=True, normals=True)  # as the CPU renderer reads it
+        mesh = gatherer.mesh(obj)  # as the CPU renderer reads it
         if measure_ops.shading_active(bpy.context.scene):
             mesh["loop_uvs"] = measure_ops.shaded_uvs(obj, depsgraph, bpy.context.scene)
         corners = _strata.viewport_corners(mesh)
@@ -205,7 +203,7 @@ class Renderer:
         layer.geometry_dirty = False
         self.stats["batch_builds"] += 1
 
-    def _rti_texture(self, obj, layer):
+    def _rti_texture(self, gatherer, obj, layer):
         """The layer's RTI coefficient planes as one RGBA32F array texture (None without RTI),
         uploaded once per set of images (a light change re-uploads nothing)."""
         layer.rti_texture = None
@@ -217,10 +215,9 @@ class Renderer:
         layer.rti_texture = self.textures.get(key)
         if layer.rti_texture is not None:
             return
-        try:
-            entry = rti.layer_input(obj)
-        except rti.RtiError:
-            return  # unreadable images: the layer is shaded without its RTI, like a missing map
+        entry = gatherer.rti(obj)
+        if entry is None:
+            return  # unreadable images (or the Measure shading): the layer is shaded without its RTI
         data = array("f")
         for plane in entry["planes"]:
             data.extend(plane)
@@ -235,11 +232,13 @@ class Renderer:
         layer = self.layers.get(key)
         if layer is None:
             layer = self.layers[key] = _LayerGPU()
+        gatherer = gather.Gatherer(bpy.context.scene, depsgraph, lenient=True)  # the live view's rule
         if layer.geometry_dirty:
-            self._build_batches(obj, depsgraph, layer)
+            self._build_batches(gatherer, obj, depsgraph, layer)
         if layer.materials_dirty:
-            layer.material_params = self._material_params(obj)
-            self._rti_texture(obj, layer)
+            layer.material_params = self._material_params(gatherer, obj)
+            self._rti_texture(gatherer, obj, layer)
+            layer.notes = gatherer.notes
             layer.materials_dirty = False
         if layer.rti_texture is not None:  # the light may change every frame (the drag widget)
             settings = obj.strata_rti
@@ -247,6 +246,10 @@ class Renderer:
             entry.update(basis=settings.basis, terms=settings.terms, color=settings.color)
             layer.rti_ubo.update(rti_uniforms(entry, rti.coefficient_plane_count(obj)))
         return layer
+
+    def notes(self):
+        """What the gatherer left out of the layers drawn (unreadable maps, RTI), for the panel."""
+        return [note for layer in self.layers.values() for note in layer.notes]
 
     def forget_missing(self, keys):
         for key in list(self.layers):

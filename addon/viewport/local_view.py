@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Which objects the layer view draws, and hiding Blender's own drawing of them per 3D View.
+"""Hiding Blender's own drawing of the layers per 3D View (which layers the view draws is
+gather.visible_layers).
 
 In each 3D View that shows the layer view, the layers are left out with local view (every object
 but the layers is in that view's local view), so the objects stay visible everywhere else: other
@@ -8,26 +9,6 @@ and unregistering leave it too.
 """
 
 import bpy
-
-from .. import bridge
-
-def _user_visible(obj):
-    """Whether the user shows the object (call it outside any 3D View: see visible_layers)."""
-    try:
-        return obj.visible_get()
-    except RuntimeError:  # not in the view layer
-        return False
-
-
-def visible_layers(scene):
-    """The layer objects the view draws, outermost first: marked as layers and shown by the user."""
-    # Object.visible_get() answers for the context's 3D View, whose local view (the layer view's
-    # own) leaves the layers out: ask outside any area, where it is the view layer's visibility
-    context = bpy.context
-    if context.area is None:
-        return [o for o in bridge.layer_objects(scene) if _user_visible(o)]
-    with context.temp_override(area=None, region=None):
-        return [o for o in bridge.layer_objects(scene) if _user_visible(o)]
 
 
 # Blender's own drawing of the layers is hidden per 3D View with local view (the same as the

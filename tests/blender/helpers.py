@@ -51,3 +51,28 @@ def addon_module():
     """The add-on's module name for addon_utils: the extension's when the runner installed the zip
     (Blender 4.2+), the legacy add-on's otherwise. Tests import it as ``strata`` either way."""
     return os.environ.get("STRATA_ADDON_MODULE", "strata")
+
+
+def missing_image_on(obj):
+    """Links an image whose file is gone (saved, loaded, deleted, reloaded) as ``obj``'s base
+    colour; returns the image."""
+    folder = temp_dir("missing_image")
+    path = os.path.join(folder, "gone.png")
+    source = bpy.data.images.new("Source", 4, 4)
+    source.filepath_raw = path
+    source.file_format = "PNG"
+    source.save()
+    image = bpy.data.images.load(path, check_existing=False)
+    material = bpy.data.materials.new("Painted")
+    material.use_nodes = True
+    tree = material.node_tree
+    node = tree.nodes.new("ShaderNodeTexImage")
+    node.image = image
+    bsdf = next(n for n in tree.nodes if n.type == "BSDF_PRINCIPLED")
+    tree.links.new(node.outputs["Color"], bsdf.inputs["Base Color"])
+    obj.data.materials.clear()
+    obj.data.materials.append(material)
+    os.remove(path)
+    os.rmdir(folder)
+    image.reload()
+    return image

@@ -7,7 +7,7 @@ import unittest
 import bpy
 
 import helpers
-from strata import viewport
+from strata import gather, viewport
 
 
 class LayerViewBackgroundTest(unittest.TestCase):
@@ -33,19 +33,33 @@ class LayerViewBackgroundTest(unittest.TestCase):
         self.assertTrue(hidden.hide_get(), "the layer the user had hidden stays hidden")
         self.assertFalse(shown.strata.view_hidden or hidden.strata.view_hidden)
 
-    def test_the_cpu_image_of_a_view_uses_the_layers_as_the_gpu_path_reads_them(self):
+    def test_the_live_view_reads_the_layers_through_the_gatherer_with_every_tint(self):
         helpers.reset_scene()
         outer = helpers.add_cube("Outer", size=2.0, layer_index=0)
         inner = helpers.add_cube("Inner", size=1.0, layer_index=1)
         inner.strata.highlight = True
         inner.strata.tint_strength = 0.5
         depsgraph = bpy.context.evaluated_depsgraph_get()
-        layers = viewport.native_layers([outer, inner], depsgraph)
+        layers, notes = gather.render_layers(bpy.context.scene, depsgraph, [outer, inner], lenient=True)
+        self.assertEqual(notes, [])
         self.assertEqual([layer["name"] for layer in layers], ["Outer", "Inner"])
         self.assertEqual([layer["highlight"] for layer in layers], [False, True])
-        self.assertNotIn("tint", layers[0], "no tint without a tint strength, as on the GPU")
-        self.assertEqual(layers[1]["tint_strength"], 0.5)
+        self.assertEqual([layer["tint_strength"] for layer in layers], [0.0, 0.5], "the render's inputs exactly")
         self.assertEqual(len(layers[0]["mesh"]["tri_vertices"]), 12 * 3)
+
+    def test_the_live_view_draws_a_layer_without_its_missing_image_and_says_which(self):
+        helpers.reset_scene()
+        outer = helpers.add_cube("Outer", size=2.0, layer_index=0)
+        image = helpers.missing_image_on(outer)
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        layers, notes = gather.render_layers(bpy.context.scene, depsgraph, [outer], lenient=True)
+        self.assertNotIn("base_color", layers[0]["materials"][0], "drawn without the map")
+        self.assertEqual(len(notes), 1)
+        self.assertIn("layer 'Outer'", notes[0])
+        self.assertIn(f"image '{image.name}' has no pixels", notes[0])
+        with self.assertRaises(gather.GatherError) as refused:  # what a render or an export is told
+            gather.render_layers(bpy.context.scene, depsgraph, [outer])
+        self.assertIn(f"layer 'Outer': image '{image.name}' has no pixels", str(refused.exception))
 
 
 if __name__ == "__main__":

@@ -136,6 +136,26 @@ class RenderLayerViewTest(unittest.TestCase):
         pixels = self.render()
         self.assertPixel(pixels, 16, 16, face_on(RED))
 
+    def test_a_missing_image_refuses_the_render_naming_the_layer_and_the_image(self):
+        image = helpers.missing_image_on(self.outer)
+        with self.assertRaises(RuntimeError) as refused:
+            bpy.ops.strata.render_layer_view(width=SIZE, height=SIZE)
+        self.assertIn(f"layer 'Outer': image '{image.name}' has no pixels", str(refused.exception))
+
+    def test_a_second_render_reuses_the_meshes_read_until_the_depsgraph_says_they_changed(self):
+        from strata import render
+
+        first = render.gather_layers(bpy.context, bpy.context.evaluated_depsgraph_get())
+        again = render.gather_layers(bpy.context, bpy.context.evaluated_depsgraph_get())
+        self.assertIs(again[1]["mesh"]["positions"], first[1]["mesh"]["positions"], "not read again")
+        self.assertPixel(self.render(), 7, 16, face_on(RED))
+        for vertex in self.inner.data.vertices:  # the inner cube grows to 1.8 (edited: a geometry update)
+            vertex.co *= 1.8
+        self.inner.data.update()
+        self.assertPixel(self.render(), 7, 16, mean(face_on(RED), face_on(BLUE)))
+        self.inner.location.x = 5.0  # moved away
+        self.assertPixel(self.render(), 16, 16, face_on(RED))
+
     def test_both_methods_give_the_same_image(self):
         self.scene.strata.shading = "PBR"
         fast = self.render(method="PER_LAYER")

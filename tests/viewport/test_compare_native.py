@@ -237,6 +237,33 @@ class CompareWithNativeRendererTest(unittest.TestCase):
         finally:
             self.space.clip_start = clip_start
 
+    def test_a_missing_image_is_drawn_without_its_map_like_the_cpu_renderer_and_named_in_the_panel(self):
+        import tempfile
+
+        self.new_scene("VESSEL")
+        self.set_view((math.radians(90), 0.0, 0.0))
+        folder = tempfile.mkdtemp(prefix="strata_missing_view_")
+        path = os.path.join(folder, "gone.png")
+        source = bpy.data.images.new("Gone Source", 8, 8)
+        source.filepath_raw = path
+        source.file_format = "PNG"
+        source.save()
+        image = bpy.data.images.load(path, check_existing=False)
+        os.remove(path)
+        os.rmdir(folder)
+        image.reload()  # its file is gone: no pixels
+        outer = self.layers[0]
+        tree = outer.material_slots[0].material.node_tree
+        node = tree.nodes.new("ShaderNodeTexImage")
+        node.image = image
+        bsdf = next(n for n in tree.nodes if n.type == "BSDF_PRINCIPLED")
+        tree.links.new(node.outputs["Color"], bsdf.inputs["Base Color"])
+        self.check("vessel_missing_image")  # still drawn, the same as the CPU renderer's image
+        notes = self.viewport.notes()
+        self.assertEqual(len(notes), 1, notes)
+        self.assertIn(f"layer '{outer.name}': image '{image.name}' has no pixels", notes[0])
+        self.assertIn("shown without that map", notes[0])
+
     def test_vessel_alpha_blend_comparison_mode(self):
         self.new_scene("VESSEL")
         self.set_view((math.radians(70), 0.0, math.radians(30)))

@@ -1,0 +1,246 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The one scene gatherer: Blender's layers as the native core takes them.
+
+Every consumer reads the scene here, under the same rules: Render Layer View (render.py), the
+live view's GPU side (viewport/gpu_view.py: which images, maps, tint and RTI a layer uses) and
+its CPU fallback (viewport/cpu_view.py, the GPU-equals-CPU tests' reference), and the print
+export (export.py). Meshes come from bridge.mesh_arrays, maps from the Principled BSDF
+(pure/materials.py) or the Measure shading (measure_ops), the RTI from rti.layer_input.
+
+What cannot be read is treated alike everywhere, by who is asking:
+
+- **A render or an export refuses** (``GatherError``) when a layer's image has no pixels (a
+  missing or corrupt file) or its RTI coefficient images cannot be read; the message names the
+  layer and the image. A file that silently lacks a texture the scene shows would be wrong.
+- **The live view draws on** (``lenient=True``): the layer is shaded without that map, or without
+  its RTI, and ``notes`` says which, for the panel. One missing file must not blank the view.
+- **A tint** is always passed with its strength; a strength of 0 tints nothing (the native
+  renderer and the shader both skip it), so both views and the render take the same inputs.
+
+Render Layer View keeps what it read between renders (``Store``): the gathered meshes and image
+pixels stay until a depsgraph update says the object, its mesh or the image changed (the same
+updates the live view re-uploads on), or a frame change, undo or file load; a second render of
+an unchanged scene reads nothing again.
+"""
+
+import bpy
+from bpy.app.handlers import persistent
+
+from . import bridge, measure_ops, rti
+from .pure import materials
+
+
+class GatherError(Exception):
+    """A layer's data that a render or an export cannot use; the message names the layer and what."""
+
+
+def _user_visible(obj):
+    """Whether the user shows the object (call it outside any 3D View: see visible_layers)."""
+    try:
+        return obj.visible_get()
+    except RuntimeError:  # not in the view layer
+        return False
+
+
+def visible_layers(scene):
+    """The layer objects the views and the render draw, outermost first: marked as layers and
+    shown by the user."""
+    # Object.visible_get() answers for the context's 3D View, whose local view (the layer view's
+    # own) leaves the layers out: ask outside any area, where it is the view layer's visibility
+    context = bpy.context
+    if context.area is None:
+        return [o for o in bridge.layer_objects(scene) if _user_visible(o)]
+    with context.temp_override(area=None, region=None):
+        return [o for o in bridge.layer_objects(scene) if _user_visible(o)]
+
+
+def object_key(data):
+    """A key of an (original) object or image, never reused for another in this session (a
+    pointer may be, once the first is deleted)."""
+    return getattr(data, "session_uid", None) or data.as_pointer()
+
+
+# --- what is kept between renders
+
+
+class Store:
+    """Meshes and image pixels read for earlier renders, dropped on the depsgraph updates that
+    change them (module handlers below). Meshes are keyed by object and the bridge options,
+    checked against the object's mesh and world matrix; images by the image, checked against its
+    size."""
+
+    def __init__(self):
+        self.meshes = {}  # (object key, uvs, normals) -> (mesh pointer, matrix, mesh dict)
+        self.images = {}  # image key -> (size, pixels, width, height)
+
+    def clear(self):
+        self.meshes.clear()
+        self.images.clear()
+
+    def drop_object(self, key):
+        for entry in [k for k in self.meshes if k[0] == key]:
+            del self.meshes[entry]
+
+    def drop_mesh(self, mesh_pointer):
+        for entry in [k for k, v in self.meshes.items() if v[0] == mesh_pointer]:
+            del self.meshes[entry]
+
+    def mesh(self, obj, depsgraph, uvs, normals):
+        key = (object_key(obj), uvs, normals)
+        matrix = tuple(bridge.matrix_rows(obj.matrix_world))
+        kept = self.meshes.get(key)
+        if kept is not None and kept[0] == obj.data.as_pointer() and kept[1] == matrix:
+            return dict(kept[2])  # a new dict: callers may replace an entry (Measure's UVs)
+        mesh = bridge.mesh_arrays(obj, depsgraph, uvs=uvs, normals=normals)
+        self.meshes[key] = (obj.data.as_pointer(), matrix, mesh)
+        return dict(mesh)
+
+    def pixels(self, image):
+        key = object_key(image)
+        size = tuple(image.size)
+        kept = self.images.get(key)
+        if kept is not None and kept[0] == size:
+            return kept[1:]
+        entry = materials.image_pixels(image)
+        self.images[key] = (size,) + entry
+        return entry
+
+
+store = Store()
+
+
+@persistent
+def _on_depsgraph_update(_scene, depsgraph):
+    for update in depsgraph.updates:
+        data = update.id
+        if isinstance(data, bpy.types.Object):
+            if update.is_updated_geometry or update.is_updated_transform:
+                store.drop_object(object_key(data.original))
+        elif isinstance(data, bpy.types.Mesh):
+            store.drop_mesh(data.original.as_pointer())
+        elif isinstance(data, bpy.types.Image):
+            store.images.pop(object_key(data.original), None)
+
+
+@persistent
+def _on_scene_replaced(*_args):
+    store.clear()  # a frame change moves shape keys and animation; undo and loading replace the data
+
+
+_HANDLERS = (
+    ("depsgraph_update_post", _on_depsgraph_update),
+    ("frame_change_post", _on_scene_replaced),
+    ("undo_post", _on_scene_replaced),
+    ("redo_post", _on_scene_replaced),
+    ("load_pre", _on_scene_replaced),
+)
+
+
+def register():
+    for name, function in _HANDLERS:
+        getattr(bpy.app.handlers, name).append(function)
+
+
+def unregister():
+    for name, function in _HANDLERS:
+        handlers = getattr(bpy.app.handlers, name)
+        if function in handlers:
+            handlers.remove(function)
+    store.clear()
+
+
+# --- one layer's inputs
+
+
+class Gatherer:
+    """Reads layers for one consumer. ``lenient``: the live view's rule (what cannot be read is
+    left out and noted in ``notes``); otherwise GatherError. ``keep``: read through ``store``
+    (Render Layer View), else read anew and keep nothing (the GPU view keeps its own uploads)."""
+
+    def __init__(self, scene, depsgraph=None, *, lenient=False, keep=False):
+        self.scene = scene
+        self.depsgraph = depsgraph
+        self.lenient = lenient
+        self.keep = keep
+        self.measured = measure_ops.shading_active(scene)
+        self.notes = []  # lenient: "layer 'X': ..." for each thing left out
+        self._pixels = {}  # image pointer -> (pixels, width, height), for this gathering
+        self._rti_planes = {}  # rti.layer_input's cache: each coefficient image read once
+
+    def _refuse_or_note(self, obj, message, consequence):
+        if not self.lenient:
+            raise GatherError(f"layer '{obj.name}': {message}")
+        note = f"layer '{obj.name}': {message}; {consequence}"
+        if note not in self.notes:
+            self.notes.append(note)
+
+    def material_maps(self, obj):
+        """One maps dict (pure/materials.material_maps) per material slot of the layer, as the
+        scene's shading shows it (the Measure shading's colour map, or the Principled BSDF)."""
+        if self.measured:
+            return measure_ops.shaded_materials(obj, self.scene)
+        return materials.layer_materials(obj)
+
+    def image_pixels(self, obj, image):
+        """(pixels, width, height) of one of the layer's images, or None where the live view
+        leaves an unreadable one out."""
+        key = image.as_pointer()
+        if key not in self._pixels:
+            try:
+                self._pixels[key] = store.pixels(image) if self.keep else materials.image_pixels(image)
+            except ValueError as error:
+                self._pixels[key] = None
+                self._refuse_or_note(obj, str(error), "shown without that map")
+        return self._pixels[key]
+
+    def native_materials(self, obj, layer_maps=None):
+        """The layer's materials as ``_strata.render`` takes them (images as pixel tuples)."""
+
+        def entry(image):
+            read = self.image_pixels(obj, image)
+            return None if read is None else read + (materials.is_srgb(image),)
+
+        return [materials.native_material(maps, entry) for maps in layer_maps or self.material_maps(obj)]
+
+    def rti(self, obj):
+        """The layer's RTI input (rti.layer_input), or None: without RTI, in the Measure shading
+        (the colour map alone), or where the live view leaves unreadable RTI images out."""
+        if self.measured:
+            return None
+        try:
+            return rti.layer_input(obj, self._rti_planes)
+        except rti.RtiError as error:
+            self._refuse_or_note(obj, str(error).removeprefix(f"'{obj.name}': "), "shaded without its RTI")
+            return None
+
+    def mesh(self, obj, *, uvs=True, normals=True):
+        if self.keep:
+            return store.mesh(obj, self.depsgraph, uvs, normals)
+        return bridge.mesh_arrays(obj, self.depsgraph, uvs=uvs, normals=normals)
+
+    def render_layer(self, obj):
+        """One layer dict of ``_strata.render``."""
+        layer = {
+            "name": obj.name,
+            "mesh": self.mesh(obj),
+            "materials": self.native_materials(obj),
+            "highlight": bool(obj.strata.highlight),
+            "tint": tuple(obj.strata.tint),
+            "tint_strength": float(obj.strata.tint_strength),
+        }
+        relit = self.rti(obj)
+        if relit is not None:
+            layer["rti"] = relit
+        if self.measured:
+            measure_ops.apply_shading(layer, obj, self.depsgraph, self.scene)
+        return layer
+
+    def render_layers(self, objects):
+        return [self.render_layer(obj) for obj in objects]
+
+
+def render_layers(scene, depsgraph, objects=None, *, lenient=False, keep=False):
+    """(layers, notes): the visible layers (or ``objects``) as ``_strata.render`` takes them."""
+    gatherer = Gatherer(scene, depsgraph, lenient=lenient, keep=keep)
+    layers = gatherer.render_layers(visible_layers(scene) if objects is None else objects)
+    return layers, gatherer.notes
