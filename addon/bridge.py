@@ -63,6 +63,15 @@ def mesh_arrays(obj, depsgraph, *, uvs=True, normals=True, tangents=False):
     loop triangles and split normals are the slow ones); the native prepare_mesh transforms,
     triangulates exactly as Blender's loop triangles and computes the corner normals.
     """
+    prepare, finish = mesh_reading(obj, depsgraph, uvs=uvs, normals=normals, tangents=tangents)
+    return finish(prepare())
+
+
+def mesh_reading(obj, depsgraph, *, uvs=True, normals=True, tangents=False):
+    """mesh_arrays in two steps: reads Blender's arrays now and returns (prepare, finish):
+    ``prepare()`` is the native prepare_mesh, which touches no Blender data and releases the GIL,
+    so it may run on another thread while this one reads the next mesh; ``finish(prepared)``
+    adds the UVs (and tangents) on this thread and returns mesh_arrays' dict."""
     obj_eval = obj.evaluated_get(depsgraph)
     mesh = obj_eval.data  # the evaluated mesh: modifiers applied, nothing copied
     vertex_count, loop_count, face_count = len(mesh.vertices), len(mesh.loops), len(mesh.polygons)
@@ -81,18 +90,25 @@ def mesh_arrays(obj, depsgraph, *, uvs=True, normals=True, tangents=False):
     extra = {}
     if normals:
         extra.update(_normal_arrays(obj_eval, mesh))
-    out = _strata.prepare_mesh(positions, loop_vertices, starts, totals, matrix=matrix_rows(obj_eval.matrix_world),
-                               face_materials=face_materials, material_count=material_count, normals=normals,
-                               **extra)
-    uv_layer = mesh.uv_layers.active
-    if uvs and uv_layer is not None:
-        out["loop_uvs"] = floats(loop_count * 2)
-        uv_layer.data.foreach_get("uv", out["loop_uvs"])
-    if tangents and uv_layer is not None:
-        packed = _world_tangents(obj_eval, uv_layer.name, loop_count)
-        if packed is not None:
-            out["loop_tangents"] = packed
-    return out
+    matrix = matrix_rows(obj_eval.matrix_world)
+
+    def prepare():
+        return _strata.prepare_mesh(positions, loop_vertices, starts, totals, matrix=matrix,
+                                    face_materials=face_materials, material_count=material_count, normals=normals,
+                                    **extra)
+
+    def finish(out):
+        uv_layer = mesh.uv_layers.active
+        if uvs and uv_layer is not None:
+            out["loop_uvs"] = floats(loop_count * 2)
+            uv_layer.data.foreach_get("uv", out["loop_uvs"])
+        if tangents and uv_layer is not None:
+            packed = _world_tangents(obj_eval, uv_layer.name, loop_count)
+            if packed is not None:
+                out["loop_tangents"] = packed
+        return out
+
+    return prepare, finish
 
 
 def _normal_arrays(obj_eval, mesh):

@@ -23,6 +23,8 @@ updates the live view re-uploads on), or a frame change, undo or file load; a se
 an unchanged scene reads nothing again.
 """
 
+from concurrent.futures import ThreadPoolExecutor
+
 import bpy
 from bpy.app.handlers import persistent
 
@@ -63,11 +65,16 @@ def object_key(data):
 # --- what is kept between renders
 
 
+# image pixels are kept as float32 copies (4 bytes a channel, 4x Blender's own 8-bit buffer): at
+# most this much, the most recently used first (one 4096 x 4096 image); meshes are always kept
+KEEP_IMAGE_BYTES = 256 * 2**20
+
+
 class Store:
     """Meshes and image pixels read for earlier renders, dropped on the depsgraph updates that
     change them (module handlers below). Meshes are keyed by object and the bridge options,
     checked against the object's mesh and world matrix; images by the image, checked against its
-    size."""
+    size, up to KEEP_IMAGE_BYTES."""
 
     def __init__(self):
         self.meshes = {}  # (object key, uvs, normals) -> (mesh pointer, matrix, mesh dict)
@@ -85,24 +92,35 @@ class Store:
         for entry in [k for k, v in self.meshes.items() if v[0] == mesh_pointer]:
             del self.meshes[entry]
 
-    def mesh(self, obj, depsgraph, uvs, normals):
-        key = (object_key(obj), uvs, normals)
-        matrix = tuple(bridge.matrix_rows(obj.matrix_world))
-        kept = self.meshes.get(key)
-        if kept is not None and kept[0] == obj.data.as_pointer() and kept[1] == matrix:
+    def kept_mesh(self, obj, uvs, normals):
+        """The mesh dict read for ``obj`` before, or None (never read, or changed since)."""
+        kept = self.meshes.get((object_key(obj), uvs, normals))
+        unchanged = kept is not None and kept[0] == obj.data.as_pointer()
+        if unchanged and kept[1] == tuple(bridge.matrix_rows(obj.matrix_world)):
             return dict(kept[2])  # a new dict: callers may replace an entry (Measure's UVs)
-        mesh = bridge.mesh_arrays(obj, depsgraph, uvs=uvs, normals=normals)
-        self.meshes[key] = (obj.data.as_pointer(), matrix, mesh)
+        return None
+
+    def keep_mesh(self, obj, uvs, normals, mesh):
+        matrix = tuple(bridge.matrix_rows(obj.matrix_world))
+        self.meshes[(object_key(obj), uvs, normals)] = (obj.data.as_pointer(), matrix, mesh)
         return dict(mesh)
+
+    def _kept_image_bytes(self):
+        return sum(len(kept[1]) * kept[1].itemsize for kept in self.images.values())
 
     def pixels(self, image):
         key = object_key(image)
         size = tuple(image.size)
-        kept = self.images.get(key)
+        kept = self.images.pop(key, None)
         if kept is not None and kept[0] == size:
+            self.images[key] = kept  # now the most recently used
             return kept[1:]
         entry = materials.image_pixels(image)
-        self.images[key] = (size,) + entry
+        nbytes = len(entry[0]) * entry[0].itemsize
+        if nbytes <= KEEP_IMAGE_BYTES:  # the least recently used go first to make room
+            while self.images and self._kept_image_bytes() + nbytes > KEEP_IMAGE_BYTES:
+                del self.images[next(iter(self.images))]
+            self.images[key] = (size,) + entry
         return entry
 
 
@@ -214,29 +232,46 @@ class Gatherer:
             return None
 
     def mesh(self, obj, *, uvs=True, normals=True):
-        if self.keep:
-            return store.mesh(obj, self.depsgraph, uvs, normals)
-        return bridge.mesh_arrays(obj, self.depsgraph, uvs=uvs, normals=normals)
+        return self.start_mesh(obj, None, uvs=uvs, normals=normals)()
 
-    def render_layer(self, obj):
-        """One layer dict of ``_strata.render``."""
-        layer = {
-            "name": obj.name,
-            "mesh": self.mesh(obj),
-            "materials": self.native_materials(obj),
-            "highlight": bool(obj.strata.highlight),
-            "tint": tuple(obj.strata.tint),
-            "tint_strength": float(obj.strata.tint_strength),
-        }
-        relit = self.rti(obj)
-        if relit is not None:
-            layer["rti"] = relit
-        if self.measured:
-            measure_ops.apply_shading(layer, obj, self.depsgraph, self.scene)
-        return layer
+    def start_mesh(self, obj, pool, *, uvs=True, normals=True):
+        """Reads the layer's mesh from Blender now and returns a function that gives its dict
+        (bridge.mesh_arrays'); with a ``pool``, the native half runs there meanwhile."""
+        kept = store.kept_mesh(obj, uvs, normals) if self.keep else None
+        if kept is not None:
+            return lambda: kept
+        prepare, finish = bridge.mesh_reading(obj, self.depsgraph, uvs=uvs, normals=normals)
+        prepared = pool.submit(prepare) if pool is not None else None
+
+        def get():
+            mesh = finish(prepared.result() if prepared is not None else prepare())
+            return store.keep_mesh(obj, uvs, normals, mesh) if self.keep else mesh
+
+        return get
 
     def render_layers(self, objects):
-        return [self.render_layer(obj) for obj in objects]
+        """The layer dicts of ``_strata.render``. Each mesh's native half (prepare_mesh, without
+        the GIL) runs on a helper thread while this one reads the next mesh and the images."""
+        with ThreadPoolExecutor(max_workers=1, thread_name_prefix="strata-gather") as pool:
+            meshes = [self.start_mesh(obj, pool) for obj in objects]
+            layers = []
+            for obj in objects:
+                layer = {
+                    "name": obj.name,
+                    "materials": self.native_materials(obj),
+                    "highlight": bool(obj.strata.highlight),
+                    "tint": tuple(obj.strata.tint),
+                    "tint_strength": float(obj.strata.tint_strength),
+                }
+                relit = self.rti(obj)
+                if relit is not None:
+                    layer["rti"] = relit
+                layers.append(layer)
+            for obj, layer, mesh in zip(objects, layers, meshes):
+                layer["mesh"] = mesh()
+                if self.measured:
+                    measure_ops.apply_shading(layer, obj, self.depsgraph, self.scene)
+        return layers
 
 
 def render_layers(scene, depsgraph, objects=None, *, lenient=False, keep=False):

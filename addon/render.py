@@ -19,6 +19,7 @@ a folder (the demo's renders).
 """
 
 import os
+import threading
 
 import bpy
 from bpy.props import BoolProperty, EnumProperty, IntProperty, StringProperty
@@ -118,12 +119,9 @@ def render_arguments(context, *, use_camera=True, width=0, height=0, method="PER
 # --- results (main thread)
 
 
-def store_image(result, context=None):
+def store_image(result):
     """Writes the render into the image "Strata Layer View" (made or resized as needed); returns
-    the image. With `context`, the Measure shading's legend is drawn into the result first when
-    the scene asks for it (so a saved file carries it too)."""
-    if context is not None:
-        measure_ops.add_legend(result, context.scene)
+    the image."""
     width, height = result["width"], result["height"]
     image = bpy.data.images.get(IMAGE_NAME)
     if image is None:
@@ -155,9 +153,9 @@ def show_image(context, image):
     return editors
 
 
-def save_image(result, filepath):
-    """Writes the render to a .png or .exr file (the folder is made if needed), whole or not at
-    all; returns the path."""
+def image_path(filepath):
+    """The absolute path a render is saved to (its folder made if needed); refuses a name that
+    is not .png or .exr."""
     path = bpy.path.abspath(filepath)
     if os.path.splitext(path)[1].lower() not in (".png", ".exr"):
         raise RenderError(f"'{filepath}': the file name must end in .png or .exr")
@@ -167,10 +165,16 @@ def save_image(result, filepath):
             os.makedirs(folder, exist_ok=True)
         except OSError as error:  # not writable, or a file in the way
             raise RenderError(f"cannot make the folder '{folder}' for '{filepath}': {error.strerror}") from None
+    return path
+
+
+def write_file(result, path):
+    """Writes the render to ``path`` (.png or .exr), whole or not at all. Touches no Blender
+    data: it runs on a writer thread (the native writer releases the GIL)."""
     # written under a temporary name (same extension: it picks the format) and renamed, so a
     # failure (a full disk, a killed farm job) never leaves a partial image under the real name
     stem, extension = os.path.splitext(path)
-    temporary = f"{stem}.{os.getpid()}.partial{extension}"
+    temporary = f"{stem}.{os.getpid()}.{threading.get_ident()}.partial{extension}"
     try:
         _strata.write_render(temporary, result["pixels"], result["width"], result["height"])
         os.replace(temporary, path)
@@ -184,13 +188,48 @@ def save_image(result, filepath):
     return path
 
 
+class _Writer(threading.Thread):
+    """write_file on its own thread, so the file is encoded while the main thread fills the
+    Blender image (and never blocks the main thread alone)."""
+
+    def __init__(self, result, path):
+        super().__init__(name="strata-render-write", daemon=True)
+        self.result, self.path, self.error = result, path, None
+
+    def run(self):
+        try:
+            write_file(self.result, self.path)
+        except RenderError as error:
+            self.error = error
+
+
+def store_and_save(result, context, filepath=""):
+    """The render into the image "Strata Layer View" and, with ``filepath``, into that file (on a
+    writer thread, at the same time); returns (image, path)."""
+    measure_ops.add_legend(result, context.scene)  # before the file is written: it carries the legend too
+    try:
+        path = image_path(filepath) if filepath else None
+    except RenderError:
+        store_image(result)  # the render itself is kept
+        raise
+    writer = _Writer(result, path) if path else None
+    if writer is not None:
+        writer.start()
+    try:
+        image = store_image(result)
+    finally:
+        if writer is not None:
+            writer.join()
+    if writer is not None and writer.error is not None:
+        raise writer.error
+    return image, path
+
+
 def render_to_image(context, *, filepath="", use_camera=True, width=0, height=0, method="PER_LAYER", threads=0):
     """The operator's work, synchronously: render, store in the image, save; returns (image, path)."""
     result = _strata.render(**render_arguments(context, use_camera=use_camera, width=width, height=height,
                                                method=method, threads=threads))
-    image = store_image(result, context=context)
-    path = save_image(result, filepath) if filepath else None
-    return image, path
+    return store_and_save(result, context, filepath)
 
 
 # --- the operator
@@ -268,8 +307,7 @@ class STRATA_OT_render_layer_view(jobs.NativeJobOperator, bpy.types.Operator):
 
     def job_done(self, context, result):
         try:
-            image = store_image(result, context=context)
-            path = save_image(result, self.filepath) if self.filepath else None
+            image, path = store_and_save(result, context, self.filepath)
         except self.job_errors as error:  # the file may not be writable
             return self.report_failure(error)
         show_image(context, image)  # only a render started from the UI (scripts use run_now)
