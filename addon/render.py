@@ -19,12 +19,12 @@ a folder (the demo's renders).
 """
 
 import os
+import threading
 
 import bpy
 from bpy.props import BoolProperty, EnumProperty, IntProperty, StringProperty
 
-from . import _strata, bridge, jobs, measure_ops, rti, viewport
-from .pure import materials
+from . import _strata, bridge, gather, jobs, measure_ops
 from .registration import StrataSubPanel, class_registration
 
 IMAGE_NAME = "Strata Layer View"
@@ -38,54 +38,19 @@ class RenderError(Exception):
 # --- gathering (main thread)
 
 
-def _image_entry(image, cache):
-    """(pixels, width, height, srgb) of a Blender image, read once per render."""
-    key = image.name
-    if key not in cache:
-        pixels, width, height = materials.image_pixels(image)
-        cache[key] = (pixels, width, height, materials.is_srgb(image))
-    return cache[key]
-
-
-def material_dict(maps, cache):
-    """A materials.material_maps() dict with its images as pixel buffers, for _strata.render
-    (an unreadable image is an error here: the render would not show what the user sees)."""
-    return materials.native_material(maps, lambda image: _image_entry(image, cache))
-
-
 def gather_layers(context, depsgraph):
-    """The visible layer objects as _strata.render layer dicts, outermost first."""
-    objects = viewport.visible_layers(context.scene)
+    """The visible layer objects as _strata.render layer dicts, outermost first, read through the
+    gatherer (gather.py: an unreadable image or RTI refuses the render, naming the layer), kept
+    between renders until the depsgraph says they changed."""
+    scene = context.scene
+    objects = gather.visible_layers(scene)
     if not objects:
         raise RenderError("No visible layers: make layers from the selected meshes first (Make Layers)")
-    cache = {}
-    out = []
-    scene = context.scene
-    measured = measure_ops.shading_active(scene)
-    for obj in objects:
-        try:
-            layer_maps = measure_ops.shaded_materials(obj, scene) if measured else materials.layer_materials(obj)
-            maps = [material_dict(m, cache) for m in layer_maps]
-        except ValueError as error:
-            raise RenderError(f"layer '{obj.name}': {error}") from error
-        layer = {
-            "name": obj.name,
-            "mesh": bridge.mesh_arrays(obj, depsgraph, uvs=True, normals=True),
-            "materials": maps,
-            "highlight": bool(obj.strata.highlight),
-            "tint": tuple(obj.strata.tint),
-            "tint_strength": float(obj.strata.tint_strength),
-        }
-        try:
-            relit = rti.layer_input(obj, cache)  # an RTI layer: relit for the panel's light and mode
-        except rti.RtiError as error:
-            raise RenderError(str(error)) from error
-        if relit is not None:
-            layer["rti"] = relit
-        if measured:
-            measure_ops.apply_shading(layer, obj, depsgraph, scene)
-        out.append(layer)
-    return out
+    try:
+        layers, _notes = gather.render_layers(scene, depsgraph, objects, keep=True)
+    except (gather.GatherError, ValueError) as error:
+        raise RenderError(str(error)) from error
+    return layers
 
 
 def _view3d_region(context):
@@ -154,12 +119,9 @@ def render_arguments(context, *, use_camera=True, width=0, height=0, method="PER
 # --- results (main thread)
 
 
-def store_image(result, context=None):
+def store_image(result):
     """Writes the render into the image "Strata Layer View" (made or resized as needed); returns
-    the image. With `context`, the Measure shading's legend is drawn into the result first when
-    the scene asks for it (so a saved file carries it too)."""
-    if context is not None:
-        measure_ops.add_legend(result, context.scene)
+    the image."""
     width, height = result["width"], result["height"]
     image = bpy.data.images.get(IMAGE_NAME)
     if image is None:
@@ -191,9 +153,9 @@ def show_image(context, image):
     return editors
 
 
-def save_image(result, filepath):
-    """Writes the render to a .png or .exr file (the folder is made if needed), whole or not at
-    all; returns the path."""
+def image_path(filepath):
+    """The absolute path a render is saved to (its folder made if needed); refuses a name that
+    is not .png or .exr."""
     path = bpy.path.abspath(filepath)
     if os.path.splitext(path)[1].lower() not in (".png", ".exr"):
         raise RenderError(f"'{filepath}': the file name must end in .png or .exr")
@@ -203,10 +165,16 @@ def save_image(result, filepath):
             os.makedirs(folder, exist_ok=True)
         except OSError as error:  # not writable, or a file in the way
             raise RenderError(f"cannot make the folder '{folder}' for '{filepath}': {error.strerror}") from None
+    return path
+
+
+def write_file(result, path):
+    """Writes the render to ``path`` (.png or .exr), whole or not at all. Touches no Blender
+    data: it runs on a writer thread (the native writer releases the GIL)."""
     # written under a temporary name (same extension: it picks the format) and renamed, so a
     # failure (a full disk, a killed farm job) never leaves a partial image under the real name
     stem, extension = os.path.splitext(path)
-    temporary = f"{stem}.{os.getpid()}.partial{extension}"
+    temporary = f"{stem}.{os.getpid()}.{threading.get_ident()}.partial{extension}"
     try:
         _strata.write_render(temporary, result["pixels"], result["width"], result["height"])
         os.replace(temporary, path)
@@ -220,13 +188,48 @@ def save_image(result, filepath):
     return path
 
 
+class _Writer(threading.Thread):
+    """write_file on its own thread, so the file is encoded while the main thread fills the
+    Blender image (and never blocks the main thread alone)."""
+
+    def __init__(self, result, path):
+        super().__init__(name="strata-render-write", daemon=True)
+        self.result, self.path, self.error = result, path, None
+
+    def run(self):
+        try:
+            write_file(self.result, self.path)
+        except RenderError as error:
+            self.error = error
+
+
+def store_and_save(result, context, filepath=""):
+    """The render into the image "Strata Layer View" and, with ``filepath``, into that file (on a
+    writer thread, at the same time); returns (image, path)."""
+    measure_ops.add_legend(result, context.scene)  # before the file is written: it carries the legend too
+    try:
+        path = image_path(filepath) if filepath else None
+    except RenderError:
+        store_image(result)  # the render itself is kept
+        raise
+    writer = _Writer(result, path) if path else None
+    if writer is not None:
+        writer.start()
+    try:
+        image = store_image(result)
+    finally:
+        if writer is not None:
+            writer.join()
+    if writer is not None and writer.error is not None:
+        raise writer.error
+    return image, path
+
+
 def render_to_image(context, *, filepath="", use_camera=True, width=0, height=0, method="PER_LAYER", threads=0):
     """The operator's work, synchronously: render, store in the image, save; returns (image, path)."""
     result = _strata.render(**render_arguments(context, use_camera=use_camera, width=width, height=height,
                                                method=method, threads=threads))
-    image = store_image(result, context=context)
-    path = save_image(result, filepath) if filepath else None
-    return image, path
+    return store_and_save(result, context, filepath)
 
 
 # --- the operator
@@ -304,8 +307,7 @@ class STRATA_OT_render_layer_view(jobs.NativeJobOperator, bpy.types.Operator):
 
     def job_done(self, context, result):
         try:
-            image = store_image(result, context=context)
-            path = save_image(result, self.filepath) if self.filepath else None
+            image, path = store_and_save(result, context, self.filepath)
         except self.job_errors as error:  # the file may not be writable
             return self.report_failure(error)
         show_image(context, image)  # only a render started from the UI (scripts use run_now)
