@@ -10,7 +10,7 @@ namespace {
 PyDoc_STRVAR(render_doc,
              "render(layers, view_matrix, projection_matrix, width, height, *, mode='LAYERS', shading='PBR',\n"
              "       v_alpha=0.5, path='PER_LAYER', diagnostics=False, blend_opacity=None, threads=0,\n"
-             "       progress=None) -> dict\n--\n\n"
+             "       progress=None, section=None) -> dict\n--\n\n"
              "Render the layer view (the paper's multi-layer renderer) on the CPU.\n\n"
              "layers: list, outermost first, of dicts {'mesh': <mesh dict as for parse_mesh: positions,\n"
              "  tri_vertices, ... in world space>, 'materials': [material dict, ...] (indexed by\n"
@@ -35,7 +35,11 @@ PyDoc_STRVAR(render_doc,
              "mode: 'LAYERS' (the selection rule) or 'ALPHA_BLEND' (every fragment blended in submission\n"
              "  order, opacity = the layer's weight, or blend_opacity when given). shading: 'GEOMETRY',\n"
              "  'NORMAL' or 'PBR'. path: 'PER_LAYER' (fast) or 'ABUFFER' (per-pixel fragment lists, the\n"
-             "  reference); both give the same image. threads: 0 = all cores.\n\n"
+             "  reference); both give the same image. threads: 0 = all cores.\n"
+             "section: None, or a world-space plane (a, b, c, d): the side a x + b y + c z + d > 0 is sawn\n"
+             "  off. What is left is drawn; where a layer's nearest remaining fragment faces away, the\n"
+             "  pixel shows the cut: the tint of the innermost such layer, lit flat (docs/section.md).\n"
+             "  Alpha blending shows the clipped shells.\n\n"
              "Returns {'width', 'height', 'pixels': memoryview of float32 RGBA, sRGB, straight alpha,\n"
              "bottom row first (Image.pixels.foreach_set takes it)}, and with diagnostics=True also\n"
              "'fragment_count' (uint32 per pixel), 'front_layer' (int32 per pixel, -1 = none),\n"
@@ -224,13 +228,13 @@ PyObject* render(PyObject* module, PyObject* args, PyObject* kwargs) {
   return guarded(module, [&]() -> PyObject* {
     static const char* keywords[] = {"layers",  "view_matrix", "projection_matrix", "width",      "height",
                                      "mode",    "shading",     "v_alpha",           "path",       "diagnostics",
-                                     "blend_opacity", "threads", "progress", nullptr};
+                                     "blend_opacity", "threads", "progress", "section", nullptr};
     PyObject *layers = nullptr, *view = nullptr, *projection = nullptr, *width = nullptr, *height = nullptr,
              *mode = nullptr, *shading = nullptr, *v_alpha = nullptr, *path = nullptr, *diagnostics = nullptr,
-             *blend_opacity = Py_None, *threads = nullptr, *progress_object = Py_None;
-    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOOOO|$OOOOOOOO:render", const_cast<char**>(keywords), &layers,
+             *blend_opacity = Py_None, *threads = nullptr, *progress_object = Py_None, *section = Py_None;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOOOO|$OOOOOOOOO:render", const_cast<char**>(keywords), &layers,
                                      &view, &projection, &width, &height, &mode, &shading, &v_alpha, &path,
-                                     &diagnostics, &blend_opacity, &threads, &progress_object))
+                                     &diagnostics, &blend_opacity, &threads, &progress_object, &section))
       return nullptr;
     RenderSettings settings;
     int choice = 0;
@@ -254,6 +258,14 @@ PyObject* render(PyObject* module, PyObject* args, PyObject* kwargs) {
       float b = 0.0f;
       if (!read_float(module, blend_opacity, "blend_opacity", b, 0.0, 1.0)) return nullptr;
       settings.blend_opacity = b;
+    }
+    if (section != Py_None) {
+      if (!read_numbers(module, section, "section", settings.section, 4, 4)) return nullptr;
+      if (settings.section[0] == 0.0f && settings.section[1] == 0.0f && settings.section[2] == 0.0f) {
+        fail(module, "section", "must be a plane (a, b, c, d) with a non-zero normal (a, b, c), got " + describe(section));
+        return nullptr;
+      }
+      settings.has_section = true;
     }
     Progress* progress = nullptr;
     if (!parse_progress(module, progress_object, &progress)) return nullptr;

@@ -105,6 +105,14 @@ struct RenderSettings {
   RenderPath path = RenderPath::per_layer;
   bool diagnostics = false;  // fill the diagnostic maps of RenderResult
   int threads = 0;           // 0: one per hardware thread
+  // the section (docs/section.md): when set, the world-space plane a x + b y + c z + d = 0 cuts
+  // the layers and its side a x + b y + c z + d > 0 is removed (sawn off). Every path draws only
+  // what is left (triangles are clipped against the plane as against the frustum), and where a
+  // layer's nearest remaining fragment faces away the pixel shows the cap (the layer contains
+  // the point where the view ray meets the plane): see RenderResult's rule in docs/renderer.md.
+  // (a, b, c) need not be unit length but must not be zero.
+  bool has_section = false;
+  float section[4] = {0, 0, 1, 0};
 };
 
 

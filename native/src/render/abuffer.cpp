@@ -90,6 +90,8 @@ Status abuffer_tile(const Scene& scene, int tile, TileScratch& scratch, RenderRe
   const std::size_t pixels = std::size_t(scene.width) * scene.height;
   const std::size_t k = scene.layers.size();
   size_hit_planes(scratch, k, n);  // read only where present (scratch.front), which writes them
+  thread_local std::vector<uint64_t> back_layers;  // with a section: the layers whose nearest fragment faces away
+  if (scene.section) back_layers.assign(n, 0);
   for (int y = 0; y < r.h; ++y)
     for (int x = 0; x < r.w; ++x) {
       const std::size_t p = std::size_t(y) * r.w + x;
@@ -109,7 +111,9 @@ Status abuffer_tile(const Scene& scene, int tile, TileScratch& scratch, RenderRe
           scratch.hit_b1[i] = f->b1;
           scratch.hit_b2[i] = f->b2;
           if (front_layer < 0) front_layer = f->layer;
-        }  // else: we look through a hole at its back face: absent
+        } else if (scene.section) {  // we look through a hole at its back face: absent, or the cut
+          back_layers[p] |= bit;
+        }
         if (seen == (k == 64 ? ~uint64_t(0) : (uint64_t(1) << k) - 1)) break;
       }
       if (diagnostics) {
@@ -126,6 +130,8 @@ Status abuffer_tile(const Scene& scene, int tile, TileScratch& scratch, RenderRe
         }
       }
     }
+  if (scene.section)
+    find_caps(scene, n, scratch, [&](std::size_t l, std::size_t p) { return (back_layers[p] >> l) & 1u; });
   resolve_tile(scene, r, scratch, out);
   return {};
 }

@@ -255,6 +255,12 @@ Status layer_pass_tile(const Scene& scene, int tile, TileScratch& scratch, Rende
   const TileTarget r = tile_rect(scene, tile);
   const bool diagnostics = scene.settings->diagnostics;
   nearest_fragments(scene, tile, r, diagnostics, scratch);
+  if (scene.section) {  // (a back face skipped above was behind a stored front face: no cap changes)
+    const std::size_t n = std::size_t(r.w) * r.h;
+    find_caps(scene, n, scratch, [&](std::size_t l, std::size_t p) {
+      return !scratch.front[l * n + p] && scratch.depth[l * n + p] <= 1.0f;
+    });
+  }
   resolve_tile(scene, r, scratch, out);  // present = the nearest fragment faces us (scratch.front)
   if (diagnostics) write_nearest_diagnostics(scene, r, scratch, out);
   return {};

@@ -40,9 +40,23 @@ inline ClipVertex intersect(const ClipVertex& inside, const ClipVertex& outside,
   return r;
 }
 
-// clips the polygon against the planes in `planes`; returns the vertex count (0: gone)
-int clip_polygon(ClipVertex* poly, int n, unsigned planes) {
+// clips the triangle `poly` against the planes in `planes`: first the section's (sawn_off,
+// `kept` the corners' distances on its kept side, >= 0 kept), then the frustum's; returns the
+// vertex count (0: gone)
+int clip_polygon(ClipVertex* poly, int n, unsigned planes, const float* kept) {
   ClipVertex tmp[12];
+  if (planes & sawn_off) {  // in world space, before any other plane: the corners' own distances
+    int m = 0;
+    for (int i = 0; i < n; ++i) {
+      const int j = (i + 1) % n;
+      const float da = kept[i], db = kept[j];
+      const bool ain = da >= 0, bin = db >= 0;
+      if (ain) tmp[m++] = poly[i];
+      if (ain != bin) tmp[m++] = ain ? intersect(poly[i], poly[j], da, db) : intersect(poly[j], poly[i], db, da);
+    }
+    n = m;
+    std::copy(tmp, tmp + n, poly);
+  }
   for (int p = 0; p < 6 && n > 0; ++p) {
     if (!(planes & (1u << p))) continue;
     int m = 0;
@@ -136,6 +150,7 @@ void transform_vertices(const Scene& scene, std::size_t layer, std::size_t first
     for (int r = 0; r < 4; ++r) c[r] = m[r * 4 + 0] * p[0] + m[r * 4 + 1] * p[1] + m[r * 4 + 2] * p[2] + m[r * 4 + 3];
     uint8_t code = static_cast<uint8_t>(outcode(c));
     if (code == 0 && !to_window(scene, c, out.window[v])) code = no_window;
+    if (scene.section && !(section_distance(scene, p) <= 0.0f)) code |= sawn_off;  // (on the plane: kept)
     out.outcode[v] = code;
   }
 }
@@ -187,7 +202,10 @@ void build_chunk(const Scene& scene, std::size_t first, std::size_t count, Chunk
         poly[c].b1 = corner_b1[c];
         poly[c].b2 = corner_b2[c];
       }
-      const int n = clip_polygon(poly, 3, crossing);
+      float kept[3] = {0, 0, 0};
+      if (crossing & sawn_off)
+        for (int c = 0; c < 3; ++c) kept[c] = -section_distance(scene, mesh.position(corner[c]));
+      const int n = clip_polygon(poly, 3, crossing, kept);
       // (a corner at the eye point, no_window, stays through clipping and has no position: the
       // pieces of the fan that use it draw nothing, the others draw)
       WindowVertex window[12];

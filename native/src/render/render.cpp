@@ -97,6 +97,11 @@ Status check_settings(const RenderSettings& s, std::size_t layer_count) {
                            std::to_string(max_render_layers) + " can be rendered together");
   if (s.threads < 0) return Status::invalid("threads must be >= 0");
   if (!(s.blend_opacity <= 1.0f)) return Status::invalid("blend_opacity must be at most 1");
+  if (s.has_section) {
+    if (!all_finite(s.section, 4)) return Status::invalid("section: the plane has a non-finite value");
+    if (s.section[0] == 0.0f && s.section[1] == 0.0f && s.section[2] == 0.0f)
+      return Status::invalid("section: the plane's normal (a, b, c) is zero");
+  }
   const std::size_t pixels = std::size_t(s.width) * std::size_t(s.height);
   if (s.diagnostics && pixels * std::max<std::size_t>(layer_count, 1) > (std::size_t(1) << 30))
     return Status::memory("diagnostics: per-layer depth maps of " + std::to_string(layer_count) + " layers at " +
@@ -161,6 +166,24 @@ Status render_into(const std::vector<LayerView>& layers, const RenderSettings& s
   scene.camera_position = {float(inv_view[3]), float(inv_view[7]), float(inv_view[11])};
   scene.camera_back = shading::normalize({float(inv_view[2]), float(inv_view[6]), float(inv_view[10])});
 
+  if (settings.has_section) {
+    const float* q = settings.section;
+    const double length = std::sqrt(double(q[0]) * q[0] + double(q[1]) * q[1] + double(q[2]) * q[2]);
+    scene.section = true;
+    for (int i = 0; i < 4; ++i) scene.section_plane[i] = q[i] / length;
+    float clip_from_world[16];
+    std::copy(scene.clip_from_world, scene.clip_from_world + 16, clip_from_world);
+    if (!invert(clip_from_world, scene.world_from_clip))
+      return Status::invalid("section: projection_matrix * view_matrix is singular, so the view rays that meet the plane are unknown");
+    // a cap is lit with its layer's tint, or (no tint given) its first material's base colour
+    scene.cap_tint.resize(layers.size());
+    for (std::size_t i = 0; i < layers.size(); ++i) {
+      const LayerView& l = layers[i];
+      const float* c = l.has_tint ? l.tint : l.materials.empty() ? nullptr : l.materials[0].base_color_factor;
+      scene.cap_tint[i] = c ? shading::Vec3{c[0], c[1], c[2]} : shading::Vec3{0.8f, 0.8f, 0.8f};
+    }
+  }
+
   std::size_t highlighted = 0;
   for (const LayerView& l : layers) highlighted += l.highlight ? 1 : 0;
   scene.layers.resize(layers.size());
@@ -218,7 +241,7 @@ Status render_into(const std::vector<LayerView>& layers, const RenderSettings& s
   // waits for the other, and one large image keeps both threads busy)
   constexpr std::size_t chunk_triangles = 4096;  // a chunk's work stays in the cache for binning
   static_assert((chunk_triangles << item_triangle_shift) <= (std::size_t(1) << 32) &&
-                    chunk_triangles * 7 < (std::size_t(1) << item_triangle_shift),
+                    chunk_triangles * 8 < (std::size_t(1) << item_triangle_shift),
                 "a chunk's items hold its triangle and piece numbers");
   const std::size_t triangles = total_triangles(scene);
   scene.chunks.resize((triangles + chunk_triangles - 1) / chunk_triangles);

@@ -53,6 +53,7 @@ struct ProjectedLayer {
   LargeBuffer<WindowVertex> window;   // valid where outcode is 0
 };
 constexpr uint8_t no_window = 1u << 6;  // inside the frustum, but at the eye point (or overflowing)
+constexpr uint8_t sawn_off = 1u << 7;   // on the removed side of the section plane (clipped like a frustum plane)
 
 // one screen-space triangle after clipping, counter-clockwise (front facing or swapped to be)
 struct Setup {
@@ -85,7 +86,7 @@ struct Chunk {
   std::vector<uint32_t> tile_items;   // (triangle - first) << 16 | (0, or 1 + its piece's index in `clipped`)
   std::vector<float> back_depth;      // per tile: the least corner depth of its back-facing items (+inf: none)
 };
-constexpr int item_triangle_shift = 16;  // a chunk holds at most 4096 triangles, clipped into at most 7 pieces each
+constexpr int item_triangle_shift = 16;  // a chunk holds at most 4096 triangles, clipped into at most 8 pieces each
 constexpr uint32_t item_piece_mask = (1u << item_triangle_shift) - 1;
 
 // an RGBA float image in linear values: the caller's pixels when they are linear already,
@@ -132,7 +133,20 @@ struct Scene {
   std::vector<Chunk> chunks;      // in submission order: layer 0 first, triangles ascending
   std::vector<std::size_t> layer_end;  // submission number one past each layer's last triangle
   MemoryBudget* fragment_budget = nullptr;  // the A-buffer's fragment lists, all threads together
+  // the section: the plane (unit normal, offset; removed where n.x + d > 0) and, for the caps'
+  // view rays, the world point of each pixel's NDC (x, y, z) = world_from_ndc * (x, y, z, 1)
+  bool section = false;
+  double section_plane[4] = {0, 0, 1, 0};
+  double world_from_clip[16] = {};
+  std::vector<shading::Vec3> cap_tint;  // per layer: the colour its cap is lit with (linear)
 };
+
+// the section's signed distance of a world point (> 0: removed); one function, so every
+// triangle that shares a vertex sees the same value
+inline float section_distance(const Scene& scene, const float* p) {
+  const double* q = scene.section_plane;
+  return float(q[0] * p[0] + q[1] * p[1] + q[2] * p[2] + q[3]);
+}
 
 // a stored fragment of the A-buffer
 struct Fragment {
@@ -326,7 +340,29 @@ struct TileScratch {
                                   // weights' sum; alpha blending: premultiplied rgb and alpha
   RequestStorage requests;
   std::vector<uint16_t> request_layers;  // alpha blending: the layer of each request
+  // with a section: per pixel, the innermost layer whose nearest remaining fragment faces away
+  // (it contains the cut point; -1: none), and the summed weights of every such layer
+  std::vector<int32_t> cap_layer;
+  std::vector<float> cap_weight;
 };
+
+// with a section, fills scratch.cap_layer / cap_weight from the per-layer nearest fragments:
+// `back(l, p)` is true where layer l's nearest fragment at tile pixel p faces away. Layers of
+// weight 0 take no part (the GPU view does not even draw them)
+template <class Back>
+inline void find_caps(const Scene& scene, std::size_t pixels, TileScratch& scratch, Back&& back) {
+  scratch.cap_layer.assign(pixels, -1);
+  scratch.cap_weight.assign(pixels, 0.0f);
+  for (std::size_t l = 0; l < scene.layers.size(); ++l) {
+    const float w = scene.layers[l].weight;
+    if (!(w > 0.0f)) continue;
+    for (std::size_t p = 0; p < pixels; ++p)
+      if (back(l, p)) {
+        scratch.cap_layer[p] = int32_t(l);  // ascending: the last is the innermost
+        scratch.cap_weight[p] += w;
+      }
+  }
+}
 
 // sizes the nearest-fragment planes of `scratch` for `planes` planes of `pixels` (front zeroed)
 inline void size_hit_planes(TileScratch& scratch, std::size_t planes, std::size_t pixels) {

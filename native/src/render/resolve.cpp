@@ -46,6 +46,40 @@ STRATA_CPU_CLONES void write_tile(const Scene& scene, const TileTarget& r, const
   }
 }
 
+namespace {
+
+// the section's caps (docs/section.md): a layer whose nearest remaining fragment faces away
+// contains the point P where the pixel's view ray meets the plane, so it is present there with
+// the cap's colour instead of absent: the tint of the innermost such layer, lit as a flat
+// surface at P (the plane's normal, turned to the viewer). Keep in sync with
+// shaders/strata_resolve_frag.glsl.
+void add_caps(const Scene& scene, const TileTarget& r, const TileScratch& scratch, const TilePlanes& planes) {
+  const double* m = scene.world_from_clip;
+  auto world = [&](double x, double y, double z) {  // the world point of NDC (x, y, z)
+    double h[4];
+    for (int i = 0; i < 4; ++i) h[i] = m[i * 4] * x + m[i * 4 + 1] * y + m[i * 4 + 2] * z + m[i * 4 + 3];
+    return shading::Vec3{float(h[0] / h[3]), float(h[1] / h[3]), float(h[2] / h[3])};
+  };
+  const shading::Vec3 normal{float(scene.section_plane[0]), float(scene.section_plane[1]), float(scene.section_plane[2])};
+  for (int y = 0; y < r.h; ++y)
+    for (int x = 0; x < r.w; ++x) {
+      const std::size_t p = std::size_t(y) * r.w + std::size_t(x);
+      const int32_t layer = scratch.cap_layer[p];
+      const float w = scratch.cap_weight[p];
+      if (layer < 0 || !(w > 0.0f)) continue;
+      const double nx = 2.0 * (r.x0 + x + 0.5) / scene.width - 1.0, ny = 2.0 * (r.y0 + y + 0.5) / scene.height - 1.0;
+      const shading::Vec3 to_viewer = shading::normalize(world(nx, ny, -1.0) - world(nx, ny, 1.0));
+      const shading::Vec3 n = shading::dot(normal, to_viewer) < 0.0f ? normal * -1.0f : normal;
+      const shading::Vec3 color = scene.cap_tint[std::size_t(layer)] * shading::diffuse_lighting(n, to_viewer, 1.0f);
+      planes[0][p] += color.x * w;
+      planes[1][p] += color.y * w;
+      planes[2][p] += color.z * w;
+      planes[3][p] += w;
+    }
+}
+
+}  // namespace
+
 void resolve_tile(const Scene& scene, const TileTarget& r, TileScratch& scratch, RenderResult& out) {
   const std::size_t n = std::size_t(r.w) * r.h;
   const TilePlanes planes = tile_planes(scratch.accum, n);  // weighted rgb, and the weights' sum
@@ -96,6 +130,7 @@ void resolve_tile(const Scene& scene, const TileTarget& r, TileScratch& scratch,
         for (std::size_t i = 0; i < count; ++i) plane[pixel[i]] += color[i] * w;
     }
   }
+  if (scene.section) add_caps(scene, r, scratch, planes);
   write_tile(scene, r, planes, false, out);
 }
 
