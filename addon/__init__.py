@@ -18,9 +18,9 @@ bl_info = {
 # that the list is complete). pure/ holds the modules that never import bpy.
 SUBMODULES = ("pure", "pure.layers", "pure.manifest", "pure.materials", "pure.rti_light", "pure.vdb_file",
               "pure.measure", "registration", "unavailable", "jobs", "bridge", "properties", "aging", "validation",
-              "operators", "sample", "rti", "measure_ops", "viewport.shaders", "viewport.local_view",
-              "viewport.gpu_view", "viewport.cpu_view", "viewport.draw", "viewport", "ui", "render", "export",
-              "section", "importer", "volume", "cli")
+              "operators", "sample", "rti", "measure_ops", "export", "section", "viewport.shaders",
+              "viewport.local_view", "viewport.gpu_view", "viewport.cpu_view", "viewport.draw", "viewport", "ui",
+              "render", "importer", "volume", "cli")
 
 if "bpy" in locals():  # a script reload: the old submodules are still in sys.modules
     import importlib

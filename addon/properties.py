@@ -179,6 +179,15 @@ class StrataSceneSettings(PropertyGroup):
         subtype="FACTOR",
         update=_redraw_views,
     )
+    use_section: BoolProperty(
+        name="Section View",
+        description=(
+            "Show the layer view and Render Layer View sawn off at the active section plane: the side its "
+            "arrow points to is removed and each layer's band is capped in its tint"
+        ),
+        default=False,
+        update=_redraw_views,
+    )
     blend_opacity: FloatProperty(
         name="Blend Opacity",
         description="Opacity of every fragment in the Alpha Blend comparison mode",

@@ -23,7 +23,7 @@ import os
 import bpy
 from bpy.props import BoolProperty, EnumProperty, IntProperty, StringProperty
 
-from . import _strata, bridge, jobs, measure_ops, rti, viewport
+from . import _strata, bridge, jobs, measure_ops, rti, section, viewport
 from .pure import materials
 from .registration import StrataSubPanel, class_registration
 
@@ -148,6 +148,7 @@ def render_arguments(context, *, use_camera=True, width=0, height=0, method="PER
         # the panel's Blend Opacity, as the GPU layer view uses it, so both show the same image
         "blend_opacity": float(settings.blend_opacity) if settings.view_mode == "ALPHA_BLEND" else None,
         "threads": int(threads or context.scene.render.threads),
+        "section": section.view_plane(context),
     }
 
 
@@ -284,7 +285,7 @@ class STRATA_OT_render_layer_view(jobs.NativeJobOperator, bpy.types.Operator):
 
     job_title = "Render Layer View"
     job_cancelled_message = "Render Layer View cancelled"
-    job_errors = (RenderError, _strata.Error, ValueError)
+    job_errors = (RenderError, section.SectionError, _strata.Error, ValueError)
     job_thread_name = "strata-render"
 
     @classmethod

@@ -46,6 +46,21 @@ def active_section(context):
     return sections[0]
 
 
+def view_plane(context):
+    """The plane (a, b, c, d) that ``_strata.render`` cuts the layer view with (its side
+    a x + b y + c z + d > 0 removed: the section's local +Z side), or None when the scene's
+    Section View is off or there is no section. Read on every render, so moving or rotating the
+    empty moves the cut. A zero-scale empty has no plane: SectionError names it."""
+    if not context.scene.strata.use_section or not section_objects(context.scene):
+        return None
+    plane = active_section(context)
+    matrix = plane.matrix_world
+    if abs(matrix.to_3x3().determinant()) < 1e-12:
+        raise SectionError(f"The section '{plane.name}' is scaled to zero: it has no plane to cut with")
+    # a point is removed where its local z is > 0: the third row of the inverse matrix
+    return tuple(float(v) for v in matrix.inverted()[2])
+
+
 def section_filepath(scene, filepath):
     """The absolute .svg path: the operator's option, else section.svg in the export folder."""
     path = filepath
@@ -229,6 +244,11 @@ class STRATA_PT_section(StrataSubPanel, bpy.types.Panel):
         except SectionError:
             plane = sections[0]
         layout.label(text=f"Cutting with '{plane.name}'", icon="EMPTY_SINGLE_ARROW")
+        layout.prop(context.scene.strata, "use_section")
+        try:
+            view_plane(context)
+        except SectionError as error:  # the views are drawn uncut: say why
+            layout.label(text=str(error), icon="ERROR")
         layout.operator("strata.export_section", icon="EXPORT")
         layout.operator("strata.export_section_print", icon="MESH_UVSPHERE")
 

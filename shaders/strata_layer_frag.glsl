@@ -5,9 +5,13 @@
  * layer is drawn on its own with an ordinary depth test (LESS: on equal depth the first
  * submitted triangle stays, like the CPU renderer) into its own slice of an array texture.
  * The surviving fragment stores
- *     rgb = its shaded colour (linear), a = window depth if front facing, -1 if back facing
+ *     rgb = its shaded colour (linear), a = window depth if front facing, -2 if back facing
  * and the slice is cleared to (0, 0, 0, -1) (no fragment). A back-facing nearest fragment
- * (we look through a hole in the layer) makes the layer absent, so it is not shaded at all.
+ * (we look through a hole in the layer) makes the layer absent, so it is not shaded at all;
+ * with a section on it is where the layer contains the cut, and the resolve draws the cap.
+ *
+ * The section (docs/section.md): fragments on the plane's removed side are discarded, in both
+ * modes, as the CPU renderer clips the triangles against the plane (native/src/render/raster.cpp).
  * strata_resolve_frag.glsl then applies the selection rule and the weights.
  *
  * With opacity >= 0 the same stage serves the comparison mode (the paper's Figure 3): every
@@ -22,8 +26,11 @@ void main()
   float opacity = material_factors.w;
   int map_flags = map_info.x;
   int shading_mode = int(strata_view.camera_back.w + 0.5);
+  if (dot(strata_view.section_plane, vec4(world_position, 1.0)) > 0.0) {
+    discard; /* sawn off (no section: the plane is all 0) */
+  }
   if (opacity < 0.0 && !front) {
-    out_color = vec4(0.0, 0.0, 0.0, -1.0);
+    out_color = vec4(0.0, 0.0, 0.0, -2.0);
     return;
   }
   bool has_uvs = (map_flags & 256) != 0;

@@ -4,7 +4,7 @@ unavailable, and the reference the GPU-equals-CPU tests compare with."""
 
 import bpy
 
-from .. import bridge, measure_ops, rti
+from .. import bridge, measure_ops, rti, section
 from ..pure import materials
 
 
@@ -66,6 +66,7 @@ def native_image(context, objects, width, height):
         shading=measure_ops.native_shading(settings.shading),
         v_alpha=float(settings.v_alpha),
         blend_opacity=float(settings.blend_opacity) if settings.view_mode == "ALPHA_BLEND" else None,
+        section=section.view_plane(context),
     )
     return result["pixels"]
 
@@ -93,6 +94,7 @@ class Fallback:
             round(settings.blend_opacity, 6), generation, measure_ops.view_key(context.scene),
             tuple((o.name, o.strata.highlight, tuple(o.strata.tint), o.strata.tint_strength) for o in objects),
             tuple(tuple(rti.shading_parameters(o).values()) for o in objects if rti.has_coefficients(o)),
+            section.view_plane(context),
         )
         if key != self.key:
             pixels = native_image(context, objects, width, height)

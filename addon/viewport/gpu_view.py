@@ -21,7 +21,7 @@ from array import array
 
 import bpy
 
-from .. import bridge, measure_ops, rti
+from .. import bridge, measure_ops, rti, section
 from ..pure import layers, materials
 
 SHADING_MODES = {"GEOMETRY": 0, "NORMAL": 1, "PBR": 2}
@@ -104,6 +104,9 @@ class Renderer:
         self.weights_array = array("f", [0.0]) * shaders.WEIGHT_FLOATS
         self.weights_ubo = gpu.types.GPUUniformBuf(self.weights_array)
         self.view_ubo = gpu.types.GPUUniformBuf(array("f", [0.0]) * shaders.VIEW_FLOATS)
+        self.section_error = None  # why the view is drawn uncut although Section View is on
+        self.section_array = array("f", [0.0]) * shaders.SECTION_FLOATS
+        self.section_ubo = gpu.types.GPUUniformBuf(self.section_array)
         self.stats = {"batch_builds": 0, "texture_uploads": 0, "frames": 0}
 
     # resources --------------------------------------------------------------
@@ -303,6 +306,33 @@ class Renderer:
             shader.uniform_sampler("rti_coefficients_tx", layer.rti_texture if has_rti else self.dummy_rti)
             batch.draw(shader)
 
+    def _section(self, context, view_projection, objects, gpus):
+        """The section plane for the view's uniforms (all 0: none), read on every frame, so the
+        empty's move or turn redraws the cut; the caps' uniforms (the view rays, each layer's cap
+        colour: its tint where the CPU renderer gets one, else its first material's base colour)."""
+        try:
+            plane = section.view_plane(context)
+            self.section_error = None
+        except section.SectionError as error:  # a zero-scale empty: drawn uncut, the panel says why
+            plane, self.section_error = None, str(error)
+        if plane is None:
+            return (0.0, 0.0, 0.0, 0.0)
+        length = sum(v * v for v in plane[:3]) ** 0.5
+        rays = view_projection.inverted()
+        data = self.section_array
+        data[:16] = array("f", [rays[row][col] for col in range(4) for row in range(4)])  # std140: columns
+        measured = measure_ops.shading_active(context.scene)
+        for i, (obj, layer) in enumerate(zip(objects, gpus)):
+            if obj.strata.tint_strength > 0.0 and not measured:
+                tint = tuple(obj.strata.tint)
+            elif layer.material_params:
+                tint = layer.material_params[0]["base_color_factor"][:3]
+            else:
+                tint = (0.8, 0.8, 0.8)
+            data[16 + 4 * i : 20 + 4 * i] = array("f", (*tint, 1.0))
+        self.section_ubo.update(data)
+        return tuple(v / length for v in plane)
+
     def render(self, context, space_key, objects, width, height):
         """Renders the composite of `objects` for the region's view into the space's composite
         target. Returns the targets (composite_tx holds the image)."""
@@ -332,6 +362,7 @@ class Renderer:
         view = array("f", [view_projection[row][col] for col in range(4) for row in range(4)])  # std140: columns
         view.extend((*camera_position, float(is_perspective), *camera_back,
                      float(SHADING_MODES.get(settings.shading, 2))))
+        view.extend(self._section(context, view_projection, objects, gpus))
         self.view_ubo.update(view)
         shader = self.shaders["layer"]
         shader.bind()
@@ -377,6 +408,8 @@ class Renderer:
                 resolve.bind()
                 resolve.uniform_int("layer_count", k)
                 resolve.uniform_block("strata_weights", self.weights_ubo)
+                resolve.uniform_block("strata_view", self.view_ubo)
+                resolve.uniform_block("strata_section", self.section_ubo)
                 resolve.uniform_sampler("layer_color_tx", t["layer_tx"])
                 self.fullscreen.draw(resolve)
         self.stats["frames"] += 1

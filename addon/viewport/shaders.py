@@ -26,9 +26,18 @@ struct StrataView {
   mat4 view_projection;  /* window_matrix x view_matrix of the region */
   vec4 camera_position;  /* xyz world position, w = 1 for a perspective view, 0 orthographic */
   vec4 camera_back;      /* xyz unit vector towards an orthographic viewer, w = shading mode */
+  vec4 section_plane;    /* unit normal xyz, offset w: n.x + w > 0 is sawn off; all 0: no section */
 };
 """
-VIEW_FLOATS = 24
+VIEW_FLOATS = 28
+# the section's caps in the resolve pass (strata_resolve_frag.glsl)
+SECTION_STRUCT = """
+struct StrataSection {
+  mat4 world_from_clip;  /* the inverse of view_projection: the pixels' view rays */
+  vec4 cap_tint[%d];     /* rgb: the colour layer i's cap is lit with (linear) */
+};
+""" % MAX_LAYERS
+SECTION_FLOATS = 16 + 4 * MAX_LAYERS
 WEIGHTS_STRUCT = """
 struct StrataWeights {
   vec4 weights[%d]; /* the Rule's weight of layer i is weights[i / 4][i %% 4] */
@@ -122,8 +131,10 @@ def create_shaders():
     finish("layer", info, iface, "strata_rti_lib.glsl", "strata_layer_frag.glsl")
 
     info, iface = _fullscreen_info(gpu, "resolve")
-    info.typedef_source(WEIGHTS_STRUCT)
+    info.typedef_source(WEIGHTS_STRUCT + VIEW_STRUCT + SECTION_STRUCT)
     info.uniform_buf(0, "StrataWeights", "strata_weights")
+    info.uniform_buf(1, "StrataView", "strata_view")
+    info.uniform_buf(2, "StrataSection", "strata_section")
     info.push_constant("INT", "layer_count")
     info.sampler(0, "FLOAT_2D_ARRAY", "layer_color_tx")
     info.fragment_out(0, "VEC4", "out_color")

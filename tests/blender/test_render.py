@@ -232,3 +232,107 @@ class RenderLayerViewTest(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+# the section view: nested spheres of radii 1.0, 0.8 and 0.6, tinted red, green and blue
+SECTION_SIZE = 64
+SECTION_SCALE = 2.5  # the orthographic camera sees [-1.25, 1.25] square
+SECTION_TINTS = ((0.9, 0.1, 0.1), (0.1, 0.8, 0.2), (0.2, 0.3, 0.9))
+SECTION_RADII = (1.0, 0.8, 0.6)
+
+
+class SectionViewRenderTest(unittest.TestCase):
+    """Render Layer View with Section View on shows the artifact sawn off at the section plane,
+    each layer's band capped in its tint (docs/section.md)."""
+
+    def setUp(self):
+        self.scene = helpers.reset_scene()
+        self.spheres = []
+        for index, (radius, tint) in enumerate(zip(SECTION_RADII, SECTION_TINTS)):
+            bpy.ops.mesh.primitive_uv_sphere_add(segments=128, ring_count=64, radius=radius)
+            obj = bpy.context.active_object
+            obj.name = f"Sphere {index}"
+            obj.strata.is_layer, obj.strata.layer_index = True, index
+            obj.strata.tint, obj.strata.tint_strength, obj.strata.highlight = tint, 0.0, False
+            self.spheres.append(obj)
+        data = bpy.data.cameras.new("Top")
+        data.type, data.ortho_scale = "ORTHO", SECTION_SCALE
+        camera = bpy.data.objects.new("Top", data)
+        camera.location = (0.0, 0.0, 10.0)
+        self.scene.collection.objects.link(camera)
+        self.scene.camera = camera
+        settings = self.scene.strata
+        settings.view_mode, settings.shading, settings.v_alpha = "LAYERS", "GEOMETRY", 0.5
+        self.assertEqual(bpy.ops.strata.add_section(), {"FINISHED"})  # level, through the centre
+        self.plane = bpy.context.active_object
+
+    def render(self):
+        self.assertEqual(bpy.ops.strata.render_layer_view(width=SECTION_SIZE, height=SECTION_SIZE), {"FINISHED"})
+        pixels = array("f", [0.0]) * (SECTION_SIZE * SECTION_SIZE * 4)
+        bpy.data.images["Strata Layer View"].pixels.foreach_get(pixels)
+        return pixels
+
+    def ring_of(self, pixels, x, y):
+        """Which cap colour (0, 1, 2) the pixel shows, -1 for none, -2 for another colour."""
+        p = pixels[(y * SECTION_SIZE + x) * 4:(y * SECTION_SIZE + x) * 4 + 4]
+        if p[3] == 0.0:
+            return -1
+        light = [HEADLIGHT / math.pi + s for s in SKY]  # flat, facing the viewer: ambient = the sky
+        for index, tint in enumerate(SECTION_TINTS):
+            if all(abs(p[c] - srgb(tint[c] * light[c])) <= TOLERANCE for c in range(3)):
+                return index
+        return -2
+
+    def assertRings(self, pixels, radii):
+        """Rings of the three caps at `radii`; outside them, up to radius 1, the outer sphere's
+        remaining surface (shaded, not a cap's colour), beyond it nothing."""
+        pixel = SECTION_SCALE / SECTION_SIZE
+        checked = 0
+        for y in range(SECTION_SIZE):
+            for x in range(SECTION_SIZE):
+                d = math.hypot(-SECTION_SCALE / 2 + (x + 0.5) * pixel, -SECTION_SCALE / 2 + (y + 0.5) * pixel)
+                if any(abs(d - r) <= pixel for r in (*radii, 1.0)):
+                    continue  # within a pixel of an edge
+                expected = -1 if d > 1.0 else -2 if d > radii[0] else 0 if d > radii[1] else 1 if d > radii[2] else 2
+                self.assertEqual(self.ring_of(pixels, x, y), expected, f"pixel {x}, {y} at radius {d:.3f}")
+                checked += 1
+        self.assertGreater(checked, SECTION_SIZE * SECTION_SIZE // 2)
+
+    def test_render_layer_view_with_section_view_on_shows_rings_in_the_three_tints(self):
+        self.scene.strata.use_section = True
+        self.assertRings(self.render(), SECTION_RADII)
+
+    def test_with_section_view_off_the_spheres_are_whole(self):
+        self.scene.strata.use_section = False
+        pixels = self.render()
+        self.assertEqual(self.ring_of(pixels, SECTION_SIZE // 2, SECTION_SIZE // 2), -2)  # the outer sphere's top
+
+    def test_moving_the_plane_moves_the_cut(self):
+        # cut at z = 0.5: the inner sphere's cap is a disc of radius sqrt(0.6^2 - 0.5^2); around
+        # it the remaining surfaces of the inner layers below the cut are present too, as the
+        # layer rule has it, so only the disc is one cap's colour
+        self.scene.strata.use_section = True
+        self.plane.location.z = 0.5
+        pixels = self.render()
+        pixel, disc = SECTION_SCALE / SECTION_SIZE, math.sqrt(0.6 ** 2 - 0.5 ** 2)
+        inside = outside = 0
+        for y in range(SECTION_SIZE):
+            for x in range(SECTION_SIZE):
+                d = math.hypot(-SECTION_SCALE / 2 + (x + 0.5) * pixel, -SECTION_SCALE / 2 + (y + 0.5) * pixel)
+                if abs(d - disc) <= pixel:
+                    continue
+                ring = self.ring_of(pixels, x, y)
+                if d < disc:
+                    self.assertEqual(ring, 2, f"pixel {x}, {y} at radius {d:.3f}")
+                    inside += 1
+                else:
+                    self.assertNotEqual(ring, 2, f"pixel {x}, {y} at radius {d:.3f}")
+                    outside += 1
+        self.assertGreater(inside, 100)
+
+    def test_a_zero_scale_plane_is_refused_by_name(self):
+        self.scene.strata.use_section = True
+        self.plane.scale.z = 0.0
+        with self.assertRaises(RuntimeError) as caught:
+            bpy.ops.strata.render_layer_view(width=SECTION_SIZE, height=SECTION_SIZE)
+        self.assertIn(self.plane.name, str(caught.exception))

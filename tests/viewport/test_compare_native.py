@@ -36,6 +36,9 @@ COVERAGE_MISMATCH_FRACTION = 0.005
 
 RESULTS = []
 
+SPHERE_RADII = (1.0, 0.8, 0.6)
+SPHERE_TINTS = ((0.9, 0.1, 0.1), (0.1, 0.8, 0.2), (0.2, 0.3, 0.9))
+
 
 def strata_module(name):
     return sys.modules[f"strata.{name}"]
@@ -95,6 +98,8 @@ class CompareWithNativeRendererTest(unittest.TestCase):
             bpy.data.objects.remove(obj)
         if kind == "HOLE":
             self.build_hole_scene()
+        elif kind == "SPHERES":
+            self.build_sphere_scene()
         elif kind == "RTI":
             self.build_rti_scene()
         else:
@@ -128,6 +133,21 @@ class CompareWithNativeRendererTest(unittest.TestCase):
             mesh.materials.append(material)
             obj.strata.is_layer = True
             obj.strata.layer_index = index
+
+    def build_sphere_scene(self):
+        """Nested spheres of radii 1.0, 0.8 and 0.6 about the origin, tinted (tint strength 1)."""
+        import bmesh
+
+        for index, (radius, tint) in enumerate(zip(SPHERE_RADII, SPHERE_TINTS)):
+            mesh = bpy.data.meshes.new(f"sphere layer {index}")
+            bm = bmesh.new()
+            bmesh.ops.create_uvsphere(bm, u_segments=128, v_segments=64, radius=radius)
+            bm.to_mesh(mesh)
+            bm.free()
+            obj = bpy.data.objects.new(f"Sphere Layer {index}", mesh)
+            bpy.context.scene.collection.objects.link(obj)
+            obj.strata.is_layer, obj.strata.layer_index = True, index
+            obj.strata.tint, obj.strata.tint_strength = tint, 1.0
 
     def build_rti_scene(self):
         """A plate with an RTI attached by its UVs (an LRGB PTM of bumps whose biquadratic peaks at
@@ -294,3 +314,87 @@ class CompareWithNativeRendererTest(unittest.TestCase):
         bpy.context.scene.strata.v_alpha = 0.5
         self.layers[1].strata.highlight = False
         self.check("hole_equal")
+
+    # --- the section view (docs/section.md)
+
+    def add_section(self, rotation=(0.0, 0.0, 0.0)):
+        with bpy.context.temp_override(window=self.window, area=self.area, region=self.region):
+            self.assertEqual(bpy.ops.strata.add_section(), {"FINISHED"})
+        plane = bpy.context.view_layer.objects.active
+        plane.rotation_euler = rotation
+        bpy.context.scene.strata.use_section = True
+        return plane
+
+    def tear_down_section(self):
+        bpy.context.scene.strata.use_section = False
+
+    def test_vessel_sawn_in_half_by_a_section_like_the_cpu_renderer(self):
+        self.new_scene("VESSEL")
+        self.add_section((math.radians(90), 0.0, math.radians(30)))  # upright, through the axis
+        self.layers[1].strata.tint, self.layers[1].strata.tint_strength = (0.2, 0.6, 0.9), 0.5
+        try:
+            self.set_view((math.radians(75), 0.0, math.radians(10)))
+            self.check("vessel_section")
+            self.set_view((math.radians(60), 0.0, math.radians(-40)), 0.8)
+            self.layers[2].strata.highlight = True
+            bpy.context.scene.strata.v_alpha = 0.8
+            self.check("vessel_section_highlight")
+            bpy.context.scene.strata.view_mode = "ALPHA_BLEND"
+            self.check("vessel_section_alpha_blend")
+        finally:
+            self.layers[1].strata.tint_strength = 0.0
+            self.layers[2].strata.highlight = False
+            self.tear_down_section()
+
+    def test_nested_spheres_cut_through_the_centre_show_rings_in_the_three_tints_on_gpu_and_cpu(self):
+        self.new_scene("SPHERES")
+        self.add_section()
+        self.set_view((0.0, 0.0, 0.0), 1.0, "ORTHO")  # along the plane's normal, from the removed side
+        try:
+            self.check("spheres_section_rings")
+            gpu_pixels, width, height = self.viewport.renderer().read_composite(self.space.as_pointer())
+            objects = self.viewport.visible_layers(bpy.context.scene)
+            with bpy.context.temp_override(window=self.window, area=self.area, region=self.region):
+                cpu_pixels = self.viewport.native_image(bpy.context, objects, width, height)
+            rays = self.space.region_3d.perspective_matrix.inverted()
+            # world units per pixel along x, from two pixel centres
+            left = rays @ Vector_((2.0 * 0.5 / width - 1.0, 0.0, 0.0))
+            right = rays @ Vector_((2.0 * 1.5 / width - 1.0, 0.0, 0.0))
+            pixel = (right - left).length
+            sky, light = (0.30, 0.31, 0.34), 2.5 / math.pi
+            caps = numpy.array([[srgb_(t * (light + s)) for t, s in zip(tint, sky)] for tint in SPHERE_TINTS])
+            ys, xs = numpy.mgrid[0:height, 0:width]
+            ndc = numpy.stack([2.0 * (xs + 0.5) / width - 1.0, 2.0 * (ys + 0.5) / height - 1.0], axis=-1)
+            m = numpy.array(rays)
+            world_x = m[0, 0] * ndc[..., 0] + m[0, 1] * ndc[..., 1] + m[0, 3]
+            world_y = m[1, 0] * ndc[..., 0] + m[1, 1] * ndc[..., 1] + m[1, 3]
+            radius = numpy.hypot(world_x, world_y)
+            expected = numpy.full((height, width), -1)
+            for index, r in enumerate(SPHERE_RADII):
+                expected[radius < r] = index
+            away = numpy.ones((height, width), dtype=bool)
+            for r in SPHERE_RADII:
+                away &= numpy.abs(radius - r) > pixel  # within 1 pixel of an edge: either colour
+            self.assertGreater(int(away.sum()), 10000)
+            for name, pixels in (("GPU", gpu_pixels), ("CPU", cpu_pixels)):
+                image = numpy.frombuffer(pixels, dtype=numpy.float32).reshape(height, width, 4)
+                ring = numpy.full((height, width), -2)
+                ring[image[..., 3] == 0.0] = -1
+                for index in range(3):
+                    close = numpy.abs(image[..., :3] - caps[index]).max(axis=-1) <= WITHIN
+                    ring[close & (image[..., 3] > 0.0)] = index
+                wrong = away & (ring != expected)
+                self.assertEqual(int(wrong.sum()), 0, f"{name}: {int(wrong.sum())} pixels off their ring")
+        finally:
+            self.tear_down_section()
+
+
+def Vector_(ndc):
+    from mathutils import Vector
+
+    return Vector((*ndc, 1.0))
+
+
+def srgb_(c):
+    c = min(max(c, 0.0), 1.0)
+    return c * 12.92 if c <= 0.0031308 else 1.055 * c ** (1 / 2.4) - 0.055
