@@ -24,7 +24,7 @@ import threading
 import bpy
 from bpy.props import BoolProperty, EnumProperty, IntProperty, StringProperty
 
-from . import _strata, bridge, gather, jobs, measure_ops
+from . import _strata, bridge, gather, jobs, measure_ops, section
 from .registration import StrataSubPanel, class_registration
 
 IMAGE_NAME = "Strata Layer View"
@@ -113,6 +113,7 @@ def render_arguments(context, *, use_camera=True, width=0, height=0, method="PER
         # the panel's Blend Opacity, as the GPU layer view uses it, so both show the same image
         "blend_opacity": float(settings.blend_opacity) if settings.view_mode == "ALPHA_BLEND" else None,
         "threads": int(threads or context.scene.render.threads),
+        "section": section.view_plane(context),
     }
 
 
@@ -287,7 +288,7 @@ class STRATA_OT_render_layer_view(jobs.NativeJobOperator, bpy.types.Operator):
 
     job_title = "Render Layer View"
     job_cancelled_message = "Render Layer View cancelled"
-    job_errors = (RenderError, _strata.Error, ValueError)
+    job_errors = (RenderError, section.SectionError, _strata.Error, ValueError)
     job_thread_name = "strata-render"
 
     @classmethod

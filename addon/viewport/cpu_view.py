@@ -2,7 +2,7 @@
 """The CPU renderer's image of a 3D View's layer view: the fallback drawn while the GPU path is
 unavailable, and the reference the GPU-equals-CPU tests compare with."""
 
-from .. import bridge, gather, measure_ops, rti
+from .. import bridge, gather, measure_ops, rti, section
 
 
 def native_image(context, objects, width, height, notes=None):
@@ -27,6 +27,7 @@ def native_image(context, objects, width, height, notes=None):
         shading=measure_ops.native_shading(settings.shading),
         v_alpha=float(settings.v_alpha),
         blend_opacity=float(settings.blend_opacity) if settings.view_mode == "ALPHA_BLEND" else None,
+        section=section.view_plane(context),
     )
     return result["pixels"]
 
@@ -55,6 +56,7 @@ class Fallback:
             round(settings.blend_opacity, 6), generation, measure_ops.view_key(context.scene),
             tuple((o.name, o.strata.highlight, tuple(o.strata.tint), o.strata.tint_strength) for o in objects),
             tuple(tuple(rti.shading_parameters(o).values()) for o in objects if rti.has_coefficients(o)),
+            section.view_plane(context),
         )
         if key != self.key:
             notes = []
