@@ -312,7 +312,7 @@ class Renderer:
     def _section(self, context, view_projection, objects, gpus):
         """The section plane for the view's uniforms (all 0: none), read on every frame, so the
         empty's move or turn redraws the cut; the caps' uniforms (the view rays, each layer's cap
-        colour: its tint where the CPU renderer gets one, else its first material's base colour)."""
+        colour: its tint, or in Measure shading its first material's base colour, as the CPU renderer's)."""
         try:
             plane = section.view_plane(context)
             self.section_error = None
@@ -326,7 +326,7 @@ class Renderer:
         data[:16] = array("f", [rays[row][col] for col in range(4) for row in range(4)])  # std140: columns
         measured = measure_ops.shading_active(context.scene)
         for i, (obj, layer) in enumerate(zip(objects, gpus)):
-            if obj.strata.tint_strength > 0.0 and not measured:
+            if not measured:  # the tint whatever its strength, as the CPU renderer's caps
                 tint = tuple(obj.strata.tint)
             elif layer.material_params:
                 tint = layer.material_params[0]["base_color_factor"][:3]

@@ -175,13 +175,11 @@ Status render_into(const std::vector<LayerView>& layers, const RenderSettings& s
     std::copy(scene.clip_from_world, scene.clip_from_world + 16, clip_from_world);
     if (!invert(clip_from_world, scene.world_from_clip))
       return Status::invalid("section: projection_matrix * view_matrix is singular, so the view rays that meet the plane are unknown");
-    // a cap is lit with its layer's tint, or (no tint, or a strength of 0: the add-on always
-    // passes one) its first material's base colour, the GPU view's rule
+    // a cap is lit with its layer's tint, or (no tint given) its first material's base colour
     scene.cap_tint.resize(layers.size());
     for (std::size_t i = 0; i < layers.size(); ++i) {
       const LayerView& l = layers[i];
-      const bool tinted = l.has_tint && l.tint_strength > 0.0f;
-      const float* c = tinted ? l.tint : l.materials.empty() ? nullptr : l.materials[0].base_color_factor;
+      const float* c = l.has_tint ? l.tint : l.materials.empty() ? nullptr : l.materials[0].base_color_factor;
       scene.cap_tint[i] = c ? shading::Vec3{c[0], c[1], c[2]} : shading::Vec3{0.8f, 0.8f, 0.8f};
     }
   }
