@@ -12,7 +12,9 @@ import unittest
 
 import pngcheck
 
-sys.path.insert(0, os.path.join(os.environ.get("STRATA_BUILD_DIR", "build"), "strata", "pure"))
+STAGED = os.path.join(os.environ.get("STRATA_BUILD_DIR", "build"), "strata")
+sys.path.insert(0, os.path.join(STAGED, "pure"))
+sys.path.insert(0, STAGED)  # the native module, beside the add-on's package
 import measure  # noqa: E402  (the staged add-on's module, imported as a plain module)
 import _strata  # noqa: E402
 
