@@ -23,3 +23,76 @@ def enable_staged_addon(build_dir):
     sys.path.insert(0, os.path.abspath(build_dir))
     if addon_utils.enable("strata", default_set=True) is None:
         raise SystemExit(f"the strata add-on in {build_dir} failed to enable (was it built?)")
+
+
+def rss_mb():
+    """This process's resident memory now, in MB (Linux)."""
+    return _status_mb("VmRSS:")
+
+
+def peak_rss_mb():
+    """This process's peak resident memory since the last reset_peak_rss(), in MB (Linux)."""
+    return _status_mb("VmHWM:")
+
+
+def reset_peak_rss():
+    """Starts the kernel's peak RSS (VmHWM) again from the current RSS."""
+    with open("/proc/self/clear_refs", "w", encoding="ascii") as refs:
+        refs.write("5")
+
+
+def _status_mb(field):
+    with open("/proc/self/status", encoding="ascii") as status:
+        for line in status:
+            if line.startswith(field):
+                return int(line.split()[1]) / 1024.0
+    return float("nan")
+
+
+def peak_over(function):
+    """(result, peak MB over the RSS before the call) of ``function()``."""
+    base = rss_mb()
+    reset_peak_rss()
+    result = function()
+    return result, peak_rss_mb() - base
+
+
+def textured_plates(texture):
+    """The paper's three plates at 744,480 triangles made layers, a ``texture``² base-colour image
+    per layer, two rotated, non-uniformly scaled windows, inset 4 mm; returns (layers, windows)."""
+    import bpy
+    from mathutils import Matrix
+    from strata import _strata, bridge
+
+    for collection in (bpy.data.objects, bpy.data.meshes, bpy.data.materials, bpy.data.images):
+        for item in list(collection):
+            collection.remove(item)
+    scene = bpy.context.scene
+    bpy.ops.strata.add_sample_artifact(kind="PLATES", detail=2)
+    layers = [o for o in scene.objects if o.type == "MESH"]
+    for obj in bpy.context.view_layer.objects:
+        obj.select_set(obj in layers)
+    bpy.context.view_layer.objects.active = layers[0]
+    bpy.ops.strata.make_layers()
+    layers = bridge.layer_objects(scene)
+    texels = _strata.sample_texture("BASE_COLOR", texture, texture)
+    for obj in layers:
+        image = bpy.data.images.new(f"{obj.name} Paint", width=texture, height=texture, alpha=True)
+        image.pixels.foreach_set(texels)
+        material = obj.material_slots[0].material
+        tree = material.node_tree
+        node = tree.nodes.new("ShaderNodeTexImage")
+        node.image = image
+        bsdf = next(n for n in tree.nodes if n.type == "BSDF_PRINCIPLED")
+        tree.links.new(node.outputs["Color"], bsdf.inputs["Base Color"])
+    boxes = [((0.08, 0.03, 0.04), (0.06, 0.05, 0.03), 0.35), ((-0.12, -0.05, 0.03), (0.05, 0.04, 0.04), -0.5)]
+    windows = []
+    for i, (centre, half, angle) in enumerate(boxes):
+        window = bpy.data.objects.new(f"Window {i}", None)
+        window.empty_display_type = "CUBE"
+        window.matrix_world = Matrix.Translation(centre) @ Matrix.Rotation(angle, 4, "Z") @ Matrix.Diagonal((*half, 1))
+        scene.collection.objects.link(window)
+        window.strata.is_window = True
+        windows.append(window)
+    scene.strata.inset = 0.004
+    return layers, windows

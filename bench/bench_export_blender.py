@@ -20,7 +20,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_common import enable_staged_addon  # noqa: E402
+from bench_common import enable_staged_addon, textured_plates  # noqa: E402
 
 
 def parse_args():
@@ -35,42 +35,12 @@ def parse_args():
 def main():
     args = parse_args()
     import bpy
-    from mathutils import Matrix
 
     enable_staged_addon(args.build)
     from strata import _strata, bridge, export
 
-    for collection in (bpy.data.objects, bpy.data.meshes, bpy.data.materials, bpy.data.images):
-        for item in list(collection):
-            collection.remove(item)
     scene = bpy.context.scene
-    bpy.ops.strata.add_sample_artifact(kind="PLATES", detail=2)
-    layers = [o for o in scene.objects if o.type == "MESH"]
-    for obj in bpy.context.view_layer.objects:
-        obj.select_set(obj in layers)
-    bpy.context.view_layer.objects.active = layers[0]
-    bpy.ops.strata.make_layers()
-    layers = bridge.layer_objects(scene)
-    texels = _strata.sample_texture("BASE_COLOR", args.texture, args.texture)
-    for obj in layers:
-        image = bpy.data.images.new(f"{obj.name} Paint", width=args.texture, height=args.texture, alpha=True)
-        image.pixels.foreach_set(texels)
-        material = obj.material_slots[0].material
-        tree = material.node_tree
-        node = tree.nodes.new("ShaderNodeTexImage")
-        node.image = image
-        bsdf = next(n for n in tree.nodes if n.type == "BSDF_PRINCIPLED")
-        tree.links.new(node.outputs["Color"], bsdf.inputs["Base Color"])
-    boxes = [((0.08, 0.03, 0.04), (0.06, 0.05, 0.03), 0.35), ((-0.12, -0.05, 0.03), (0.05, 0.04, 0.04), -0.5)]
-    windows = []
-    for i, (centre, half, angle) in enumerate(boxes):
-        window = bpy.data.objects.new(f"Window {i}", None)
-        window.empty_display_type = "CUBE"
-        window.matrix_world = Matrix.Translation(centre) @ Matrix.Rotation(angle, 4, "Z") @ Matrix.Diagonal((*half, 1))
-        scene.collection.objects.link(window)
-        window.strata.is_window = True
-        windows.append(window)
-    scene.strata.inset = 0.004
+    layers, windows = textured_plates(args.texture)
     triangles = sum(len(bridge.mesh_arrays(o, bpy.context.evaluated_depsgraph_get(), normals=False)["tri_vertices"])
                     // 3 for o in layers)
     print(f"bench: three plates, {triangles:,} triangles, {len(layers)} layers, {len(windows)} windows, "

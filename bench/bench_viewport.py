@@ -2,6 +2,11 @@
 
     xvfb-run -a -s "-screen 0 1280x1100x24" blender --factory-startup --window-geometry 0 0 1024 1024 \\
         --python bench/bench_viewport.py -- [--build build] [--frames 3] [--out results.json] [--quick]
+        [--section]
+
+With --section only the section's cost is measured: the 744,480-triangle plates at 75 %
+coverage, the layer view with an upright section through their centre on vs off (Section View,
+docs/section.md), interleaved.
 
 One Blender session, one 3D View made full-window (no panels) so the region is about
 1024 x 1024, the paper's three plates (levels of detail 0/1/2: 46,530 / 186,120 / 744,480
@@ -37,6 +42,8 @@ def parse_args():
     parser.add_argument("--out", default=None)
     parser.add_argument("--quick", action="store_true", help="level of detail 0 only (a smoke run)")
     parser.add_argument("--profile-only", action="store_true", help="only the redraw profiles")
+    parser.add_argument("--section", action="store_true",
+                        help="only the section: the layer view of the 744,480-triangle plates with the section on vs off")
     return parser.parse_args(argv)
 
 
@@ -161,6 +168,38 @@ def measure_modes(rounds):
     }
 
 
+def measure_section(rounds):
+    """The layer view with Section View on vs off (an upright section through the plates'
+    centre, docs/section.md): medians over `rounds` interleaved rounds of one frame each, in ms."""
+    import math
+
+    import bpy
+
+    viewport = sys.modules["strata.viewport"]
+    window, area, region = blender_window.largest_view3d()
+    with bpy.context.temp_override(window=window, area=area, region=region):
+        assert bpy.ops.strata.add_section() == {"FINISHED"}
+    bpy.context.view_layer.objects.active.rotation_euler = (math.radians(90.0), 0.0, math.radians(20.0))
+    settings = bpy.context.scene.strata
+    settings.view_mode = "LAYERS"
+    set_view(True)
+    times = {"off": [], "on": []}
+    inner = {"off": [], "on": []}
+    for name in times:  # warm
+        settings.use_section = name == "on"
+        frame_ms(1)
+    for _ in range(rounds):
+        for name in times:
+            settings.use_section = name == "on"
+            times[name].append(frame_ms(1))
+            inner[name].append(viewport.frame_time_ms(area.spaces.active))
+    settings.use_section = False
+    set_view(False)
+    off, on = _median(times["off"]), _median(times["on"])
+    return {"off_ms": off, "on_ms": on, "off_draw_ms": _median(inner["off"]), "on_draw_ms": _median(inner["on"]),
+            "on_vs_off": on / off, "times_ms": times}
+
+
 def profile_frames(frames):
     """Python function calls per layer-view frame and the top entries of a cProfile."""
     set_view(True)
@@ -214,11 +253,25 @@ def run():
         add_plates(0)
         set_view(True)
         distances = {}
-        for target in (0.75,) if ARGS.profile_only else (0.5, 0.75, 1.0):
+        for target in (0.75,) if ARGS.profile_only or ARGS.section else (0.5, 0.75, 1.0):
             distances[target], got = distance_for(min(target, 0.9999))
             print(f"bench_viewport: coverage {target:.0%}: distance {distances[target]:.3f}, measured {got:.4f}")
         set_view(False)
         results["distances"] = {str(k): v for k, v in distances.items()}
+
+        if ARGS.section:
+            clear_scene()
+            add_plates(2)
+            r3d.view_distance = distances[0.75]
+            row = {"detail": 2, "triangles": 744480, "coverage": 0.75, "layers": 3}
+            row.update(measure_section(ARGS.frames))
+            results["section"] = row
+            print("bench_viewport: section", json.dumps(row))
+            if ARGS.out:
+                with open(ARGS.out, "w", encoding="utf-8") as handle:
+                    json.dump(results, handle, indent=1)
+            blender_window.exit_blender(0)
+            return
 
         details = () if ARGS.profile_only else (0,) if ARGS.quick else (0, 1, 2)
         rows = []
