@@ -4,7 +4,7 @@
         [--build build] [--out docs/figures] [--size 768]
 
 Runs in a real Blender window (screenshots need one): the paper's Figures 1-3 and Figure 6 (the
-Measure shading) from the native renderer, Figure 4 (the print preview with its stepped
+Measure shading) and Figure 7 (Section View) from the native renderer, Figure 4 (the print preview with its stepped
 transparent window, in Blender's own Material Preview), screenshots of the Strata tab with the
 live layer view on and of the print export's folder browser (File > Export > Strata Transparent
 Print). The Figure 5
@@ -174,8 +174,31 @@ def section_drawing():
     path = os.path.join(OUT, "section_vessel.svg")
     bpy.ops.strata.export_section(filepath=path)
     os.remove(os.path.join(OUT, "section_vessel.json"))
-    bpy.data.objects.remove(plane)  # the other figures do not show it
     print(f"figures: wrote {path}")
+    print(f"figures: wrote {section_view()}")
+    bpy.data.objects.remove(plane)  # the other figures do not show it
+
+
+def section_view():
+    """Figure 7: the same cut in Render Layer View with Section View on, from the camera: each
+    layer's band capped in its tint, the remaining surfaces in PBR with every layer highlighted."""
+    import bpy
+    from strata import bridge, render
+
+    settings = bpy.context.scene.strata
+    layers = bridge.layer_objects(bpy.context.scene)
+    saved = [o.strata.highlight for o in layers]
+    settings.use_section, settings.shading = True, "PBR"
+    for obj in layers:
+        obj.strata.highlight = True
+    try:
+        _image, written = render.render_to_image(bpy.context, filepath=os.path.join(OUT, "figure7_section_view.png"),
+                                                 width=ARGS.size, height=ARGS.size)
+    finally:
+        settings.use_section = False
+        for obj, highlight in zip(layers, saved):
+            obj.strata.highlight = highlight
+    return written
 
 
 def print_preview():
