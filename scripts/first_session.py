@@ -489,6 +489,8 @@ def session():
     report = validation.last_report(bpy.context.scene)
     check(len(report["layers"]) == 3, "three layers validated")
     screenshot("session_05_validate.png")
+    yield from undo_redo(lambda: validation.last_report(bpy.context.scene) is None,
+                         lambda: validation.last_report(bpy.context.scene) is not None, "the validation report")
     yield "validate"
 
     # 12. Render Camera: the image opens the way F12 opens a render
