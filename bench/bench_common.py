@@ -57,12 +57,11 @@ def peak_over(function):
     return result, peak_rss_mb() - base
 
 
-def textured_plates(texture):
-    """The paper's three plates at 744,480 triangles made layers, a ``texture``² base-colour image
-    per layer, two rotated, non-uniformly scaled windows, inset 4 mm; returns (layers, windows)."""
+def plates_as_layers():
+    """An empty file's scene with the paper's three plates at 744,480 triangles (detail 2), made
+    layers; returns the layers, outermost first."""
     import bpy
-    from mathutils import Matrix
-    from strata import _strata, bridge
+    from strata import bridge
 
     for collection in (bpy.data.objects, bpy.data.meshes, bpy.data.materials, bpy.data.images):
         for item in list(collection):
@@ -74,7 +73,18 @@ def textured_plates(texture):
         obj.select_set(obj in layers)
     bpy.context.view_layer.objects.active = layers[0]
     bpy.ops.strata.make_layers()
-    layers = bridge.layer_objects(scene)
+    return bridge.layer_objects(scene)
+
+
+def textured_plates(texture):
+    """The paper's three plates at 744,480 triangles made layers, a ``texture``² base-colour image
+    per layer, two rotated, non-uniformly scaled windows, inset 4 mm; returns (layers, windows)."""
+    import bpy
+    from mathutils import Matrix
+    from strata import _strata
+
+    scene = bpy.context.scene
+    layers = plates_as_layers()
     texels = _strata.sample_texture("BASE_COLOR", texture, texture)
     for obj in layers:
         image = bpy.data.images.new(f"{obj.name} Paint", width=texture, height=texture, alpha=True)

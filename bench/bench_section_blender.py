@@ -24,7 +24,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_common import enable_staged_addon, median_time  # noqa: E402
+from bench_common import enable_staged_addon, median_time, plates_as_layers  # noqa: E402
 
 
 def parse_args():
@@ -42,19 +42,9 @@ def main():
     from mathutils import Vector
 
     enable_staged_addon(args.build)
-    from strata import _strata, bridge, section
+    from strata import _strata, section
 
-    for collection in (bpy.data.objects, bpy.data.meshes, bpy.data.materials, bpy.data.images):
-        for item in list(collection):
-            collection.remove(item)
-    scene = bpy.context.scene
-    bpy.ops.strata.add_sample_artifact(kind="PLATES", detail=2)
-    layers = [o for o in scene.objects if o.type == "MESH"]
-    for obj in bpy.context.view_layer.objects:
-        obj.select_set(obj in layers)
-    bpy.context.view_layer.objects.active = layers[0]
-    bpy.ops.strata.make_layers()
-    layers = bridge.layer_objects(scene)
+    layers = plates_as_layers()
     for obj in layers:
         obj.data.calc_loop_triangles()
     triangles = sum(len(o.data.loop_triangles) for o in layers)
