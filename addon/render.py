@@ -154,6 +154,25 @@ def show_image(context, image):
     return editors
 
 
+def show_image_when_finished(window, image_name):
+    """show_image() from a timer, once the operator has finished and its undo step is pushed:
+    Blender's render view opens a window and moves the context into it, and an operator that
+    finishes there gets no undo step of its own (Ctrl+Z after the render would also take back the
+    step before it)."""
+    pointer = window.as_pointer() if window is not None else 0
+
+    def show():
+        windows = bpy.context.window_manager.windows
+        target = next((w for w in windows if w.as_pointer() == pointer), windows[0] if windows else None)
+        image = bpy.data.images.get(image_name)
+        if target is not None and image is not None:
+            with bpy.context.temp_override(window=target, screen=target.screen):
+                show_image(bpy.context, image)
+        return None  # once
+
+    bpy.app.timers.register(show, first_interval=0.0)
+
+
 def image_path(filepath):
     """The absolute path a render is saved to (its folder made if needed); refuses a name that
     is not .png or .exr."""
@@ -311,7 +330,7 @@ class STRATA_OT_render_layer_view(jobs.NativeJobOperator, bpy.types.Operator):
             image, path = store_and_save(result, context, self.filepath)
         except self.job_errors as error:  # the file may not be writable
             return self.report_failure(error)
-        show_image(context, image)  # only a render started from the UI (scripts use run_now)
+        show_image_when_finished(context.window, image.name)  # only from the UI (scripts use run_now)
         return self._report_done(image, path)
 
     def _report_done(self, image, path):

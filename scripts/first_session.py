@@ -507,9 +507,17 @@ def session():
     render_window = next(w for w in bpy.context.window_manager.windows if w != window)
     with bpy.context.temp_override(window=render_window):
         bpy.ops.screen.screenshot(filepath=os.path.join(OUT, "session_06_render.png"))
-    # Esc over the render window closes it, as after F12 (its X window is found by its title)
+    # Esc over the render window closes it, as after F12 (its X window is found by its title);
+    # before that, Ctrl+Z there takes the render back (its image goes) and Ctrl+Shift+Z gives it again
     found = subprocess.run(["xdotool", "search", "--onlyvisible", "--name", "Blender Render"],
                            capture_output=True, text=True)
+    for xid in found.stdout.split()[:1]:
+        xdo("mousemove", "--window", xid, render_window.width // 2, render_window.height // 2)
+        yield 0.4
+        xdo("key", "ctrl+z")
+        yield from wait_for(lambda: image_name not in bpy.data.images, 20, "Ctrl+Z takes back the render")
+        xdo("key", "ctrl+shift+z")
+        yield from wait_for(lambda: image_name in bpy.data.images, 20, "Ctrl+Shift+Z gives the render again")
     for xid in found.stdout.split():
         xdo("mousemove", "--window", xid, render_window.width // 2, render_window.height // 2)
         yield 0.4
