@@ -7,7 +7,7 @@ import bpy
 
 
 def reset_scene():
-    """An empty scene with no objects, meshes, materials or images left from earlier tests."""
+    """An empty scene with no objects, meshes, materials, images or keyframes left from earlier tests."""
     for collection in (bpy.data.objects, bpy.data.meshes, bpy.data.materials, bpy.data.images,
                        bpy.data.cameras, bpy.data.lights):
         for item in list(collection):
@@ -15,6 +15,7 @@ def reset_scene():
     scene = bpy.context.scene
     for child in list(scene.collection.children):
         bpy.data.collections.remove(child)
+    scene.animation_data_clear()  # e.g. an epoch keyframed by an earlier test
     return scene
 
 
