@@ -187,6 +187,7 @@ def section_view():
 
     settings = bpy.context.scene.strata
     layers = bridge.layer_objects(bpy.context.scene)
+    saved_scene = (settings.use_section, settings.shading)
     saved = [o.strata.highlight for o in layers]
     settings.use_section, settings.shading = True, "PBR"
     for obj in layers:
@@ -195,7 +196,7 @@ def section_view():
         _image, written = render.render_to_image(bpy.context, filepath=os.path.join(OUT, "figure7_section_view.png"),
                                                  width=ARGS.size, height=ARGS.size)
     finally:
-        settings.use_section = False
+        settings.use_section, settings.shading = saved_scene
         for obj, highlight in zip(layers, saved):
             obj.strata.highlight = highlight
     return written
