@@ -80,37 +80,41 @@ def gather_layers(scene, depsgraph):
     if not objects:
         raise ExportError("There are no layers: select the layer meshes and use Make Layers")
     gatherer = gather.Gatherer(scene, depsgraph)
-    layers = []
-    for obj in objects:
-        maps = materials.layer_materials(obj)  # the print's colours are the materials', whatever the view shows
-        images = []
-        for m in maps:
-            if m["base_color"] is not None and m["base_color"] not in images:
-                images.append(m["base_color"])
-        if len(images) > 1:
-            names = ", ".join(f"'{i.name}'" for i in images)
-            raise ExportError(f"Layer '{obj.name}' uses {len(images)} base-colour images ({names}); the print "
-                              "export writes one texture per layer: bake them into one image first")
-        mesh = gatherer.mesh(obj, uvs=True, normals=False)
-        layer = {
-            "name": obj.name,
-            "layer_index": obj.strata.layer_index,
-            "mesh": mesh,
-            "material_names": [m["name"] or f"material{i}" for i, m in enumerate(maps)],
-            "material_colors": [tuple(m["base_color_factor"]) for m in maps],
-        }
-        if images:
-            if "loop_uvs" not in mesh:
-                raise ExportError(f"Layer '{obj.name}' has a base-colour image but no UV map: add a UV map "
-                                  "(or remove the image)")
-            try:
-                read = gatherer.image_pixels(obj, images[0])
-            except gather.GatherError as error:
-                raise ExportError(str(error)) from None
-            base, space, bits, description = image_source(images[0], read)
-            layer.update(base_color=base, color_space=space, source_bits=bits, source_description=description)
-        layers.append(layer)
-    return layers
+    with gather.helper_threads() as pool:
+        gatherer.read_image_files(objects, pool, materials.layer_materials)  # decoded while the meshes are read
+        return [_gather_layer(gatherer, obj) for obj in objects]
+
+
+def _gather_layer(gatherer, obj):
+    """One layer's dict for ``_strata.export_print``."""
+    maps = materials.layer_materials(obj)  # the print's colours are the materials', whatever the view shows
+    images = []
+    for m in maps:
+        if m["base_color"] is not None and m["base_color"] not in images:
+            images.append(m["base_color"])
+    if len(images) > 1:
+        names = ", ".join(f"'{i.name}'" for i in images)
+        raise ExportError(f"Layer '{obj.name}' uses {len(images)} base-colour images ({names}); the print "
+                          "export writes one texture per layer: bake them into one image first")
+    mesh = gatherer.mesh(obj, uvs=True, normals=False)
+    layer = {
+        "name": obj.name,
+        "layer_index": obj.strata.layer_index,
+        "mesh": mesh,
+        "material_names": [m["name"] or f"material{i}" for i, m in enumerate(maps)],
+        "material_colors": [tuple(m["base_color_factor"]) for m in maps],
+    }
+    if images:
+        if "loop_uvs" not in mesh:
+            raise ExportError(f"Layer '{obj.name}' has a base-colour image but no UV map: add a UV map "
+                              "(or remove the image)")
+        try:
+            read = gatherer.image_pixels(obj, images[0])
+        except gather.GatherError as error:
+            raise ExportError(str(error)) from None
+        base, space, bits, description = image_source(images[0], read)
+        layer.update(base_color=base, color_space=space, source_bits=bits, source_description=description)
+    return layer
 
 
 def gather_windows(scene):

@@ -16,6 +16,10 @@ What cannot be read is treated alike everywhere, by who is asking:
   its RTI, and ``notes`` says which, for the panel. One missing file must not blank the view.
 - **A tint** is always passed with its strength; a strength of 0 tints nothing (the native
   renderer and the shader both skip it), so both views and the render take the same inputs.
+- **An 8-bit image file** (materials.byte_exact_file) reaches the native core as its bytes, read
+  natively: what Blender holds for it, at a quarter of the memory of its float pixels, and the
+  same render to the bit. The GPU view takes Blender's float pixels (``float_pixels``): GPU
+  textures are made from floats.
 
 Render Layer View keeps what it read between renders (``Store``): the gathered meshes and image
 pixels stay until a depsgraph update says the object, its mesh or the image changed (the same
@@ -28,7 +32,7 @@ from concurrent.futures import ThreadPoolExecutor
 import bpy
 from bpy.app.handlers import persistent
 
-from . import bridge, measure_ops, rti
+from . import _strata, bridge, measure_ops, rti
 from .pure import materials
 
 
@@ -65,9 +69,31 @@ def object_key(data):
 # --- what is kept between renders
 
 
-# image pixels are kept as float32 copies (4 bytes a channel, 4x Blender's own 8-bit buffer): at
-# most this much, the most recently used first (one 4096 x 4096 image); meshes are always kept
+# image pixels are kept (an 8-bit file's bytes, or Blender's float32 pixels: 64 or 256 MB for a
+# 4096 x 4096 image) up to this much, the most recently used first; meshes are always kept
 KEEP_IMAGE_BYTES = 256 * 2**20
+
+
+def _read_file_bytes(path):
+    """The native reader's (pixels, width, height) of an 8-bit image file, or None (another
+    depth, or a file it cannot read: Blender read it, and its pixels decide)."""
+    try:
+        return _strata.read_image_bytes(path)
+    except _strata.Error:
+        return None
+
+
+def native_pixels(image, *, floats=False, read_file=_read_file_bytes):
+    """(pixels, width, height) of an image as the native core takes it: the file's bytes where
+    they are exactly what Blender holds (materials.byte_exact_file; ``read_file(path)`` reads
+    them, or gives what a helper thread read), else Blender's float32 pixels; ``floats``: always
+    the latter (what a GPU texture is made from). Raises ValueError (materials.image_pixels) when
+    the image has no pixels."""
+    path = None if floats else materials.byte_exact_file(image)
+    read = read_file(path) if path is not None else None
+    if read is not None and read[1:] == tuple(image.size):  # (a file changed since Blender read it: Blender's)
+        return read
+    return materials.image_pixels(image)
 
 
 class Store:
@@ -106,17 +132,21 @@ class Store:
         return dict(mesh)
 
     def _kept_image_bytes(self):
-        return sum(len(kept[1]) * kept[1].itemsize for kept in self.images.values())
+        return sum(memoryview(kept[1]).nbytes for kept in self.images.values())
 
-    def pixels(self, image):
+    def has_pixels(self, image):
+        kept = self.images.get(object_key(image))
+        return kept is not None and kept[0] == tuple(image.size)
+
+    def pixels(self, image, read_file=_read_file_bytes):
         key = object_key(image)
         size = tuple(image.size)
         kept = self.images.pop(key, None)
         if kept is not None and kept[0] == size:
             self.images[key] = kept  # now the most recently used
             return kept[1:]
-        entry = materials.image_pixels(image)
-        nbytes = len(entry[0]) * entry[0].itemsize
+        entry = native_pixels(image, read_file=read_file)
+        nbytes = memoryview(entry[0]).nbytes
         if nbytes <= KEEP_IMAGE_BYTES:  # the least recently used go first to make room
             while self.images and self._kept_image_bytes() + nbytes > KEEP_IMAGE_BYTES:
                 del self.images[next(iter(self.images))]
@@ -170,19 +200,30 @@ def unregister():
 # --- one layer's inputs
 
 
+def helper_threads():
+    """The gatherer's helper threads (a pool for ``with``): native work without the GIL beside the
+    reading from Blender, which only the calling thread may do. Two, so that a large image's
+    decoding (about 0.2 s for a 4096 x 4096 PNG) does not hold up the meshes' prepare_mesh."""
+    return ThreadPoolExecutor(max_workers=2, thread_name_prefix="strata-gather")
+
+
 class Gatherer:
     """Reads layers for one consumer. ``lenient``: the live view's rule (what cannot be read is
     left out and noted in ``notes``); otherwise GatherError. ``keep``: read through ``store``
-    (Render Layer View), else read anew and keep nothing (the GPU view keeps its own uploads)."""
+    (Render Layer View), else read anew and keep nothing (the GPU view keeps its own uploads).
+    ``float_pixels``: images as Blender's float pixels (the GPU view makes textures of them),
+    else as native_pixels gives them (8-bit files as their bytes)."""
 
-    def __init__(self, scene, depsgraph=None, *, lenient=False, keep=False):
+    def __init__(self, scene, depsgraph=None, *, lenient=False, keep=False, float_pixels=False):
         self.scene = scene
         self.depsgraph = depsgraph
         self.lenient = lenient
         self.keep = keep
+        self.float_pixels = float_pixels
         self.measured = measure_ops.shading_active(scene)
         self.notes = []  # lenient: "layer 'X': ..." for each thing left out
         self._pixels = {}  # image pointer -> (pixels, width, height), for this gathering
+        self._file_reads = {}  # image file path -> Future of its bytes (read_image_files)
         self._rti_planes = {}  # rti.layer_input's cache: each coefficient image read once
 
     def _refuse_or_note(self, obj, message, consequence):
@@ -205,11 +246,35 @@ class Gatherer:
         key = image.as_pointer()
         if key not in self._pixels:
             try:
-                self._pixels[key] = store.pixels(image) if self.keep else materials.image_pixels(image)
+                if self.keep and not self.float_pixels:
+                    self._pixels[key] = store.pixels(image, self._read_file)
+                else:
+                    self._pixels[key] = native_pixels(image, floats=self.float_pixels, read_file=self._read_file)
             except ValueError as error:
                 self._pixels[key] = None
                 self._refuse_or_note(obj, str(error), "shown without that map")
         return self._pixels[key]
+
+    def _read_file(self, path):
+        started = self._file_reads.get(path)
+        return started.result() if started is not None else _read_file_bytes(path)
+
+    def read_image_files(self, objects, pool, maps_of=None):
+        """Starts reading the byte-exact image files of the layers' materials (``maps_of(obj)``,
+        by default material_maps) on ``pool``: the native reader decodes without the GIL, beside
+        the mesh reading on this thread. Images read before (kept by ``store``, or in this
+        gathering) are not read again."""
+        if self.float_pixels:
+            return
+        for obj in objects:
+            for maps in (maps_of or self.material_maps)(obj):
+                for key in materials.NATIVE_MAPS:
+                    image = maps.get(key)
+                    if image is None or image.as_pointer() in self._pixels or (self.keep and store.has_pixels(image)):
+                        continue
+                    path = materials.byte_exact_file(image)
+                    if path is not None and path not in self._file_reads:
+                        self._file_reads[path] = pool.submit(_read_file_bytes, path)
 
     def native_materials(self, obj, layer_maps=None):
         """The layer's materials as ``_strata.render`` takes them (images as pixel tuples)."""
@@ -250,9 +315,11 @@ class Gatherer:
         return get
 
     def render_layers(self, objects):
-        """The layer dicts of ``_strata.render``. Each mesh's native half (prepare_mesh, without
-        the GIL) runs on a helper thread while this one reads the next mesh and the images."""
-        with ThreadPoolExecutor(max_workers=1, thread_name_prefix="strata-gather") as pool:
+        """The layer dicts of ``_strata.render``. The image files are decoded and each mesh's
+        native half (prepare_mesh) runs on a helper thread, both without the GIL, while this one
+        reads the meshes from Blender."""
+        with helper_threads() as pool:
+            self.read_image_files(objects, pool)
             meshes = [self.start_mesh(obj, pool) for obj in objects]
             layers = []
             for obj in objects:

@@ -76,9 +76,35 @@ def plates_as_layers():
     return bridge.layer_objects(scene)
 
 
-def textured_plates(texture):
+def painted_image(name, texels, size, folder):
+    """A ``size``² base-colour image of ``texels``: as a scan's texture is, a PNG file (8 bits a
+    channel) in ``folder``, loaded as Blender loads it; with ``folder`` None an image made in
+    Blender (no file: the gatherer reads its float pixels)."""
+    import bpy
+
+    image = bpy.data.images.new(name, width=size, height=size, alpha=True)
+    image.pixels.foreach_set(texels)
+    if folder is None:
+        return image
+    path = os.path.join(folder, f"{name}.png")
+    image.filepath_raw, image.file_format = path, "PNG"
+    image.save()
+    bpy.data.images.remove(image)
+    image = bpy.data.images.load(path)
+    image.size[0]  # loaded, as the viewport or the material preview has it in a session
+    return image
+
+
+def add_texture_arguments(parser):
+    parser.add_argument("--texture", type=int, default=4096)
+    parser.add_argument("--generated-textures", action="store_true",
+                        help="images made in Blender, without files (default: PNG files, as scans have)")
+
+
+def textured_plates(texture, folder=None):
     """The paper's three plates at 744,480 triangles made layers, a ``texture``² base-colour image
-    per layer, two rotated, non-uniformly scaled windows, inset 4 mm; returns (layers, windows)."""
+    per layer (painted_image: PNG files in ``folder``), two rotated, non-uniformly scaled
+    windows, inset 4 mm; returns (layers, windows)."""
     import bpy
     from mathutils import Matrix
     from strata import _strata
@@ -87,8 +113,7 @@ def textured_plates(texture):
     layers = plates_as_layers()
     texels = _strata.sample_texture("BASE_COLOR", texture, texture)
     for obj in layers:
-        image = bpy.data.images.new(f"{obj.name} Paint", width=texture, height=texture, alpha=True)
-        image.pixels.foreach_set(texels)
+        image = painted_image(f"{obj.name} Paint", texels, texture, folder)
         material = obj.material_slots[0].material
         tree = material.node_tree
         node = tree.nodes.new("ShaderNodeTexImage")

@@ -1,9 +1,10 @@
 """Print export against doing it by hand in the same Blender session (BENCHMARKS.md, "Print export").
 
-    blender --background --factory-startup --python bench/bench_export_blender.py -- --build build [--layers 3]
+    blender --background --factory-startup --python bench/bench_export_blender.py -- --build build [--layers 3] \\
+        [--texture 4096] [--generated-textures]
 
 The paper's three plates at 744,480 triangles (3 layers), two windows, a 4096 x 4096 base-colour
-image per layer. Measures:
+image per layer (PNG files, as a scan's textures are; made in Blender with --generated-textures). Measures:
   * strata.export_print: the whole one-click export (gathering Blender's data, clip, texture
     rewrite, STL + PNG + OBJ/MTL + 3MF + report.json), the native part on its own too;
   * by hand: what a user would do to get the same cut, a Boolean modifier (Exact solver) per
@@ -20,7 +21,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_common import enable_staged_addon, textured_plates  # noqa: E402
+from bench_common import add_texture_arguments, enable_staged_addon, textured_plates  # noqa: E402
 
 
 def parse_args():
@@ -28,7 +29,7 @@ def parse_args():
     parser = argparse.ArgumentParser(prog="bench_export_blender.py")
     parser.add_argument("--build", default="build")
     parser.add_argument("--layers", type=int, default=3, help="layers cut by hand (1..3; 3 = all)")
-    parser.add_argument("--texture", type=int, default=4096)
+    add_texture_arguments(parser)
     return parser.parse_args(argv)
 
 
@@ -40,7 +41,8 @@ def main():
     from strata import _strata, bridge, export
 
     scene = bpy.context.scene
-    layers, windows = textured_plates(args.texture)
+    textures = None if args.generated_textures else tempfile.mkdtemp(prefix="strata_bench_textures_")
+    layers, windows = textured_plates(args.texture, textures)
     triangles = sum(len(bridge.mesh_arrays(o, bpy.context.evaluated_depsgraph_get(), normals=False)["tri_vertices"])
                     // 3 for o in layers)
     print(f"bench: three plates, {triangles:,} triangles, {len(layers)} layers, {len(windows)} windows, "
@@ -67,6 +69,8 @@ def main():
         print(f"strata: operator end to end {operator_seconds:.2f} s")
     finally:
         shutil.rmtree(out, ignore_errors=True)
+        if textures:
+            shutil.rmtree(textures, ignore_errors=True)
 
     # by hand: Boolean (Exact) intersect + difference of each layer with each window's box
     bpy.ops.mesh.primitive_cube_add(size=2.0)

@@ -1,7 +1,7 @@
 """Peak memory of render, export and validation in Blender (BENCHMARKS.md, "Memory").
 
     blender --background --factory-startup --python bench/bench_memory_blender.py -- --build build \\
-        [--texture 4096] [--size 1024]
+        [--texture 4096] [--generated-textures] [--size 1024]
 
 The paper's three plates at 744,480 triangles (3 layers), a 4096 x 4096 base-colour image per
 layer, two windows (the print export's benchmark scene), a camera above them. One after the
@@ -19,14 +19,14 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_common import enable_staged_addon, peak_over, rss_mb, textured_plates  # noqa: E402
+from bench_common import add_texture_arguments, enable_staged_addon, peak_over, rss_mb, textured_plates  # noqa: E402
 
 
 def parse_args():
     argv = sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else []
     parser = argparse.ArgumentParser(prog="bench_memory_blender.py")
     parser.add_argument("--build", default="build")
-    parser.add_argument("--texture", type=int, default=4096)
+    add_texture_arguments(parser)
     parser.add_argument("--size", type=int, default=1024)
     return parser.parse_args(argv)
 
@@ -40,7 +40,8 @@ def main():
     enable_staged_addon(args.build)
     from strata import gather
 
-    layers, windows = textured_plates(args.texture)
+    textures = None if args.generated_textures else tempfile.mkdtemp(prefix="strata_bench_textures_")
+    layers, windows = textured_plates(args.texture, textures)
     scene = bpy.context.scene
     camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
     camera.location = (0.0, -0.45, 0.45)
@@ -68,6 +69,8 @@ def main():
             print(f"memory: {name:34s} peak {peak:6.0f} MB over the scene, kept after {rss_mb() - before:+6.0f} MB")
     finally:
         shutil.rmtree(out, ignore_errors=True)
+        if textures:
+            shutil.rmtree(textures, ignore_errors=True)
 
 
 main()

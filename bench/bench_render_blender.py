@@ -2,7 +2,7 @@
 "Render Layer View").
 
     blender --background --factory-startup --python bench/bench_render_blender.py -- --build build \\
-        [--size 1024] [--texture 4096] [--repeat 5] [--profile] [--memory]
+        [--size 1024] [--texture 4096] [--generated-textures] [--repeat 5] [--profile] [--memory]
 
 The scene of issue 18: three nested UV spheres of 247,808 triangles each (743,424 in all), the
 outer one with a 4096 x 4096 base-colour texture, PBR, seen by a camera at 1024 x 1024. Measures,
@@ -28,7 +28,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_common import enable_staged_addon, peak_over, rss_mb  # noqa: E402
+from bench_common import add_texture_arguments, enable_staged_addon, painted_image, peak_over, rss_mb  # noqa: E402
 
 
 def parse_args():
@@ -36,14 +36,14 @@ def parse_args():
     parser = argparse.ArgumentParser(prog="bench_render_blender.py")
     parser.add_argument("--build", default="build")
     parser.add_argument("--size", type=int, default=1024)
-    parser.add_argument("--texture", type=int, default=4096)
+    add_texture_arguments(parser)
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--profile", action="store_true")
     parser.add_argument("--memory", action="store_true")
     return parser.parse_args(argv)
 
 
-def build_scene(texture_size):
+def build_scene(texture_size, textures):
     import bpy
 
     for collection in (bpy.data.objects, bpy.data.meshes, bpy.data.materials, bpy.data.images):
@@ -63,8 +63,8 @@ def build_scene(texture_size):
         material.use_nodes = True
         obj.data.materials.append(material)
         spheres.append(obj)
-    image = bpy.data.images.new("Paint", width=texture_size, height=texture_size, alpha=True)
-    image.pixels.foreach_set(_strata.sample_texture("BASE_COLOR", texture_size, texture_size))
+    image = painted_image("Paint", _strata.sample_texture("BASE_COLOR", texture_size, texture_size), texture_size,
+                          textures)
     tree = spheres[0].data.materials[0].node_tree
     node = tree.nodes.new("ShaderNodeTexImage")
     node.image = image
@@ -94,7 +94,8 @@ def main():
     forget = store.clear if store is not None else (lambda: None)
 
     before_scene = rss_mb()
-    spheres = build_scene(args.texture)
+    textures = None if args.generated_textures else tempfile.mkdtemp(prefix="strata_bench_textures_")
+    spheres = build_scene(args.texture, textures)
     depsgraph = bpy.context.evaluated_depsgraph_get()
     triangles = sum(p.loop_total - 2 for o in spheres for p in o.evaluated_get(depsgraph).data.polygons)
     print(f"bench: three nested UV spheres, {triangles:,} triangles, a {args.texture}^2 texture, "
@@ -142,6 +143,8 @@ def main():
                 pstats.Stats(profile).sort_stats("cumulative").print_stats(14)
     finally:
         shutil.rmtree(out, ignore_errors=True)
+        if textures:
+            shutil.rmtree(textures, ignore_errors=True)
 
 
 main()

@@ -6,7 +6,8 @@ roughness, metallic and occlusion, and a bump/height image. A single-value map r
 Separate RGB/Color node (glTF's packed occlusion-roughness-metallic image) keeps the channel it
 reads in ``<map>_channel`` (0 = R, 1 = G, 2 = B; 0 also for an image linked directly). Image pixels are read with
 ``foreach_get`` as float32 RGBA, bottom row first, values as Blender stores them (sRGB
-bytes / 255 for 8-bit sRGB images; linear for float images).
+bytes / 255 for 8-bit sRGB images; linear for float images), or, for an 8-bit file whose bytes
+are what Blender holds (byte_exact_file), as those bytes by the native reader.
 """
 
 from array import array
@@ -170,6 +171,28 @@ def set_color_space(image, name):
         name = next((n for n in ("Linear Rec.709", "Linear", "Linear CIE-XYZ D65") if n in available), "Non-Color")
     if name in available:
         image.colorspace_settings.name = name
+
+
+# Blender's file formats whose 8-bit files it holds byte for byte as the native reader reads them
+# (tests/blender/test_gather.py checks each against Image.pixels). There, a render or an export
+# reads the file natively as bytes, a quarter of the memory of Blender's float pixels; other
+# formats, packed, edited, generated or 16-bit/float images are read from Blender.
+BYTE_EXACT_FORMATS = frozenset({"PNG", "TARGA", "BMP", "JPEG", "TIFF"})
+
+
+def byte_exact_file(image):
+    """The path of an 8-bit image's file whose bytes are exactly what Blender holds (RGBA, bottom
+    row first: byte b is the float b / 255 of Image.pixels), or None where only Blender's pixels
+    are right: the image is not an unedited file on disk, Blender changes its bytes on load
+    (premultiplied or ignored alpha), or it is not an 8-bit image of BYTE_EXACT_FORMATS."""
+    if image.source != "FILE" or image.packed_file is not None or image.is_dirty:
+        return None
+    if image.alpha_mode not in {"STRAIGHT", "CHANNEL_PACKED"}:
+        return None
+    width, height = image.size  # loads the image, as image_pixels does: its format and depth
+    if width == 0 or height == 0 or image.is_float or image.file_format not in BYTE_EXACT_FORMATS:
+        return None
+    return image.filepath_from_user()
 
 
 def image_pixels(image):

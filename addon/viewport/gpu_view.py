@@ -235,7 +235,8 @@ class Renderer:
         layer = self.layers.get(key)
         if layer is None:
             layer = self.layers[key] = _LayerGPU()
-        gatherer = gather.Gatherer(bpy.context.scene, depsgraph, lenient=True)  # the live view's rule
+        # the live view's rule; float pixels, what GPU textures are made from
+        gatherer = gather.Gatherer(bpy.context.scene, depsgraph, lenient=True, float_pixels=True)
         if layer.geometry_dirty:
             self._build_batches(gatherer, obj, depsgraph, layer)
         if layer.materials_dirty:

@@ -217,6 +217,23 @@ bool parse_mesh(PyObject* module, PyObject* mapping, const std::string& what, Me
   return true;
 }
 
+namespace {
+
+// a C-contiguous buffer of `length` single-byte items
+bool is_byte_buffer(PyObject* object, std::size_t length) {
+  if (PyObject_CheckBuffer(object) == 0) return false;
+  Py_buffer view;
+  if (PyObject_GetBuffer(object, &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) != 0) {
+    PyErr_Clear();
+    return false;
+  }
+  const bool bytes = view.itemsize == 1 && static_cast<std::size_t>(view.len) == length;
+  PyBuffer_Release(&view);
+  return bytes;
+}
+
+}  // namespace
+
 bool read_image_tuple(PyObject* module, PyObject* value, const std::string& path, bool with_srgb, Buffer& pixels,
                       strata::ImageView& out) {
   const Py_ssize_t size = PyTuple_Check(value) ? PyTuple_Size(value) : -1;
@@ -235,13 +252,21 @@ bool read_image_tuple(PyObject* module, PyObject* value, const std::string& path
   }
   if (size == 4 && !read_bool(module, PyTuple_GetItem(value, 3), item_path(path, 3), out.srgb)) return false;
   const std::string pixels_path = item_path(path, 0);
-  if (!pixels.acquire(module, PyTuple_GetItem(value, 0), pixels_path.c_str(), Element::float32, 4)) return false;
+  PyObject* object = PyTuple_GetItem(value, 0);
   const std::size_t expected = std::size_t(width) * std::size_t(height);
+  // an 8-bit image's bytes (read_image_bytes): a buffer of single bytes, 4 a pixel; any other
+  // buffer holds float32 pixels (raw bytes of 16 a pixel included, as everywhere)
+  const bool bytes = is_byte_buffer(object, expected * 4);
+  if (!pixels.acquire(module, object, pixels_path.c_str(), bytes ? Element::uint8 : Element::float32, 4))
+    return false;
   if (pixels.count() != expected)
     return fail(module, pixels_path, "holds " + std::to_string(pixels.count()) + " RGBA pixels but " +
                                          std::to_string(width) + " x " + std::to_string(height) + " needs " +
                                          std::to_string(expected));
-  out.rgba = pixels.floats();
+  if (bytes)
+    out.bytes = pixels.bytes();
+  else
+    out.rgba = pixels.floats();
   out.width = width;
   out.height = height;
   return true;

@@ -1,7 +1,9 @@
-// _strata.render and _strata.write_render: the native multi-layer renderer for Python.
+// _strata.render, _strata.write_render and _strata.read_image_bytes: the native multi-layer
+// renderer for Python, and the image files it reads and writes.
 #include <memory>
 
 #include "binding.hpp"
+#include "strata/image_io.hpp"
 #include "strata/render.hpp"
 
 namespace strata::py {
@@ -17,7 +19,8 @@ PyDoc_STRVAR(render_doc,
              "  tri_materials; empty: a grey default), 'highlight': bool, 'tint': (r, g, b) or None,\n"
              "  'tint_strength': float, 'name': str}. Only 'mesh' is required.\n"
              "material dict: 'base_color', 'normal', 'roughness', 'metallic', 'occlusion': each None or\n"
-             "  (pixels, width, height[, srgb]) with pixels float32 RGBA, bottom row first (Image.pixels);\n"
+             "  (pixels, width, height[, srgb]) with pixels float32 RGBA, bottom row first (Image.pixels),\n"
+             "  or the width * height * 4 bytes of an 8-bit image (read_image_bytes; byte b is b / 255);\n"
              "  srgb defaults to True for base_color and False for the data maps. Factors:\n"
              "  'base_color_factor' (r, g, b[, a]) linear, 'normal_strength', 'roughness_factor',\n"
              "  'metallic_factor' (maps are multiplied by their factor); 'roughness_channel',\n"
@@ -47,6 +50,16 @@ PyDoc_STRVAR(render_doc,
              "Runs without the GIL; with progress= a strata.Progress, cancel() makes it raise\n"
              "strata.Cancelled. Bad input raises strata.Error naming the argument by its path (e.g.\n"
              "\"layers[2] ('Core').materials[0].base_color[1]: ...\"); NaN vertices are refused before rendering.");
+
+PyDoc_STRVAR(read_image_bytes_doc,
+             "read_image_bytes(filepath) -> (pixels, width, height) or None\n--\n\n"
+             "Read an image file of 8 bits a channel (PNG, JPEG, TGA, BMP, TIFF, ... through OpenImageIO)\n"
+             "as its bytes: pixels is a bytearray of width * height * 4 bytes, RGBA, bottom row first\n"
+             "(grey spread to rgb, alpha 255 where the file has none), the bytes Blender holds for the\n"
+             "same file. render and export_print take (pixels, width, height[, srgb]) with these bytes\n"
+             "wherever they take Image.pixels, at a quarter of the memory. None: the file holds another\n"
+             "depth (16-bit, float); read it through Blender then. A file that cannot be read raises\n"
+             "strata.Error. Runs without the GIL.");
 
 PyDoc_STRVAR(write_render_doc,
              "write_render(filepath, pixels, width, height) -> None\n--\n\n"
@@ -344,11 +357,43 @@ PyObject* write_render(PyObject* module, PyObject* args, PyObject* kwargs) {
   });
 }
 
+PyObject* read_image_bytes(PyObject* module, PyObject* args, PyObject* kwargs) {
+  return guarded(module, [&]() -> PyObject* {
+    static const char* keywords[] = {"filepath", nullptr};
+    PyObject* filepath = nullptr;
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "O:read_image_bytes", const_cast<char**>(keywords), &filepath))
+      return nullptr;
+    std::string path;
+    if (!read_path(module, filepath, "filepath", path)) return nullptr;
+    ImageFile header;
+    Status status = run_without_gil(nullptr, [&] { return read_image_info(path, header); });
+    if (!status.ok()) {
+      raise_status(module, status);
+      return nullptr;
+    }
+    if (header.is_float || header.bits_per_channel != 8) Py_RETURN_NONE;
+    // the bytes go straight into the bytearray returned (no second copy of a 64 MB image)
+    const std::size_t bytes = std::size_t(header.width) * std::size_t(header.height) * 4;
+    PyObject* pixels = PyByteArray_FromStringAndSize(nullptr, static_cast<Py_ssize_t>(bytes));
+    if (!pixels) return nullptr;
+    uint8_t* out = reinterpret_cast<uint8_t*>(PyByteArray_AsString(pixels));
+    status = run_without_gil(nullptr, [&] { return read_image_rgba8(path, header, out); });
+    if (!status.ok()) {
+      Py_DECREF(pixels);
+      raise_status(module, status);
+      return nullptr;
+    }
+    return Py_BuildValue("(Nii)", pixels, header.width, header.height);
+  });
+}
+
 PyMethodDef render_methods[] = {
     {"render", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(render)), METH_VARARGS | METH_KEYWORDS,
      render_doc},
     {"write_render", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(write_render)),
      METH_VARARGS | METH_KEYWORDS, write_render_doc},
+    {"read_image_bytes", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(read_image_bytes)),
+     METH_VARARGS | METH_KEYWORDS, read_image_bytes_doc},
     {nullptr, nullptr, 0, nullptr},
 };
 

@@ -1,7 +1,10 @@
-// libFuzzer target: read_image_info + read_image (OpenImageIO through strata/image_io.hpp) on
+// libFuzzer target: read_image_info + read_image + read_image_rgba8 (OpenImageIO through
+// strata/image_io.hpp; the byte read checked against the float read) on
 // arbitrary bytes saved under a PNG, JPEG, EXR, TIFF, TGA, BMP or HDR name. The first byte picks
 // the extension; OpenImageIO also sniffs the content, so corrupt files of every kind are reached.
 #include <OpenImageIO/imageio.h>
+
+#include <cmath>
 
 #include "fuzz_common.hpp"
 #include "strata/image_io.hpp"
@@ -31,6 +34,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     if (image.width <= 0 || image.height <= 0) __builtin_trap();
     if (image.rgba.size() != std::size_t(image.width) * image.height * 4) __builtin_trap();
     if (!header.ok()) __builtin_trap();  // a readable image has a readable header
+    if (!image.is_float && image.bits_per_channel == 8) {
+      // the byte read of an 8-bit file: the float read's values x 255 (within 1: a reader may
+      // widen 5- or 6-bit fields straight to float), or a clean refusal
+      std::vector<uint8_t> bytes(image.rgba.size());
+      if (strata::read_image_rgba8(path, info, bytes.data()).ok())
+        for (std::size_t i = 0; i < bytes.size(); ++i)
+          if (std::fabs(float(bytes[i]) - image.rgba[i] * 255.0f) > 1.0f) __builtin_trap();
+    }
   }
   return 0;
 }

@@ -1,5 +1,6 @@
 // libFuzzer target: the native renderer (both paths, every view and shading mode) on arbitrary
-// layers, materials (texture sizes, channels, NaN texels and factors) and camera matrices.
+// layers, materials (texture sizes, channels, NaN texels and factors, float and 8-bit maps) and
+// camera matrices.
 #include "fuzz_common.hpp"
 #include "strata/render.hpp"
 
@@ -7,11 +8,19 @@ namespace {
 
 struct Map {
   std::vector<float> rgba;
+  std::vector<uint8_t> bytes;
   strata::ImageView view;
   void build(FuzzedDataProvider& fdp) {
     if (!fdp.ConsumeBool()) return;  // no map
     const int w = fdp.ConsumeIntegralInRange<int>(-1, 6), h = fdp.ConsumeIntegralInRange<int>(-1, 6);
-    rgba = strata_fuzz::floats(fdp, w > 0 && h > 0 ? std::size_t(w) * h * 4 : 4);
+    const std::size_t values = w > 0 && h > 0 ? std::size_t(w) * h * 4 : 4;
+    if (fdp.ConsumeBool()) {  // an 8-bit image given as its bytes
+      bytes = fdp.ConsumeBytes<uint8_t>(values);
+      bytes.resize(values);
+      view = strata::ImageView{nullptr, w, h, fdp.ConsumeBool(), bytes.data()};
+      return;
+    }
+    rgba = strata_fuzz::floats(fdp, values);
     view = strata::ImageView{rgba.data(), w, h, fdp.ConsumeBool()};
   }
 };

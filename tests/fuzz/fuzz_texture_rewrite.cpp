@@ -1,5 +1,6 @@
 // libFuzzer target: convert_to_rgba8 + rewrite_texture + generate_texture: image sizes (0, 1x1,
-// odd), any float texel values (NaN, Inf), UVs out of range or non-finite, inside flags.
+// odd), any float texel values (NaN, Inf) or 8-bit sources, UVs out of range or non-finite, inside
+// flags.
 #include <array>
 
 #include "fuzz_common.hpp"
@@ -21,9 +22,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   for (auto& f : inside) f = fdp.ConsumeIntegral<uint8_t>() & 3;
   std::vector<int32_t> materials = strata_fuzz::indices(fdp, triangles, 3);
   const std::size_t texels = width > 0 && height > 0 ? std::size_t(width) * height : 0;
-  std::vector<float> rgba = strata_fuzz::floats(fdp, texels * 4);
+  const bool as_bytes = fdp.ConsumeBool();  // an 8-bit source given as its bytes
+  std::vector<float> rgba = strata_fuzz::floats(fdp, as_bytes ? 0 : texels * 4);
+  std::vector<uint8_t> bytes = fdp.ConsumeBytes<uint8_t>(as_bytes ? texels * 4 : 0);
+  bytes.resize(as_bytes ? texels * 4 : 0);
 
-  strata::ImageView view{texels ? rgba.data() : nullptr, width, height, !linear};
+  strata::ImageView view{texels && !as_bytes ? rgba.data() : nullptr, width, height, !linear,
+                         texels && as_bytes ? bytes.data() : nullptr};
   strata::ImageRGBA8 image;
   std::vector<float> out_uvs;
   strata::TextureRewriteStats stats;

@@ -1,8 +1,12 @@
 #include <gtest/gtest.h>
+#include <OpenImageIO/imageio.h>
 
+#include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <vector>
 
 #include "strata/image_io.hpp"
 
@@ -66,6 +70,49 @@ TEST(ImageIO, RefusesEmptyAndAbsurdSizesBeforeAllocating) {
   const strata::Status s = strata::check_image_size(65536, 65536, "texture");
   EXPECT_EQ(s.code(), strata::StatusCode::out_of_memory);
   EXPECT_NE(s.message().find("16.0 GiB"), std::string::npos) << s.message();
+}
+
+TEST(ImageIO, EightBitFilesReadAsTheirBytesInTheOrderAndChannelsOfTheFloatRead) {
+  // RGBA, RGB, grey and grey + alpha files: the bytes, bottom row first, rgb spread and alpha
+  // 255 where the file has none, are the float read's values x 255
+  const int w = 5, h = 3;
+  for (const int channels : {4, 3, 1, 2}) {
+    const auto path = temp_file("bytes " + std::to_string(channels) + ".png").string();
+    {
+      std::vector<uint8_t> file(std::size_t(w) * h * channels);
+      for (std::size_t i = 0; i < file.size(); ++i) file[i] = uint8_t(i * 53 % 256);
+      auto out = OIIO::ImageOutput::create(path);
+      ASSERT_TRUE(out);
+      OIIO::ImageSpec spec(w, h, channels, OIIO::TypeDesc::UINT8);
+      spec.attribute("oiio:UnassociatedAlpha", 1);
+      ASSERT_TRUE(out->open(path, spec));
+      ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT8, file.data()));
+      ASSERT_TRUE(out->close());
+    }
+    strata::ImageFile header, floats;
+    ASSERT_TRUE(strata::read_image_info(path, header).ok());
+    ASSERT_TRUE(strata::read_image(path, floats).ok());
+    std::vector<uint8_t> bytes(std::size_t(w) * h * 4, 7);
+    ASSERT_TRUE(strata::read_image_rgba8(path, header, bytes.data()).ok()) << channels;
+    for (std::size_t i = 0; i < bytes.size(); ++i)
+      ASSERT_EQ(bytes[i], uint8_t(std::lround(floats.rgba[i] * 255.0f))) << channels << " channels, value " << i;
+  }
+  // a 16-bit file is refused by name (its bytes would lose what it holds)
+  const auto deep = temp_file("deep.png").string();
+  {
+    std::vector<uint16_t> file(std::size_t(w) * h * 4, 40000);
+    auto out = OIIO::ImageOutput::create(deep);
+    OIIO::ImageSpec spec(w, h, 4, OIIO::TypeDesc::UINT16);
+    ASSERT_TRUE(out->open(deep, spec));
+    ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT16, file.data()));
+    ASSERT_TRUE(out->close());
+  }
+  strata::ImageFile header;
+  ASSERT_TRUE(strata::read_image_info(deep, header).ok());
+  std::vector<uint8_t> bytes(std::size_t(w) * h * 4);
+  const strata::Status refused = strata::read_image_rgba8(deep, header, bytes.data());
+  EXPECT_FALSE(refused.ok());
+  EXPECT_NE(refused.message().find("16-bit"), std::string::npos) << refused.message();
 }
 
 }  // namespace

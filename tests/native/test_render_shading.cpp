@@ -330,4 +330,56 @@ TEST(RenderShading, TheRenderersVectorSrgbDecodeMatchesTheCurveEverywhere) {
   for (std::size_t i = 0; i < group; ++i) EXPECT_FLOAT_EQ(decoded[i], expected[i]) << "input " << special[i];
 }
 
+TEST(RenderPbr, EightBitMapsGivenAsBytesRenderToTheBitsOfTheirFloatPixels) {
+  // Render Layer View reads an 8-bit image file as its bytes where the live view has Blender's
+  // float pixels (byte / 255): both must give the same image, bit for bit, on both paths, with
+  // the repeat seam crossed (uvs up to 2.3) and every way the maps share a sampling pass
+  const int w = 19, h = 13, size = 41;
+  auto bytes_of = [](int width, int height, int seed) {
+    std::vector<uint8_t> b(std::size_t(width) * height * 4);
+    for (std::size_t i = 0; i < b.size(); ++i) b[i] = uint8_t((i * 131 + std::size_t(seed) * 17 + i / 5) % 256);
+    return b;
+  };
+  auto floats_of = [](const std::vector<uint8_t>& b) {
+    std::vector<float> f(b.size());
+    for (std::size_t i = 0; i < b.size(); ++i) f[i] = strata::byte_to_float(b[i]);
+    return f;
+  };
+  const std::vector<uint8_t> base = bytes_of(w, h, 1), normal = bytes_of(w, h, 2), orm = bytes_of(7, 5, 3);
+  const std::vector<float> base_f = floats_of(base), normal_f = floats_of(normal), orm_f = floats_of(orm);
+  Quad quad(true);
+  for (float& uv : quad.uvs) uv = uv * 2.3f - 0.4f;
+  for (int variant = 0; variant < 3; ++variant)  // all bytes; bytes base + float normal; sRGB data map
+    for (const auto path : {strata::RenderPath::per_layer, strata::RenderPath::abuffer}) {
+      auto material = [&](bool as_bytes) {
+        strata::MaterialView m = flat(1.0f, 1.0f, 1.0f, 1.0f, 1.0f);
+        auto view = [&](const std::vector<uint8_t>& b, const std::vector<float>& f, int width, int height, bool srgb,
+                        bool bytes) {
+          strata::ImageView v;
+          v.width = width, v.height = height, v.srgb = srgb;
+          if (bytes) v.bytes = b.data();
+          else v.rgba = f.data();
+          return v;
+        };
+        m.base_color = view(base, base_f, w, h, true, as_bytes);
+        m.normal = view(normal, normal_f, w, h, false, as_bytes && variant != 1);
+        m.roughness = m.metallic = m.occlusion = view(orm, orm_f, 7, 5, variant == 2, as_bytes);
+        m.occlusion_channel = 0, m.roughness_channel = 1, m.metallic_channel = 2;
+        return m;
+      };
+      strata::RenderSettings settings = face_on_camera(size, strata::ShadingMode::pbr);
+      settings.path = path;
+      strata::RenderResult from_bytes, from_floats;
+      ASSERT_TRUE(render_quad(material(true), settings, from_bytes, quad));
+      ASSERT_TRUE(render_quad(material(false), settings, from_floats, quad));
+      ASSERT_EQ(from_bytes.rgba.size(), from_floats.rgba.size());
+      EXPECT_EQ(std::memcmp(from_bytes.rgba.data(), from_floats.rgba.data(), from_bytes.rgba.size() * sizeof(float)), 0)
+          << "variant " << variant << " path " << int(path);
+      float spread = 0;  // the maps were sampled: the image is not one flat colour
+      for (std::size_t i = 0; i < from_bytes.rgba.size(); i += 4)
+        spread = std::max(spread, std::fabs(from_bytes.rgba[i] - from_bytes.rgba[0]));
+      EXPECT_GT(spread, 0.1f);
+    }
+}
+
 }  // namespace

@@ -301,4 +301,28 @@ TEST(TextureRewrite, RefusesNonFiniteUVs) {
   EXPECT_NE(s.message().find("triangle 0"), std::string::npos);
 }
 
+TEST(TextureRewrite, AnEightBitImageGivenAsBytesConvertsToTheBytesOfItsFloatPixels) {
+  // every byte value in every channel, odd size; the floats are what Image.pixels gives for them
+  const int w = 37, h = 29;
+  std::vector<uint8_t> bytes(std::size_t(w) * h * 4);
+  for (std::size_t i = 0; i < bytes.size(); ++i) bytes[i] = uint8_t((i * 97 + i / 7) % 256);
+  std::vector<float> floats(bytes.size());
+  for (std::size_t i = 0; i < bytes.size(); ++i) floats[i] = strata::byte_to_float(bytes[i]);
+  strata::ImageView from_bytes, from_floats;
+  from_bytes.bytes = bytes.data();
+  from_floats.rgba = floats.data();
+  from_bytes.width = from_floats.width = w;
+  from_bytes.height = from_floats.height = h;
+  for (const auto encoding : {strata::SourceEncoding::srgb, strata::SourceEncoding::linear})
+    for (const bool opaque : {false, true}) {
+      strata::ImageRGBA8 a, b;
+      std::size_t translucent_a = 0, translucent_b = 0;
+      ASSERT_TRUE(strata::convert_to_rgba8(from_bytes, encoding, opaque, a, &translucent_a).ok());
+      ASSERT_TRUE(strata::convert_to_rgba8(from_floats, encoding, opaque, b, &translucent_b).ok());
+      EXPECT_EQ(a.pixels, b.pixels) << "encoding " << int(encoding) << " opaque " << opaque;
+      EXPECT_EQ(translucent_a, translucent_b);
+      if (encoding == strata::SourceEncoding::srgb && !opaque) EXPECT_EQ(a.pixels, bytes) << "sRGB bytes stay as they are";
+    }
+}
+
 }  // namespace

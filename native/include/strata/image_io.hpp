@@ -5,6 +5,7 @@
 // memory is allocated, so a corrupt header cannot ask for gigabytes.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,11 @@ struct ImageFile {
 Status read_image_info(const std::string& path, ImageFile& out);
 // reads the whole image as float RGBA (grey -> rgb, missing alpha = 1)
 Status read_image(const std::string& path, ImageFile& out);
+// reads an image of 8 bits a channel as its bytes, RGBA bottom row first (grey -> rgb, missing
+// alpha = 255): the bytes Blender holds for the same file. `out` has room for the size that
+// `header` (read_image_info's) says; a file that is not 8-bit, or no longer matches the header,
+// is refused by name.
+Status read_image_rgba8(const std::string& path, const ImageFile& header, uint8_t* out);
 
 // `format` is a file extension without the dot ("png", "exr", "jpg"); empty: from the path.
 // The file is written exactly at `path` (callers that need all-or-nothing output write to a

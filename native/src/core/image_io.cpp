@@ -69,39 +69,70 @@ Status read_image_info(const std::string& path, ImageFile& out) {
   return open_input(path, in, out);
 }
 
-Status read_image(const std::string& path, ImageFile& out) {
-  out = ImageFile{};
-  std::unique_ptr<OIIO::ImageInput> in;
-  STRATA_TRY(open_input(path, in, out));
-  const int w = out.width, h = out.height, nc = out.channels;
-  std::vector<float> file_pixels(static_cast<std::size_t>(w) * h * nc);
-  if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, file_pixels.data())) {
-    std::string why = in->geterror();
+namespace {
+
+// the file's pixels as T (top row first, its own channels) -> RGBA bottom row first at `rgba`,
+// grey spread to rgb, alpha `opaque` where the file has none
+template <typename T>
+Status read_rgba(OIIO::ImageInput& in, const std::string& path, const ImageFile& info, OIIO::TypeDesc type, T opaque,
+                 T* rgba) {
+  const int w = info.width, h = info.height, nc = info.channels;
+  const OIIO::stride_t row = static_cast<OIIO::stride_t>(w) * 4 * sizeof(T);
+  T* top = rgba + static_cast<std::size_t>(h - 1) * w * 4;
+  std::vector<T> file_pixels;  // files of other than 4 channels, before they are spread to RGBA
+  if (nc != 4) file_pixels.resize(static_cast<std::size_t>(w) * h * nc);
+  // RGBA straight into place, bottom row first: the top row last, by a negative row stride
+  const bool read = nc == 4 ? in.read_image(0, 0, 0, 4, type, top, 4 * sizeof(T), -row)
+                            : in.read_image(0, 0, 0, nc, type, file_pixels.data());
+  if (!read) {
+    std::string why = in.geterror();
     return Status::io("cannot read image '" + path + "': " + (why.empty() ? "truncated or corrupt data" : why));
   }
   // some readers (libjpeg: "Premature end of JPEG file") fill the missing part with grey and
   // only leave a message: a truncated file must not become a silently wrong texture
-  const std::string warning = in->geterror();
+  const std::string warning = in.geterror();
   if (!warning.empty()) return Status::io("cannot read image '" + path + "': truncated or corrupt (" + warning + ")");
-  out.rgba.assign(static_cast<std::size_t>(w) * h * 4, 1.0f);
+  if (nc == 4) return {};
   for (int y = 0; y < h; ++y) {
-    const float* src_row = file_pixels.data() + static_cast<std::size_t>(h - 1 - y) * w * nc;  // file is top first
-    float* dst_row = out.rgba.data() + static_cast<std::size_t>(y) * w * 4;
+    const T* src_row = file_pixels.data() + static_cast<std::size_t>(h - 1 - y) * w * nc;  // file is top first
+    T* dst_row = rgba + static_cast<std::size_t>(y) * w * 4;
     for (int x = 0; x < w; ++x) {
-      const float* s = src_row + static_cast<std::size_t>(x) * nc;
-      float* d = dst_row + static_cast<std::size_t>(x) * 4;
+      const T* s = src_row + static_cast<std::size_t>(x) * nc;
+      T* d = dst_row + static_cast<std::size_t>(x) * 4;
       if (nc <= 2) {
         d[0] = d[1] = d[2] = s[0];
-        if (nc == 2) d[3] = s[1];
+        d[3] = nc == 2 ? s[1] : opaque;
       } else {
         d[0] = s[0];
         d[1] = s[1];
         d[2] = s[2];
-        if (nc >= 4) d[3] = s[3];
+        d[3] = nc >= 4 ? s[3] : opaque;
       }
     }
   }
   return {};
+}
+
+}  // namespace
+
+Status read_image(const std::string& path, ImageFile& out) {
+  out = ImageFile{};
+  std::unique_ptr<OIIO::ImageInput> in;
+  STRATA_TRY(open_input(path, in, out));
+  out.rgba.resize(static_cast<std::size_t>(out.width) * out.height * 4);
+  return read_rgba(*in, path, out, OIIO::TypeDesc::FLOAT, 1.0f, out.rgba.data());
+}
+
+Status read_image_rgba8(const std::string& path, const ImageFile& header, uint8_t* out) {
+  ImageFile now;
+  std::unique_ptr<OIIO::ImageInput> in;
+  STRATA_TRY(open_input(path, in, now));
+  if (now.is_float || now.bits_per_channel != 8)
+    return Status::invalid("image '" + path + "' has " + std::to_string(now.bits_per_channel) + "-bit" +
+                           (now.is_float ? " float" : "") + " channels, not 8-bit ones");
+  if (now.width != header.width || now.height != header.height || now.channels != header.channels)
+    return Status::io("image '" + path + "' changed while it was read");
+  return read_rgba(*in, path, now, OIIO::TypeDesc::UINT8, uint8_t(255), out);
 }
 
 Status write_image_rgba8(const std::string& path, const ImageRGBA8& image, const std::string& format) {

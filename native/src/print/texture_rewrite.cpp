@@ -184,7 +184,17 @@ Status convert_to_rgba8(const ImageView& source, SourceEncoding encoding, bool f
     for (int i = 0; i < 4096; ++i) table[i] = encode_srgb(float(i) / 4095.0f);
   const float* src = source.rgba;
   uint8_t* dst = out.pixels.data();
-  if (encoding == SourceEncoding::srgb) {
+  if (source.bytes) {
+    // an 8-bit source: each byte through the same formulas as its float b / 255 below, once per
+    // value (for sRGB that is the byte itself)
+    uint8_t color[256], alpha[256];
+    for (int b = 0; b < 256; ++b) {
+      const float v = byte_to_float(uint8_t(b));
+      alpha[b] = quantise(v);
+      color[b] = encoding == SourceEncoding::srgb ? quantise(v) : (!(v > 0.0f) ? 0 : (v >= 1.0f ? 255 : table[int(v * 4095.0f + 0.5f)]));
+    }
+    for (std::size_t i = 0; i < n * 4; ++i) dst[i] = (i & 3) == 3 ? alpha[source.bytes[i]] : color[source.bytes[i]];
+  } else if (encoding == SourceEncoding::srgb) {
     // fixed-size chunks so that -O2 vectorises; max(0, NaN) is 0, so NaN becomes 0
     std::size_t i = 0;
     for (; i + 16 <= n * 4; i += 16)

@@ -13,12 +13,18 @@ namespace {
 
 using shading::Vec3;
 
-Texture texture_of(const ImageView& view, int channel, const std::vector<DecodedImage>& decoded) {
+Texture texture_of(const ImageView& view, int channel, const std::vector<DecodedImage>& decoded,
+                   const ByteTables& tables) {
   Texture t;
   if (view.empty()) return t;
   t.width = view.width;
   t.height = view.height;
   t.channel = channel;
+  if (view.bytes) {
+    t.bytes = view.bytes;
+    t.table = view.srgb ? tables.srgb : tables.linear;
+    return t;
+  }
   t.texels = view.rgba;
   if (view.srgb)
     for (const DecodedImage& d : decoded)
@@ -34,7 +40,7 @@ std::vector<DecodedImage> srgb_images(const std::vector<LayerView>& layers) {
   for (const LayerView& layer : layers)
     for (const MaterialView& m : layer.materials)
       for (const ImageView* view : {&m.base_color, &m.normal, &m.roughness, &m.metallic, &m.occlusion}) {
-        if (view->empty() || !view->srgb) continue;
+        if (view->empty() || !view->srgb || view->bytes) continue;
         bool known = false;
         for (const DecodedImage& d : out)
           known |= d.source == view->rgba && d.width == view->width && d.height == view->height;
@@ -68,13 +74,29 @@ STRATA_CPU_CLONES void decode_texels(DecodedImage& image, std::size_t first, std
   std::memcpy(out + i * 4, q, rest);
 }
 
-void prepare_material(const MaterialView& view, const std::vector<DecodedImage>& decoded, PreparedMaterial& out) {
+void make_byte_tables(ByteTables& out) {
+  // the sRGB values through decode_texels itself, on every byte's float in all four channels
+  std::vector<float> floats(256 * 4);
+  for (int b = 0; b < 256; ++b)
+    for (int c = 0; c < 4; ++c) floats[std::size_t(b) * 4 + std::size_t(c)] = byte_to_float(uint8_t(b));
+  DecodedImage image{floats.data(), 256, 1, {}};
+  image.linear.reset(floats.size());
+  decode_texels(image, 0, 256);
+  for (int b = 0; b < 256; ++b)
+    for (int c = 0; c < 4; ++c) {
+      out.srgb[c][b] = image.linear.get()[std::size_t(b) * 4 + std::size_t(c)];
+      out.linear[c][b] = byte_to_float(uint8_t(b));
+    }
+}
+
+void prepare_material(const MaterialView& view, const std::vector<DecodedImage>& decoded, const ByteTables& tables,
+                      PreparedMaterial& out) {
   out = PreparedMaterial{};
-  out.base_color = texture_of(view.base_color, 0, decoded);
-  out.normal = texture_of(view.normal, 0, decoded);
-  out.roughness = texture_of(view.roughness, view.roughness_channel, decoded);
-  out.metallic = texture_of(view.metallic, view.metallic_channel, decoded);
-  out.occlusion = texture_of(view.occlusion, view.occlusion_channel, decoded);
+  out.base_color = texture_of(view.base_color, 0, decoded, tables);
+  out.normal = texture_of(view.normal, 0, decoded, tables);
+  out.roughness = texture_of(view.roughness, view.roughness_channel, decoded, tables);
+  out.metallic = texture_of(view.metallic, view.metallic_channel, decoded, tables);
+  out.occlusion = texture_of(view.occlusion, view.occlusion_channel, decoded, tables);
   out.base_color_factor = {view.base_color_factor[0], view.base_color_factor[1], view.base_color_factor[2]};
   out.normal_strength = view.normal_strength;
   out.roughness_factor = view.roughness_factor;
@@ -118,11 +140,36 @@ std::size_t material_index(const PreparedLayer& layer, const MeshView& mesh, std
 
 static_assert(batch_size % group == 0, "a batch is whole groups of lanes");
 
-// the four channels of the 8 texels at float offsets `offset` (texel index x 4), one vector per
-// channel
-inline void texels_by_channel(const float* texels, const uint32_t* offset, Float8 (&channel)[4]) {
+// the rgba of the texel at `offset` (its index x 4) and of the one after it: 8 floats, of a float
+// texture or, through its table, of an 8-bit one
+template <bool bytes>
+inline Float8 texel_pair(const Texture& t, uint32_t offset) {
+  if constexpr (!bytes) {
+    return load8(t.texels + offset);
+  } else {
+    const uint8_t* b = t.bytes + offset;
+    Float8 v;
+    for (int i = 0; i < 8; ++i) v[i] = t.table[i & 3][b[i]];
+    return v;
+  }
+}
+template <bool bytes>
+inline Float4 texel_quad(const Texture& t, uint32_t offset) {
+  Float4 q;
+  if constexpr (!bytes) {
+    std::memcpy(&q, t.texels + offset, sizeof q);  // may be unaligned
+  } else {
+    const uint8_t* b = t.bytes + offset;
+    for (int i = 0; i < 4; ++i) q[i] = t.table[i][b[i]];
+  }
+  return q;
+}
+
+// the four channels of the 8 texels at offsets `offset` (texel index x 4), one vector per channel
+template <bool bytes>
+inline void texels_by_channel(const Texture& t, const uint32_t* offset, Float8 (&channel)[4]) {
   Float4 q[8];
-  for (std::size_t i = 0; i < group; ++i) std::memcpy(&q[i], texels + offset[i], sizeof q[i]);  // may be unaligned
+  for (std::size_t i = 0; i < group; ++i) q[i] = texel_quad<bytes>(t, offset[i]);
   quads_to_channels(q, channel);
 }
 
@@ -141,15 +188,15 @@ inline void pairs_to_channels(const Float8 (&q)[4], Float8 (&channel)[4]) {
 
 // lanes k and k + 4 of a group, bilinear, as (rgba of lane k | rgba of lane k + 4) in each map,
 // where x1 = x0 + 1: a row's two texels are one 32-byte load at (x0, y)
-template <int k, std::size_t maps>
+template <int k, bool bytes, std::size_t maps>
 inline void pair_lanes(const Texture* const (&t)[maps], const uint32_t (&offset)[4][group], Float8 ax8, Float8 ay8,
                        Float8 (&pairs)[maps][4]) {
   const Float8 ax = __builtin_shufflevector(ax8, ax8, k, k, k, k, k + 4, k + 4, k + 4, k + 4);
   const Float8 ay = __builtin_shufflevector(ay8, ay8, k, k, k, k, k + 4, k + 4, k + 4, k + 4);
   for (std::size_t m = 0; m < maps; ++m) {
-    const float* p = t[m]->texels;
-    const Float8 r0a = load8(p + offset[0][k]), r0b = load8(p + offset[0][k + 4]);
-    const Float8 r1a = load8(p + offset[2][k]), r1b = load8(p + offset[2][k + 4]);
+    const Texture& p = *t[m];
+    const Float8 r0a = texel_pair<bytes>(p, offset[0][k]), r0b = texel_pair<bytes>(p, offset[0][k + 4]);
+    const Float8 r1a = texel_pair<bytes>(p, offset[2][k]), r1b = texel_pair<bytes>(p, offset[2][k + 4]);
     const Float8 p00 = __builtin_shufflevector(r0a, r0b, 0, 1, 2, 3, 8, 9, 10, 11);
     const Float8 p10 = __builtin_shufflevector(r0a, r0b, 4, 5, 6, 7, 12, 13, 14, 15);
     const Float8 p01 = __builtin_shufflevector(r1a, r1b, 0, 1, 2, 3, 8, 9, 10, 11);
@@ -161,12 +208,13 @@ inline void pair_lanes(const Texture* const (&t)[maps], const uint32_t (&offset)
 
 // bilinear, repeat wrap, texel centres at (i + 0.5) / size, v = 0 at the bottom row: all four
 // channels of lanes [0, n) of each of `maps` textures of one size (t[0]'s) into out[m]
-// (channel-major), 8 lanes at a time; the maps share the texel offsets and weights. Lanes past n
-// up to the group's end are computed too (from whatever their uv holds: every index is in range
-// whatever the input).
-template <std::size_t maps>
-inline __attribute__((always_inline)) void sample_lanes(const Texture* const (&t)[maps], const Lanes& u, const Lanes& v,
-                                                        std::size_t n, Lanes (*const (&out)[maps])[4]) {
+// (channel-major), 8 lanes at a time; the maps share the texel offsets and weights, and are all
+// float textures or all 8-bit ones (`bytes`). Lanes past n up to the group's end are computed too
+// (from whatever their uv holds: every index is in range whatever the input).
+template <bool bytes, std::size_t maps>
+inline __attribute__((always_inline)) void sample_lanes_of(const Texture* const (&t)[maps], const Lanes& u,
+                                                           const Lanes& v, std::size_t n,
+                                                           Lanes (*const (&out)[maps])[4]) {
   const int32_t w = t[0]->width, h = t[0]->height;
   const Float8 fw = Float8{} + float(w), fh = Float8{} + float(h), zero = Float8{}, limit = zero + 1e6f;
   for (std::size_t g = 0; g < batch_size && g < n; g += group) {  // (the first bound for the compiler)
@@ -196,10 +244,10 @@ inline __attribute__((always_inline)) void sample_lanes(const Texture* const (&t
       // every lane's two texels of a row are neighbours in memory: one 32-byte load, blended as
       // rgba quads, lanes k and k + 4 in one vector (per channel the operations below)
       Float8 pairs[maps][4];
-      pair_lanes<0>(t, offset, ax, ay, pairs);
-      pair_lanes<1>(t, offset, ax, ay, pairs);
-      pair_lanes<2>(t, offset, ax, ay, pairs);
-      pair_lanes<3>(t, offset, ax, ay, pairs);
+      pair_lanes<0, bytes>(t, offset, ax, ay, pairs);
+      pair_lanes<1, bytes>(t, offset, ax, ay, pairs);
+      pair_lanes<2, bytes>(t, offset, ax, ay, pairs);
+      pair_lanes<3, bytes>(t, offset, ax, ay, pairs);
       for (std::size_t m = 0; m < maps; ++m) {
         Float8 channel[4];
         pairs_to_channels(pairs[m], channel);
@@ -209,16 +257,24 @@ inline __attribute__((always_inline)) void sample_lanes(const Texture* const (&t
     }
     for (std::size_t m = 0; m < maps; ++m) {
       Float8 p00[4], p10[4], p01[4], p11[4];
-      texels_by_channel(t[m]->texels, offset[0], p00);
-      texels_by_channel(t[m]->texels, offset[1], p10);
-      texels_by_channel(t[m]->texels, offset[2], p01);
-      texels_by_channel(t[m]->texels, offset[3], p11);
+      texels_by_channel<bytes>(*t[m], offset[0], p00);
+      texels_by_channel<bytes>(*t[m], offset[1], p10);
+      texels_by_channel<bytes>(*t[m], offset[2], p01);
+      texels_by_channel<bytes>(*t[m], offset[3], p11);
       for (int c = 0; c < 4; ++c) {
         const Float8 bottom = p00[c] + ax * (p10[c] - p00[c]), top = p01[c] + ax * (p11[c] - p01[c]);
         store8((*out[m])[c] + g, bottom + ay * (top - bottom));
       }
     }
   }
+}
+template <std::size_t maps>
+inline __attribute__((always_inline)) void sample_lanes(const Texture* const (&t)[maps], const Lanes& u, const Lanes& v,
+                                                        std::size_t n, Lanes (*const (&out)[maps])[4]) {
+  if (t[0]->bytes)
+    sample_lanes_of<true>(t, u, v, n, out);
+  else
+    sample_lanes_of<false>(t, u, v, n, out);
 }
 inline __attribute__((always_inline)) void sample_lanes(const Texture& t, const Lanes& u, const Lanes& v, std::size_t n,
                                                         Lanes (&out)[4]) {
@@ -369,7 +425,8 @@ inline __attribute__((always_inline)) void gather_material(const PreparedMateria
   const bool base_map = textured && !mat.base_color.empty();
   // base colour and normal map of one size (as often): one pass, the offsets and weights shared
   const bool together = base_map && mapped && mat.base_color.width == mat.normal.width &&
-                        mat.base_color.height == mat.normal.height;
+                        mat.base_color.height == mat.normal.height &&
+                        (mat.base_color.bytes == nullptr) == (mat.normal.bytes == nullptr);
   if (together) sample_lanes<2>({&mat.base_color, &mat.normal}, b.uv[0], b.uv[1], n, {&texel, &b.texel});
   else if (base_map) sample_lanes(mat.base_color, b.uv[0], b.uv[1], n, texel);
   for (int c = 0; c < 3; ++c)
@@ -386,7 +443,8 @@ inline __attribute__((always_inline)) void gather_material(const PreparedMateria
     for (int k = 0; k < 3; ++k) {
       const Texture& map = *maps[k];
       if (map.empty()) continue;
-      if (!fetched || fetched->texels != map.texels || fetched->width != map.width || fetched->height != map.height) {
+      if (!fetched || fetched->data() != map.data() || fetched->table != map.table || fetched->width != map.width ||
+          fetched->height != map.height) {
         sample_lanes(map, b.uv[0], b.uv[1], n, texel);
         fetched = &map;
       }

@@ -42,7 +42,7 @@ std::size_t first_non_finite(const float* values, std::size_t count) {
 }
 
 Status check_map(const ImageView& image, const std::string& what) {
-  if (!image.rgba) return {};
+  if (!image.rgba && !image.bytes) return {};
   return check_image_size(image.width, image.height, what);
 }
 
@@ -207,11 +207,12 @@ Status render_into(const std::vector<LayerView>& layers, const RenderSettings& s
   // the materials, pointing at the linear copies of their sRGB images (decoded in phase 1)
   scene.decoded = srgb_images(layers);
   for (DecodedImage& d : scene.decoded) d.linear.reset(d.texel_count() * 4);
+  make_byte_tables(scene.byte_tables);
   for (std::size_t i = 0; i < layers.size(); ++i) {
     PreparedLayer& p = scene.layers[i];
     const std::vector<MaterialView>& views = layers[i].materials;
     p.materials.resize(std::max<std::size_t>(views.size(), 1));
-    for (std::size_t m = 0; m < views.size(); ++m) prepare_material(views[m], scene.decoded, p.materials[m]);
+    for (std::size_t m = 0; m < views.size(); ++m) prepare_material(views[m], scene.decoded, scene.byte_tables, p.materials[m]);
   }
 
   // phase 0: the vertices' clip and window positions, in runs over all layers so both threads

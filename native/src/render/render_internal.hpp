@@ -89,13 +89,27 @@ struct Chunk {
 constexpr int item_triangle_shift = 16;  // a chunk holds at most 4096 triangles, clipped into at most 8 pieces each
 constexpr uint32_t item_piece_mask = (1u << item_triangle_shift) - 1;
 
-// an RGBA float image in linear values: the caller's pixels when they are linear already,
-// else a decoded copy shared by every material that uses the same image
+// the linear value of each byte of an 8-bit image, per channel: the sRGB decode of b / 255 for
+// the colour channels of an sRGB image (computed by decode_texels, so the values are the ones a
+// float copy of the same image decodes to), b / 255 for alpha and for linear images
+struct ByteTables {
+  float srgb[4][256];
+  float linear[4][256];
+};
+void make_byte_tables(ByteTables& out);
+
+// an RGBA image in linear values, as floats or as bytes: float texels are the caller's pixels
+// when they are linear already, else a decoded copy shared by every material that uses the same
+// image; bytes are the caller's 8-bit pixels, each turned into its linear float through `table`
+// when sampled (no copy: a 4096 x 4096 image stays 64 MB, where a float copy is 256 MB)
 struct Texture {
-  const float* texels = nullptr;  // width * height * 4, bottom row first; null: no map
+  const float* texels = nullptr;  // width * height * 4, bottom row first; null: no map or bytes
+  const uint8_t* bytes = nullptr;  // width * height * 4, bottom row first, or null
+  const float (*table)[256] = nullptr;  // with bytes: ByteTables::srgb or ::linear
   int width = 0, height = 0;
   int channel = 0;                // first channel read (single-channel maps)
-  bool empty() const { return texels == nullptr; }
+  bool empty() const { return texels == nullptr && bytes == nullptr; }
+  const void* data() const { return texels ? static_cast<const void*>(texels) : bytes; }
 };
 
 // sRGB images decoded once per render, shared between materials (keyed by pixel pointer)
@@ -128,7 +142,8 @@ struct Scene {
   shading::Vec3 camera_position;  // perspective cameras
   shading::Vec3 camera_back;      // orthographic cameras: unit vector towards the viewer
   int width = 0, height = 0, tiles_x = 0, tiles_y = 0;
-  std::vector<DecodedImage> decoded;  // sRGB images of all materials, decoded to linear
+  std::vector<DecodedImage> decoded;  // sRGB float images of all materials, decoded to linear
+  ByteTables byte_tables;             // how 8-bit images are sampled
   std::vector<ProjectedLayer> projected;  // per layer, per vertex
   std::vector<Chunk> chunks;      // in submission order: layer 0 first, triangles ascending
   std::vector<std::size_t> layer_end;  // submission number one past each layer's last triangle
@@ -310,12 +325,14 @@ struct RequestStorage {
 };
 
 // --- material.cpp
-// the distinct sRGB images of the layers' materials, not decoded yet (decode_texels does it)
+// the distinct sRGB float images of the layers' materials, not decoded yet (decode_texels does
+// it); 8-bit images are decoded through ByteTables as they are sampled
 std::vector<DecodedImage> srgb_images(const std::vector<LayerView>& layers);
 // decodes texels [first, first + count) of `image` into image.linear (sized by the caller)
 void decode_texels(DecodedImage& image, std::size_t first, std::size_t count);
 // the material's maps, pointing into `decoded` for sRGB images
-void prepare_material(const MaterialView& view, const std::vector<DecodedImage>& decoded, PreparedMaterial& out);
+void prepare_material(const MaterialView& view, const std::vector<DecodedImage>& decoded, const ByteTables& tables,
+                      PreparedMaterial& out);
 // the shaded colours (linear rgb, into requests.color) of fragments [first, first + count) of
 // `requests`, all of layer `layer`: attributes and texels are gathered per fragment, then the
 // lighting runs over batches in SIMD lanes
