@@ -95,6 +95,46 @@ def painted_image(name, texels, size, folder):
     return image
 
 
+def nested_spheres(texture_size, textures):
+    """Issue 18's scene in an emptied file: three nested UV spheres of 247,808 triangles each
+    (743,424 in all) made layers, the outer one with a ``texture_size``² base-colour image
+    (painted_image: a PNG file in ``textures``), the middle one tinted at 0.4, PBR shading, a
+    camera looking at them; returns the spheres, outermost first."""
+    import bpy
+    from strata import _strata
+
+    for collection in (bpy.data.objects, bpy.data.meshes, bpy.data.materials, bpy.data.images):
+        for item in list(collection):
+            collection.remove(item)
+    scene = bpy.context.scene
+    spheres = []
+    for index, radius in enumerate((1.0, 0.8, 0.6)):
+        bpy.ops.mesh.primitive_uv_sphere_add(segments=352, ring_count=353, radius=radius)
+        obj = bpy.context.active_object
+        obj.name = f"Sphere {index}"
+        obj.strata.is_layer = True
+        obj.strata.layer_index = index
+        material = bpy.data.materials.new(f"Layer {index}")
+        material.use_nodes = True
+        obj.data.materials.append(material)
+        spheres.append(obj)
+    image = painted_image("Paint", _strata.sample_texture("BASE_COLOR", texture_size, texture_size), texture_size,
+                          textures)
+    tree = spheres[0].data.materials[0].node_tree
+    node = tree.nodes.new("ShaderNodeTexImage")
+    node.image = image
+    bsdf = next(n for n in tree.nodes if n.type == "BSDF_PRINCIPLED")
+    tree.links.new(node.outputs["Color"], bsdf.inputs["Base Color"])
+    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    camera.location = (0.0, -4.0, 0.8)
+    camera.rotation_euler = (1.37, 0.0, 0.0)
+    scene.collection.objects.link(camera)
+    scene.camera = camera
+    scene.strata.shading = "PBR"
+    spheres[1].strata.tint_strength = 0.4
+    return spheres
+
+
 def add_texture_arguments(parser):
     parser.add_argument("--texture", type=int, default=4096)
     parser.add_argument("--generated-textures", action="store_true",

@@ -28,7 +28,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_common import add_texture_arguments, enable_staged_addon, painted_image, peak_over, rss_mb  # noqa: E402
+from bench_common import add_texture_arguments, enable_staged_addon, nested_spheres, peak_over, rss_mb  # noqa: E402
 
 
 def parse_args():
@@ -41,43 +41,6 @@ def parse_args():
     parser.add_argument("--profile", action="store_true")
     parser.add_argument("--memory", action="store_true")
     return parser.parse_args(argv)
-
-
-def build_scene(texture_size, textures):
-    import bpy
-
-    for collection in (bpy.data.objects, bpy.data.meshes, bpy.data.materials, bpy.data.images):
-        for item in list(collection):
-            collection.remove(item)
-    from strata import _strata
-
-    scene = bpy.context.scene
-    spheres = []
-    for index, radius in enumerate((1.0, 0.8, 0.6)):
-        bpy.ops.mesh.primitive_uv_sphere_add(segments=352, ring_count=353, radius=radius)
-        obj = bpy.context.active_object
-        obj.name = f"Sphere {index}"
-        obj.strata.is_layer = True
-        obj.strata.layer_index = index
-        material = bpy.data.materials.new(f"Layer {index}")
-        material.use_nodes = True
-        obj.data.materials.append(material)
-        spheres.append(obj)
-    image = painted_image("Paint", _strata.sample_texture("BASE_COLOR", texture_size, texture_size), texture_size,
-                          textures)
-    tree = spheres[0].data.materials[0].node_tree
-    node = tree.nodes.new("ShaderNodeTexImage")
-    node.image = image
-    bsdf = next(n for n in tree.nodes if n.type == "BSDF_PRINCIPLED")
-    tree.links.new(node.outputs["Color"], bsdf.inputs["Base Color"])
-    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
-    camera.location = (0.0, -4.0, 0.8)
-    camera.rotation_euler = (1.37, 0.0, 0.0)
-    scene.collection.objects.link(camera)
-    scene.camera = camera
-    scene.strata.shading = "PBR"
-    spheres[1].strata.tint_strength = 0.4
-    return spheres
 
 
 def main():
@@ -95,7 +58,7 @@ def main():
 
     before_scene = rss_mb()
     textures = None if args.generated_textures else tempfile.mkdtemp(prefix="strata_bench_textures_")
-    spheres = build_scene(args.texture, textures)
+    spheres = nested_spheres(args.texture, textures)
     depsgraph = bpy.context.evaluated_depsgraph_get()
     triangles = sum(p.loop_total - 2 for o in spheres for p in o.evaluated_get(depsgraph).data.polygons)
     print(f"bench: three nested UV spheres, {triangles:,} triangles, a {args.texture}^2 texture, "

@@ -2,11 +2,18 @@
 
     xvfb-run -a -s "-screen 0 1280x1100x24" blender --factory-startup --window-geometry 0 0 1024 1024 \\
         --python bench/bench_viewport.py -- [--build build] [--frames 3] [--out results.json] [--quick]
-        [--section]
+        [--section] [--interactivity]
 
 With --section only the section's cost is measured: the 744,480-triangle plates at 75 %
 coverage, the layer view with an upright section through their centre on vs off (Section View,
 docs/section.md), interleaved.
+
+With --interactivity only what a user waits on around the view (issue 18, item 6), on issue 18's
+scene (bench_common.nested_spheres: three nested UV spheres, 743,424 triangles, a 4096² PNG
+texture): turning the view on for the first time in the session (the operator, then its first
+frame, which builds the GPU batches and uploads the texture), then changing v_alpha, a layer's
+highlight and a layer's tint: each one redraw, timed, against a redraw with nothing changed, and
+what each re-uploaded (the renderer's batch builds and texture uploads).
 
 One Blender session, one 3D View made full-window (no panels) so the region is about
 1024 x 1024, the paper's three plates (levels of detail 0/1/2: 46,530 / 186,120 / 744,480
@@ -33,6 +40,9 @@ import traceback
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
 import blender_window  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bench_common import nested_spheres  # noqa: E402
+
 
 def parse_args():
     argv = sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else []
@@ -44,6 +54,8 @@ def parse_args():
     parser.add_argument("--profile-only", action="store_true", help="only the redraw profiles")
     parser.add_argument("--section", action="store_true",
                         help="only the section: the layer view of the 744,480-triangle plates with the section on vs off")
+    parser.add_argument("--interactivity", action="store_true",
+                        help="only the first toggle and the redraws after changing v_alpha, a highlight or a tint")
     return parser.parse_args(argv)
 
 
@@ -200,6 +212,60 @@ def measure_section(rounds):
             "on_vs_off": on / off, "times_ms": times}
 
 
+def measure_interactivity(rounds):
+    """Issue 18, item 6: the first toggle, then one redraw after each change of v_alpha, a
+    highlight and a tint, against a redraw of an unchanged view; medians over `rounds`, in ms,
+    with the batch builds and texture uploads each change caused."""
+    import tempfile
+
+    import bpy
+
+    viewport = sys.modules["strata.viewport"]
+    textures = tempfile.mkdtemp(prefix="strata_bench_textures_")
+    spheres = nested_spheres(4096, textures)
+    window, area, region = blender_window.largest_view3d()
+    r3d = area.spaces.active.region_3d
+    r3d.view_location, r3d.view_distance = (0.0, 0.0, 0.0), 4.0
+    settings = bpy.context.scene.strata
+    settings.view_mode = "LAYERS"
+    frame_ms(1)  # Blender's own drawing of the new scene first (its batches, the texture's first load)
+    started = time.perf_counter()
+    set_view(True)
+    toggled = time.perf_counter()
+    first_frame = frame_ms(1)
+    result = {"triangles": 743424, "texture": 4096, "toggle_operator_ms": (toggled - started) * 1000.0,
+              "first_frame_ms": first_frame, "first_toggle_ms": (toggled - started) * 1000.0 + first_frame}
+    stats = viewport.renderer().stats
+
+    def change(name):
+        if name == "v_alpha":
+            settings.v_alpha = 0.7 if settings.v_alpha < 0.6 else 0.5
+        elif name == "highlight":
+            spheres[1].strata.highlight = not spheres[1].strata.highlight
+        elif name == "tint":
+            spheres[2].strata.tint_strength = 0.6 if spheres[2].strata.tint_strength < 0.3 else 0.0
+
+    names = ("unchanged", "v_alpha", "highlight", "tint")
+    times = {n: [] for n in names}
+    uploads = {n: 0 for n in names}
+    frame_ms(1)
+    for _ in range(rounds):
+        for name in names:
+            change(name)
+            before = (stats["batch_builds"], stats["texture_uploads"])
+            times[name].append(frame_ms(1))
+            uploads[name] += stats["batch_builds"] - before[0] + stats["texture_uploads"] - before[1]
+    set_view(False)
+    for name in names:
+        result[f"{name}_ms"] = _median(times[name])
+        result[f"{name}_uploads"] = uploads[name]
+    result["times_ms"] = times
+    import shutil
+
+    shutil.rmtree(textures, ignore_errors=True)
+    return result
+
+
 def profile_frames(frames):
     """Python function calls per layer-view frame and the top entries of a cProfile."""
     set_view(True)
@@ -248,6 +314,15 @@ def run():
         r3d.view_location = (0.0, 0.0, 0.0)
         results["region"] = [region.width, region.height]
         print(f"bench_viewport: region {region.width} x {region.height}, {results['gpu']}")
+
+        if ARGS.interactivity:
+            results["interactivity"] = measure_interactivity(ARGS.frames)
+            print("bench_viewport: interactivity", json.dumps(results["interactivity"]))
+            if ARGS.out:
+                with open(ARGS.out, "w", encoding="utf-8") as handle:
+                    json.dump(results, handle, indent=1)
+            blender_window.exit_blender(0)
+            return
 
         clear_scene()
         add_plates(0)

@@ -94,7 +94,7 @@ def _on_depsgraph_update(scene, depsgraph):
             data = update.id
             if isinstance(data, bpy.types.Object):
                 if update.is_updated_geometry or update.is_updated_transform:
-                    live.mark_dirty(gpu_view.object_key(data.original), geometry=True, material=True)
+                    live.object_updated(data.original)
             elif isinstance(data, bpy.types.Mesh):
                 live.mark_mesh_dirty(data.original.as_pointer())
             elif isinstance(data, (bpy.types.Material, bpy.types.NodeTree)):

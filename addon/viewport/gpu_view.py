@@ -17,11 +17,12 @@ per layer and per material, never per triangle. Nothing here touches ``gpu`` in 
 mode: ``gpu`` is imported when the first Renderer is made.
 """
 
+import zlib
 from array import array
 
 import bpy
 
-from .. import gather, measure_ops, rti, section
+from .. import bridge, gather, measure_ops, rti, section
 from ..pure import layers, materials
 
 SHADING_MODES = {"GEOMETRY": 0, "NORMAL": 1, "PBR": 2}
@@ -47,9 +48,37 @@ class _LayerGPU:
         self.material_params = []
         self.triangles = 0
         self.mesh_pointer = 0
+        self.fingerprint = None  # geometry_fingerprint of what the batches were built from
+        self.verify_geometry = False  # tagged by Blender: rebuild only if the fingerprint changed
         self.rti_texture = None  # the RTI's coefficient planes (array texture), None without RTI
         self.rti_ubo = None
         self.notes = []  # what the gatherer left out of this layer (an unreadable map or RTI), for the panel
+
+
+def _crc_of(collection, attribute, kind, count):
+    values = array(kind, [0]) * count
+    collection.foreach_get(attribute, values)
+    return zlib.crc32(values)
+
+
+def geometry_fingerprint(obj):
+    """What a layer's batches are built from, in a few numbers, for a mesh object whose mesh and
+    matrix alone shape it (no modifiers, no shape keys; None for any other): its mesh, world
+    matrix, vertex positions, corners, faces, their materials and smoothing, and its UVs (custom
+    normals: None). Reading it costs about 45 ms for 250,000 triangles in Blender 3.4 (90-115 ms in 4.5 and 5.3), where rebuilding
+    the layer's batches and drawing them anew costs 300-500 ms."""
+    mesh = obj.data
+    if obj.type != "MESH" or obj.modifiers or mesh.shape_keys is not None or mesh.has_custom_normals:
+        return None
+    uv = mesh.uv_layers.active
+    smoothing = (getattr(mesh, "use_auto_smooth", None), getattr(mesh, "auto_smooth_angle", None))  # (Blender < 4.1)
+    return (mesh.as_pointer(), tuple(bridge.matrix_rows(obj.matrix_world)), smoothing, len(mesh.vertices), len(mesh.loops),
+            len(mesh.polygons), _crc_of(mesh.vertices, "co", "f", len(mesh.vertices) * 3),
+            _crc_of(mesh.loops, "vertex_index", "i", len(mesh.loops)),
+            _crc_of(mesh.polygons, "loop_total", "i", len(mesh.polygons)),
+            _crc_of(mesh.polygons, "material_index", "i", len(mesh.polygons)),
+            _crc_of(mesh.polygons, "use_smooth", "b", len(mesh.polygons)),
+            _crc_of(uv.data, "uv", "f", len(mesh.loops) * 2) if uv is not None else None)
 
 
 _RTI_MODES = {"STANDARD": 0, "SPECULAR": 1, "DIFFUSE_GAIN": 2, "NORMALS": 3}
@@ -119,10 +148,28 @@ class Renderer:
             layer.geometry_dirty |= geometry
             layer.materials_dirty |= material
 
+    def object_updated(self, obj):
+        """A depsgraph update tagged the layer object's geometry or transform. Blender tags both
+        (and the object's mesh) whenever a property of the object's own changes, such as its
+        highlight or tint, which the view draws from uniforms: so a layer whose mesh alone shapes
+        it is only checked (geometry_fingerprint) before its next draw, and rebuilt if it changed;
+        any other is rebuilt. Its materials are read again."""
+        layer = self.layers.get(object_key(obj))
+        if layer is None:
+            return
+        if layer.fingerprint is not None and geometry_fingerprint(obj) is not None:
+            layer.verify_geometry = True
+            layer.materials_dirty = True
+        else:
+            self.mark_dirty(object_key(obj), geometry=True, material=True)
+
     def mark_mesh_dirty(self, mesh_pointer):
         for layer in self.layers.values():
             if layer.mesh_pointer == mesh_pointer:
-                layer.geometry_dirty = True
+                if layer.fingerprint is not None:
+                    layer.verify_geometry = True  # (see object_updated)
+                else:
+                    layer.geometry_dirty = True
 
     def drop_textures(self):
         self.textures.clear()
@@ -201,6 +248,8 @@ class Renderer:
             draws.append(gpu.types.GPUBatch(type="TRIS", buf=vbo))
         layer.draws = draws
         layer.mesh_pointer = obj.data.as_pointer()
+        layer.fingerprint = geometry_fingerprint(obj)
+        layer.verify_geometry = False
         layer.has_uvs = corners["has_uvs"]
         layer.triangles = corners["corner_count"] // 3
         layer.geometry_dirty = False
@@ -237,6 +286,9 @@ class Renderer:
             layer = self.layers[key] = _LayerGPU()
         # the live view's rule; float pixels, what GPU textures are made from
         gatherer = gather.Gatherer(bpy.context.scene, depsgraph, lenient=True, float_pixels=True)
+        if layer.verify_geometry and not layer.geometry_dirty:
+            layer.geometry_dirty = geometry_fingerprint(obj) != layer.fingerprint
+            layer.verify_geometry = False
         if layer.geometry_dirty:
             self._build_batches(gatherer, obj, depsgraph, layer)
         if layer.materials_dirty:

@@ -178,6 +178,39 @@ class LayerViewTest(unittest.TestCase):
         mesh.update()
         vh.redraw(1)
 
+    def test_a_highlight_or_tint_rebuilds_nothing_but_a_moved_vertex_or_object_rebuilds_its_layer(self):
+        # Blender tags the object's geometry, transform and mesh for a change of its own
+        # properties too: the layer is checked against what its batches were built from
+        self.toggle()
+        stats = self.viewport.renderer().stats
+        builds, uploads = stats["batch_builds"], stats["texture_uploads"]
+        before = composite_pixels(self.viewport, self.space)
+        layer = self.layers[0]
+        layer.strata.highlight = True
+        vh.redraw(1)
+        layer.strata.tint_strength = 0.8
+        vh.redraw(1)
+        self.assertEqual((stats["batch_builds"], stats["texture_uploads"]), (builds, uploads))
+        self.assertNotEqual(composite_pixels(self.viewport, self.space), before, "the highlight and tint show")
+        layer.strata.highlight, layer.strata.tint_strength = False, 0.0
+        vh.redraw(1)
+        self.assertEqual(composite_pixels(self.viewport, self.space), before)
+        mesh = layer.data
+        vertex = mesh.vertices[0].co.copy()
+        mesh.vertices[0].co = vertex + vertex.__class__((0.02, 0.0, 0.03))
+        mesh.update()
+        vh.redraw(1)
+        self.assertEqual(stats["batch_builds"], builds + 1, "a moved vertex rebuilds the layer")
+        mesh.vertices[0].co = vertex
+        mesh.update()
+        x = layer.location.x
+        layer.location.x = x + 0.05
+        vh.redraw(1)
+        self.assertEqual(stats["batch_builds"], builds + 2, "so does moving the object (the vertex back with it)")
+        layer.location.x = x
+        vh.redraw(1)
+        self.assertEqual(composite_pixels(self.viewport, self.space), before)
+
     def test_resizing_the_area_resizes_the_targets_and_keeps_drawing(self):
         self.toggle()
         size = (self.region.width, self.region.height)
