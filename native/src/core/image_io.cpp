@@ -185,9 +185,14 @@ Status write_image_float(const std::string& path, const float* rgba, int width, 
   const bool keep_float = ext == "exr" || ext == "hdr" || ext == "tif" || ext == "tiff";
   OIIO::ImageSpec spec(width, height, 4, keep_float ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::UINT8);
   spec.attribute("oiio:UnassociatedAlpha", 1);
-  // PNG_FILTER_UP, as write_png_rgba8: libpng's adaptive choice takes about twice as long (the
-  // same pixels; the file's bytes differ)
-  if (ext == "png") spec.attribute("png:filter", 32);
+  // PNG_FILTER_UP and zlib level 1, as write_png_rgba8: libpng's adaptive choice takes about
+  // twice as long, zlib's default level 6 longer still (the same pixels in a larger file: 352 KB
+  // for the render benchmark's 1024 x 1024 view); Render Layer View waits for this writer
+  if (ext == "png") {
+    spec.attribute("png:filter", 32);
+    spec.attribute("compression", "zip:1");
+    spec.attribute("png:compressionLevel", 1);
+  }
   if (!out->open(path, spec)) return finish(*out, path, false);
   const std::size_t n = static_cast<std::size_t>(width) * height * 4;
   std::vector<float> clean(rgba, rgba + n);
