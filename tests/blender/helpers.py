@@ -54,6 +54,29 @@ def addon_module():
     return os.environ.get("STRATA_ADDON_MODULE", "strata")
 
 
+def image_material(name, image):
+    """A material whose Principled BSDF takes its base colour from ``image``."""
+    material = bpy.data.materials.new(name)
+    material.use_nodes = True
+    tree = material.node_tree
+    node = tree.nodes.new("ShaderNodeTexImage")
+    node.image = image
+    bsdf = next(n for n in tree.nodes if n.type == "BSDF_PRINCIPLED")
+    tree.links.new(node.outputs["Color"], bsdf.inputs["Base Color"])
+    return material
+
+
+def top_camera(scene, scale):
+    """The scene's camera: orthographic, ``scale`` wide, 10 above the origin looking down -Z."""
+    data = bpy.data.cameras.new("Top")
+    data.type, data.ortho_scale = "ORTHO", scale
+    camera = bpy.data.objects.new("Top", data)
+    camera.location = (0.0, 0.0, 10.0)
+    scene.collection.objects.link(camera)
+    scene.camera = camera
+    return camera
+
+
 def missing_image_on(obj):
     """Links an image whose file is gone (saved, loaded, deleted, reloaded) as ``obj``'s base
     colour; returns the image."""
@@ -64,15 +87,8 @@ def missing_image_on(obj):
     source.file_format = "PNG"
     source.save()
     image = bpy.data.images.load(path, check_existing=False)
-    material = bpy.data.materials.new("Painted")
-    material.use_nodes = True
-    tree = material.node_tree
-    node = tree.nodes.new("ShaderNodeTexImage")
-    node.image = image
-    bsdf = next(n for n in tree.nodes if n.type == "BSDF_PRINCIPLED")
-    tree.links.new(node.outputs["Color"], bsdf.inputs["Base Color"])
     obj.data.materials.clear()
-    obj.data.materials.append(material)
+    obj.data.materials.append(image_material("Painted", image))
     os.remove(path)
     os.rmdir(folder)
     image.reload()

@@ -99,19 +99,8 @@ class ImageBytesTest(unittest.TestCase):
         plane = bpy.context.active_object
         plane.strata.is_layer, plane.strata.layer_index = True, 0
         image = saved_image(self.folder, "texture", "PNG", "RGBA")
-        material = bpy.data.materials.new("Textured")
-        material.use_nodes = True
-        tree = material.node_tree
-        node = tree.nodes.new("ShaderNodeTexImage")
-        node.image = image
-        bsdf = next(n for n in tree.nodes if n.type == "BSDF_PRINCIPLED")
-        tree.links.new(node.outputs["Color"], bsdf.inputs["Base Color"])
-        plane.data.materials.append(material)
-        camera = bpy.data.objects.new("Top", bpy.data.cameras.new("Top"))
-        camera.data.type, camera.data.ortho_scale = "ORTHO", 2.0
-        camera.location = (0.0, 0.0, 5.0)
-        scene.collection.objects.link(camera)
-        scene.camera = camera
+        plane.data.materials.append(helpers.image_material("Textured", image))
+        helpers.top_camera(scene, 2.0)
         scene.strata.shading = "PBR"
 
         def render():

@@ -39,17 +39,6 @@ def mean(*colours):
     return [sum(v) / len(colours) for v in zip(*colours)]
 
 
-def top_camera(scene, scale):
-    """The scene's camera: orthographic, ``scale`` wide, 10 above the origin looking down -Z."""
-    data = bpy.data.cameras.new("Top")
-    data.type, data.ortho_scale = "ORTHO", scale
-    camera = bpy.data.objects.new("Top", data)
-    camera.location = (0.0, 0.0, 10.0)
-    scene.collection.objects.link(camera)
-    scene.camera = camera
-    return camera
-
-
 def flat_material(name, colour):
     material = bpy.data.materials.new(name)
     material.use_nodes = True
@@ -71,7 +60,7 @@ class RenderLayerViewTest(unittest.TestCase):
         self.outer.data.materials.append(flat_material("Red", RED))
         self.inner.data.materials.append(flat_material("Blue", BLUE))
         # an orthographic camera above, looking down: the top faces are seen face-on
-        top_camera(self.scene, 3.0)
+        helpers.top_camera(self.scene, 3.0)
         settings = self.scene.strata
         settings.view_mode, settings.shading, settings.v_alpha = "LAYERS", "GEOMETRY", 0.5
         for obj in (self.outer, self.inner):
@@ -280,7 +269,7 @@ class SectionViewRenderTest(unittest.TestCase):
             obj.strata.is_layer, obj.strata.layer_index = True, index
             obj.strata.tint, obj.strata.tint_strength, obj.strata.highlight = tint, 0.0, False
             self.spheres.append(obj)
-        top_camera(self.scene, SECTION_SCALE)
+        helpers.top_camera(self.scene, SECTION_SCALE)
         settings = self.scene.strata
         settings.view_mode, settings.shading, settings.v_alpha = "LAYERS", "GEOMETRY", 0.5
         self.assertEqual(bpy.ops.strata.add_section(), {"FINISHED"})  # level, through the centre

@@ -28,6 +28,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string& path = file.write(data + 1, size - 1);
   strata::ImageFile info;
   const strata::Status header = strata::read_image_info(path, info);
+  // A few hundred bytes can declare a 12,000 x 15,000 JPEG: decoding it (3 GB as float RGBA)
+  // takes the sanitized decoder past the timeout and tests only its speed. Headers of any size
+  // are still read; the size limits themselves are the bad-input matrix's (docs/hardening.md).
+  if (header.ok() && std::size_t(info.width) * std::size_t(info.height) > (std::size_t(1) << 22)) return 0;
   strata::ImageFile image;
   const strata::Status status = strata::read_image(path, image);
   if (status.ok()) {
