@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "strata/image_io.hpp"
+#include "strata/print_export.hpp"
 #include "strata/volume.hpp"
 
 namespace {
@@ -210,6 +211,44 @@ TEST(Regressions, RtiBakeWithHugeUvsAndNanVerticesIsSafe) {
   const strata::Status status = strata::rti_bake(rti, mesh, options, out);
   ASSERT_FALSE(status.ok());
   EXPECT_NE(status.message().find("non-finite"), std::string::npos) << status.message();
+}
+
+// finding (fuzz_print_export, a timeout and out of memory): a material index near 2^31 made the
+// OBJ writer build one material name per index up to it, billions of strings. MeshView::validate
+// (every entry point's mesh check) now refuses indices beyond Blender's 32767 slots, by name.
+TEST(Regressions, AMaterialIndexBeyondBlendersSlotsIsRefusedBeforeTheExportWrites) {
+  const float positions[] = {0, 0, 0, 0.01f, 0, 0, 0, 0.01f, 0, 0, 0, 0.01f};
+  const int32_t triangles[] = {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3};
+  const fs::path folder = scratch("material index export");
+  fs::remove_all(folder);
+  for (const int32_t index : {INT32_MAX, 32767}) {
+    const int32_t materials[] = {0, 0, index, 0};
+    strata::PrintLayerInput in;
+    in.name = "Shell";
+    in.mesh.positions = positions;
+    in.mesh.vertex_count = 4;
+    in.mesh.tri_vertices = triangles;
+    in.mesh.triangle_count = 4;
+    in.mesh.tri_materials = materials;
+    const strata::Status checked = in.mesh.validate("layer 'Shell'");
+    ASSERT_FALSE(checked.ok()) << index;
+    EXPECT_NE(checked.message().find("beyond Blender's 32767 material slots"), std::string::npos) << checked.message();
+    strata::PrintExportOptions options;
+    options.directory = folder.string();
+    strata::PrintReport report;
+    const strata::Status exported = strata::export_print({in}, nullptr, 0, {}, options, report);
+    ASSERT_FALSE(exported.ok());
+    EXPECT_NE(exported.message().find("material index"), std::string::npos) << exported.message();
+    EXPECT_FALSE(fs::exists(folder)) << "a refused export leaves no folder";
+  }
+  const int32_t last_slot[] = {0, 0, 32766, 0};  // the largest index Blender can have is accepted
+  strata::MeshView mesh;
+  mesh.positions = positions;
+  mesh.vertex_count = 4;
+  mesh.tri_vertices = triangles;
+  mesh.triangle_count = 4;
+  mesh.tri_materials = last_slot;
+  EXPECT_TRUE(mesh.validate("layer").ok());
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 
+#include "strata/limits.hpp"
 #include "strata/mesh.hpp"
 
 namespace strata {
@@ -61,6 +62,12 @@ Status MeshView::validate(const std::string& what) const {
   if (tri_materials) {
     for (std::size_t t = 0; t < triangle_count; ++t) {
       const int32_t m = tri_materials[t];
+      // (a Blender object has at most max_materials slots: an index near 2^31 would make every
+      // consumer that keeps one entry per slot ask for gigabytes)
+      if (m >= max_materials)
+        return Status::invalid(what + ": triangle " + std::to_string(t) + " has material index " +
+                               std::to_string(m) + ", beyond Blender's " + std::to_string(max_materials) +
+                               " material slots");
       if (m < 0 || (material_count > 0 && m >= material_count))
         return Status::invalid(what + ": triangle " + std::to_string(t) + " has material index " +
                                std::to_string(m) + " but there are " + std::to_string(material_count) +
