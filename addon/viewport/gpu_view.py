@@ -61,15 +61,23 @@ def _crc_of(collection, attribute, kind, count):
     return zlib.crc32(values)
 
 
+def shaped_by_mesh_alone(obj):
+    """True for a mesh object whose mesh and matrix alone shape its layer (no modifiers, shape keys
+    or custom normals): the one kind geometry_fingerprint describes."""
+    if obj.type != "MESH" or obj.modifiers:
+        return False
+    return obj.data.shape_keys is None and not obj.data.has_custom_normals
+
+
 def geometry_fingerprint(obj):
-    """What a layer's batches are built from, in a few numbers, for a mesh object whose mesh and
-    matrix alone shape it (no modifiers, no shape keys; None for any other): its mesh, world
-    matrix, vertex positions, corners, faces, their materials and smoothing, and its UVs (custom
-    normals: None). Reading it costs about 45 ms for 250,000 triangles in Blender 3.4 (90-115 ms in 4.5 and 5.3), where rebuilding
-    the layer's batches and drawing them anew costs 300-500 ms."""
-    mesh = obj.data
-    if obj.type != "MESH" or obj.modifiers or mesh.shape_keys is not None or mesh.has_custom_normals:
+    """What a layer's batches are built from, in a few numbers, for an object shaped_by_mesh_alone
+    (None for any other): its mesh, world matrix, vertex positions, corners, faces, their
+    materials and smoothing, and its UVs. Reading it costs about 45 ms for 250,000 triangles in
+    Blender 3.4 (90-115 ms in 4.5 and 5.3), where rebuilding the layer's batches and drawing them
+    anew costs 300-500 ms."""
+    if not shaped_by_mesh_alone(obj):
         return None
+    mesh = obj.data
     uv = mesh.uv_layers.active
     smoothing = (getattr(mesh, "use_auto_smooth", None), getattr(mesh, "auto_smooth_angle", None))  # (Blender < 4.1)
     return (mesh.as_pointer(), tuple(bridge.matrix_rows(obj.matrix_world)), smoothing, len(mesh.vertices), len(mesh.loops),
@@ -157,7 +165,7 @@ class Renderer:
         layer = self.layers.get(object_key(obj))
         if layer is None:
             return
-        if layer.fingerprint is not None and geometry_fingerprint(obj) is not None:
+        if layer.fingerprint is not None and shaped_by_mesh_alone(obj):
             layer.verify_geometry = True
             layer.materials_dirty = True
         else:

@@ -113,27 +113,30 @@ namespace {
 // tri_materials value + 1 as the slot count: 2^31 - 1 overflowed int, and a value just below it
 // allocated a counter per slot (8 GiB) for a one-triangle mesh. Slot counts above Blender's
 // 32767 are now refused by name.
+// a mesh view over the caller's arrays
+strata::MeshView mesh_of(const float* positions, std::size_t vertices, const int32_t* triangles, std::size_t count,
+                         const int32_t* materials) {
+  strata::MeshView mesh;
+  mesh.positions = positions;
+  mesh.vertex_count = vertices;
+  mesh.tri_vertices = triangles;
+  mesh.triangle_count = count;
+  mesh.tri_materials = materials;
+  return mesh;
+}
+
 TEST(Regressions, ViewportCornersRefuseMaterialIndicesNear2To31) {
   const float positions[] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
   const int32_t triangles[] = {0, 1, 2};
   for (const int32_t index : {INT32_MAX, INT32_MAX - 1, 40000}) {
     const int32_t materials[] = {index};
-    strata::MeshView mesh;
-    mesh.positions = positions;
-    mesh.vertex_count = 3;
-    mesh.tri_vertices = triangles;
-    mesh.triangle_count = 1;
-    mesh.tri_materials = materials;
+    const strata::MeshView mesh = mesh_of(positions, 3, triangles, 1, materials);
     strata::CornerMesh out;
     const strata::Status status = strata::expand_corners(mesh, out);
     ASSERT_FALSE(status.ok()) << index;
     EXPECT_NE(status.message().find("material slots"), std::string::npos) << status.message();
   }
-  strata::MeshView mesh;
-  mesh.positions = positions;
-  mesh.vertex_count = 3;
-  mesh.tri_vertices = triangles;
-  mesh.triangle_count = 1;
+  strata::MeshView mesh = mesh_of(positions, 3, triangles, 1, nullptr);
   mesh.material_count = INT32_MAX;  // declared slots, no indices: same limit
   strata::CornerMesh out;
   EXPECT_FALSE(strata::expand_corners(mesh, out).ok());
@@ -225,11 +228,7 @@ TEST(Regressions, AMaterialIndexBeyondBlendersSlotsIsRefusedBeforeTheExportWrite
     const int32_t materials[] = {0, 0, index, 0};
     strata::PrintLayerInput in;
     in.name = "Shell";
-    in.mesh.positions = positions;
-    in.mesh.vertex_count = 4;
-    in.mesh.tri_vertices = triangles;
-    in.mesh.triangle_count = 4;
-    in.mesh.tri_materials = materials;
+    in.mesh = mesh_of(positions, 4, triangles, 4, materials);
     const strata::Status checked = in.mesh.validate("layer 'Shell'");
     ASSERT_FALSE(checked.ok()) << index;
     EXPECT_NE(checked.message().find("beyond Blender's 32767 material slots"), std::string::npos) << checked.message();
@@ -242,13 +241,7 @@ TEST(Regressions, AMaterialIndexBeyondBlendersSlotsIsRefusedBeforeTheExportWrite
     EXPECT_FALSE(fs::exists(folder)) << "a refused export leaves no folder";
   }
   const int32_t last_slot[] = {0, 0, 32766, 0};  // the largest index Blender can have is accepted
-  strata::MeshView mesh;
-  mesh.positions = positions;
-  mesh.vertex_count = 4;
-  mesh.tri_vertices = triangles;
-  mesh.triangle_count = 4;
-  mesh.tri_materials = last_slot;
-  EXPECT_TRUE(mesh.validate("layer").ok());
+  EXPECT_TRUE(mesh_of(positions, 4, triangles, 4, last_slot).validate("layer").ok());
 }
 
 }  // namespace

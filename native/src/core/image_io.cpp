@@ -51,6 +51,14 @@ std::unique_ptr<OIIO::ImageOutput> create_output(const std::string& path, const 
   return out;
 }
 
+// a PNG at zlib `level` with libpng's "up" filter: its adaptive filter choice takes about twice
+// as long for the same pixels, in a file of about the same size here
+void set_png_speed(OIIO::ImageSpec& spec, int level) {
+  spec.attribute("compression", "zip:" + std::to_string(level));
+  spec.attribute("png:compressionLevel", level);
+  spec.attribute("png:filter", 32);  // PNG_FILTER_UP
+}
+
 Status finish(OIIO::ImageOutput& out, const std::string& path, bool wrote) {
   const bool closed = out.close();
   if (!wrote || !closed) {
@@ -164,9 +172,7 @@ Status write_png_rgba8(const std::string& path, const ImageRGBA8& image, int com
   OIIO::ImageSpec spec(image.width, image.height, 4, OIIO::TypeDesc::UINT8);
   spec.attribute("oiio:ColorSpace", "sRGB");
   spec.attribute("oiio:UnassociatedAlpha", 1);
-  spec.attribute("compression", "zip:" + std::to_string(level));
-  spec.attribute("png:compressionLevel", level);
-  spec.attribute("png:filter", 32);  // PNG_FILTER_UP: half the time of libpng's adaptive choice, same size here
+  set_png_speed(spec, level);
   if (!out->open(path, spec)) return finish(*out, path, false);
   const OIIO::stride_t row = static_cast<OIIO::stride_t>(image.width) * 4;
   const uint8_t* top = image.pixels.data() + static_cast<std::size_t>(image.height - 1) * row;
@@ -185,14 +191,10 @@ Status write_image_float(const std::string& path, const float* rgba, int width, 
   const bool keep_float = ext == "exr" || ext == "hdr" || ext == "tif" || ext == "tiff";
   OIIO::ImageSpec spec(width, height, 4, keep_float ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::UINT8);
   spec.attribute("oiio:UnassociatedAlpha", 1);
-  // PNG_FILTER_UP and zlib level 1, as write_png_rgba8: libpng's adaptive choice takes about
-  // twice as long, zlib's default level 6 longer still (the same pixels in a larger file: 352 KB
-  // for the render benchmark's 1024 x 1024 view); Render Layer View waits for this writer
-  if (ext == "png") {
-    spec.attribute("png:filter", 32);
-    spec.attribute("compression", "zip:1");
-    spec.attribute("png:compressionLevel", 1);
-  }
+  // zlib level 1, as the print export's PNGs: the default level 6 takes longer for the same
+  // pixels in a smaller file (352 KB at level 1 for the render benchmark's 1024 x 1024 view), and
+  // Render Layer View waits for this writer
+  if (ext == "png") set_png_speed(spec, 1);
   if (!out->open(path, spec)) return finish(*out, path, false);
   const std::size_t n = static_cast<std::size_t>(width) * height * 4;
   std::vector<float> clean(rgba, rgba + n);
