@@ -1,5 +1,6 @@
-/* Strata layer view, geometry pass (vertex stage): one layer's world-space triangles, one vertex
- * per corner (native/src/render/viewport_mesh.cpp expands them), projected with the region's
+/* Strata layer view, geometry pass (vertex stage): one layer's world-space triangles, indexed
+ * (native/src/render/viewport_mesh.cpp shares a vertex between corners with equal attributes,
+ * so each corner gets exactly its own normal, UV and tangent), projected with the region's
  * perspective matrix (window_matrix x view_matrix), the same matrix the CPU renderer gets.
  * Attributes are interpolated perspective-correctly, as the CPU renderer does. */
 

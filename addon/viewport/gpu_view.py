@@ -26,6 +26,7 @@ from .. import bridge, gather, measure_ops, rti, section
 from ..pure import layers, materials
 
 SHADING_MODES = {"GEOMETRY": 0, "NORMAL": 1, "PBR": 2}
+VERTEX_BYTES = 48  # the layer pass's vertex: pos, nor (3 floats each), uv (2), tan (4)
 
 
 object_key = gather.object_key
@@ -47,6 +48,8 @@ class _LayerGPU:
         self.materials_dirty = True
         self.material_params = []
         self.triangles = 0
+        self.vertices = 0
+        self.tangents = False  # the vertex buffer has a normal map's tangents
         self.mesh_pointer = 0
         self.fingerprint = None  # geometry_fingerprint of what the batches were built from
         self.verify_geometry = False  # tagged by Blender: rebuild only if the fingerprint changed
@@ -137,6 +140,7 @@ class Renderer:
         self.no_rti_ubo = gpu.types.GPUUniformBuf(array("f", [0.0]) * shaders.RTI_FLOATS)
         self.layers = {}  # object key -> _LayerGPU
         self.textures = {}  # image pointer -> GPUTexture
+        self.texture_bytes = {}  # the same keys -> the bytes its texture holds on the GPU
         self.targets = {}  # space pointer -> dict of targets
         self.weights_array = array("f", [0.0]) * shaders.WEIGHT_FLOATS
         self.weights_ubo = gpu.types.GPUUniformBuf(self.weights_array)
@@ -181,6 +185,7 @@ class Renderer:
 
     def drop_textures(self):
         self.textures.clear()
+        self.texture_bytes.clear()
         self.mark_dirty(geometry=False, material=True)
 
     def _texture(self, gatherer, obj, image):
@@ -204,6 +209,7 @@ class Renderer:
         data = gpu.types.Buffer("FLOAT", len(pixels), pixels)
         tex = gpu.types.GPUTexture((width, height), format=fmt, data=data)
         self.textures[key] = tex
+        self.texture_bytes[key] = width * height * (16 if fmt == "RGBA32F" else 4)
         self.stats["texture_uploads"] += 1
         return tex
 
@@ -234,32 +240,42 @@ class Renderer:
             })
         return params
 
-    def _build_batches(self, gatherer, obj, depsgraph, layer):
+    def _build_batches(self, gatherer, obj, depsgraph, layer, tangents):
+        """The layer's vertex buffer (corners with equal attributes share a vertex:
+        _strata.viewport_mesh) and one indexed batch per material over it; ``tangents`` only for a
+        layer with a normal map (the UVs' flat tangents split every vertex of the triangles)."""
         from .. import _strata
 
         gpu = self.gpu
         mesh = gatherer.mesh(obj)  # as the CPU renderer reads it
         if measure_ops.shading_active(bpy.context.scene):
             mesh["loop_uvs"] = measure_ops.shaded_uvs(obj, depsgraph, bpy.context.scene)
-        corners = _strata.viewport_corners(mesh)
+        built = _strata.viewport_mesh(mesh, tangents=tangents)
+        del mesh
         draws = []
-        for first, count in corners["materials"]:
+        vbo = None
+        if built["vertex_count"]:
+            vbo = gpu.types.GPUVertBuf(self.vert_format, built["vertex_count"])
+            vbo.attr_fill("pos", _shaped(built["positions"], 3))
+            vbo.attr_fill("nor", _shaped(built["normals"], 3))
+            vbo.attr_fill("uv", _shaped(built["uvs"], 2))
+            vbo.attr_fill("tan", _shaped(built["tangents"], 4))
+        indices = memoryview(built["indices"]).cast("B")
+        for first, count in built["materials"]:
             if count == 0:
                 draws.append(None)
                 continue
-            lo, hi = first * 3, (first + count) * 3
-            vbo = gpu.types.GPUVertBuf(self.vert_format, hi - lo)
-            vbo.attr_fill("pos", _shaped(corners["positions"][lo * 3 : hi * 3], 3))
-            vbo.attr_fill("nor", _shaped(corners["normals"][lo * 3 : hi * 3], 3))
-            vbo.attr_fill("uv", _shaped(corners["uvs"][lo * 2 : hi * 2], 2))
-            vbo.attr_fill("tan", _shaped(corners["tangents"][lo * 4 : hi * 4], 4))
-            draws.append(gpu.types.GPUBatch(type="TRIS", buf=vbo))
+            triangles = indices[first * 12 : (first + count) * 12].cast("I", (count, 3))
+            ibo = gpu.types.GPUIndexBuf(type="TRIS", seq=triangles)
+            draws.append(gpu.types.GPUBatch(type="TRIS", buf=vbo, elem=ibo))
         layer.draws = draws
         layer.mesh_pointer = obj.data.as_pointer()
         layer.fingerprint = geometry_fingerprint(obj)
         layer.verify_geometry = False
-        layer.has_uvs = corners["has_uvs"]
-        layer.triangles = corners["corner_count"] // 3
+        layer.has_uvs = built["has_uvs"]
+        layer.tangents = tangents
+        layer.triangles = len(built["indices"]) // 3
+        layer.vertices = built["vertex_count"]
         layer.geometry_dirty = False
         self.stats["batch_builds"] += 1
 
@@ -285,6 +301,7 @@ class Renderer:
         layer.rti_texture = self.gpu.types.GPUTexture(size, layers=len(entry["planes"]), format="RGBA32F",
                                                       data=self.gpu.types.Buffer("FLOAT", len(data), data))
         self.textures[key] = layer.rti_texture
+        self.texture_bytes[key] = size[0] * size[1] * len(entry["planes"]) * 16
         self.stats["texture_uploads"] += 1
 
     def layer_gpu(self, obj, depsgraph):
@@ -297,8 +314,12 @@ class Renderer:
         if layer.verify_geometry and not layer.geometry_dirty:
             layer.geometry_dirty = geometry_fingerprint(obj) != layer.fingerprint
             layer.verify_geometry = False
+        if layer.geometry_dirty or layer.materials_dirty:
+            # tangents for a normal map only: a material change that adds or removes one rebuilds
+            tangents = any(maps["normal"] is not None for maps in gatherer.material_maps(obj))
+            layer.geometry_dirty |= tangents != layer.tangents
         if layer.geometry_dirty:
-            self._build_batches(gatherer, obj, depsgraph, layer)
+            self._build_batches(gatherer, obj, depsgraph, layer, tangents)
         if layer.materials_dirty:
             layer.material_params = self._material_params(gatherer, obj)
             self._rti_texture(gatherer, obj, layer)
@@ -310,6 +331,22 @@ class Renderer:
             entry.update(basis=settings.basis, terms=settings.terms, color=settings.color)
             layer.rti_ubo.update(rti_uniforms(entry, rti.coefficient_plane_count(obj)))
         return layer
+
+    def gpu_memory(self):
+        """Bytes the view holds on the GPU for the layers it drew last, by kind: 'geometry' (vertex
+        buffers, VERTEX_BYTES per vertex, and index buffers, 4 bytes per corner as uploaded),
+        'textures' (their maps and RTI planes) and 'targets' (every 3D View's passes); for the
+        benchmarks and the tests."""
+        geometry = sum(layer.vertices * VERTEX_BYTES + layer.triangles * 12 for layer in self.layers.values())
+        used = {id(layer.rti_texture) for layer in self.layers.values()}
+        used.update(id(tex) for layer in self.layers.values() for params in layer.material_params
+                    for tex in params["textures"].values())
+        textures = sum(self.texture_bytes[key] for key, tex in self.textures.items() if id(tex) in used)
+        targets = 0
+        for t in self.targets.values():
+            width, height = t["size"]
+            targets += width * height * (16 * t["k"] + 4 + 16 + 4 + 16)  # slices, depth, composite + depth, accum
+        return {"geometry": geometry, "textures": textures, "targets": targets}
 
     def notes(self):
         """What the gatherer left out of the layers drawn (unreadable maps, RTI), for the panel."""

@@ -109,7 +109,7 @@ TEST(Regressions, AbufferRenderOfTilesWithoutFragmentsIsTransparent) {
 
 namespace {
 
-// finding (fuzz_mesh_check, UBSan): expand_corners with material_count 0 took the largest
+// finding (fuzz_mesh_check, UBSan): the layer view's buffers (then expand_corners) with material_count 0 took the largest
 // tri_materials value + 1 as the slot count: 2^31 - 1 overflowed int, and a value just below it
 // allocated a counter per slot (8 GiB) for a one-triangle mesh. Slot counts above Blender's
 // 32767 are now refused by name.
@@ -131,19 +131,19 @@ TEST(Regressions, ViewportCornersRefuseMaterialIndicesNear2To31) {
   for (const int32_t index : {INT32_MAX, INT32_MAX - 1, 40000}) {
     const int32_t materials[] = {index};
     const strata::MeshView mesh = mesh_of(positions, 3, triangles, 1, materials);
-    strata::CornerMesh out;
-    const strata::Status status = strata::expand_corners(mesh, out);
+    strata::ViewportMesh out;
+    const strata::Status status = strata::build_viewport_mesh(mesh, false, out);
     ASSERT_FALSE(status.ok()) << index;
     EXPECT_NE(status.message().find("material slots"), std::string::npos) << status.message();
   }
   strata::MeshView mesh = mesh_of(positions, 3, triangles, 1, nullptr);
   mesh.material_count = INT32_MAX;  // declared slots, no indices: same limit
-  strata::CornerMesh out;
-  EXPECT_FALSE(strata::expand_corners(mesh, out).ok());
+  strata::ViewportMesh out;
+  EXPECT_FALSE(strata::build_viewport_mesh(mesh, false, out).ok());
   const int32_t last_slot[] = {32766};  // the largest index Blender can have is accepted
   mesh.material_count = 0;
   mesh.tri_materials = last_slot;
-  ASSERT_TRUE(strata::expand_corners(mesh, out).ok());
+  ASSERT_TRUE(strata::build_viewport_mesh(mesh, false, out).ok());
   EXPECT_EQ(out.material_count.size(), 32767u);
 }
 

@@ -164,6 +164,27 @@ class LayerViewTest(unittest.TestCase):
         self.assertNotEqual(composite_pixels(self.viewport, self.space), before, "the view did turn")
         r3d.view_rotation = rotation
 
+    def test_corners_share_vertices_so_the_geometry_takes_a_fraction_of_one_vertex_per_corner(self):
+        self.toggle()
+        renderer = self.viewport.renderer()
+        gpu_view = strata_module("viewport.gpu_view")
+        triangles = 0
+        for obj in self.layers:
+            layer = renderer.layers[gpu_view.object_key(obj)]
+            triangles += layer.triangles
+            if layer.tangents:  # a normal map: each triangle's flat tangent is its own
+                self.assertLessEqual(layer.vertices, 3 * layer.triangles, obj.name)
+            else:  # a vertex per distinct corner: never more than the mesh's own corners (loops), and
+                # for the vessel's smooth surfaces about one per mesh vertex
+                self.assertLessEqual(layer.vertices, len(obj.data.loops), obj.name)
+                self.assertLess(layer.vertices, 1.1 * len(obj.data.vertices), obj.name)
+        memory = renderer.gpu_memory()
+        per_corner = triangles * 3 * gpu_view.VERTEX_BYTES
+        # the two smooth layers take about a sixth of one vertex per corner, the normal-mapped one all
+        self.assertLess(memory["geometry"], 0.6 * per_corner, memory)
+        self.assertGreater(memory["textures"], 0)
+        self.assertGreater(memory["targets"], self.region.width * self.region.height * 16 * 3)
+
     def test_editing_a_mesh_rebuilds_that_layer_only(self):
         self.toggle()
         builds = self.viewport.renderer().stats["batch_builds"]
