@@ -7,6 +7,7 @@ per-vertex Python loop and no numpy. The dict keys are those of ``strata::MeshVi
 (native/include/strata/mesh.hpp) so ``_strata`` functions take it as it is.
 """
 
+import zlib
 from array import array
 
 import bpy
@@ -67,11 +68,13 @@ def mesh_arrays(obj, depsgraph, *, uvs=True, normals=True, tangents=False):
     return finish(prepare())
 
 
-def mesh_reading(obj, depsgraph, *, uvs=True, normals=True, tangents=False):
+def mesh_reading(obj, depsgraph, *, uvs=True, normals=True, tangents=False, sources=None):
     """mesh_arrays in two steps: reads Blender's arrays now and returns (prepare, finish):
     ``prepare()`` is the native prepare_mesh, which touches no Blender data and releases the GIL,
     so it may run on another thread while this one reads the next mesh; ``finish(prepared)``
-    adds the UVs (and tangents) on this thread and returns mesh_arrays' dict."""
+    adds the UVs (and tangents) on this thread and returns mesh_arrays' dict. With a list as
+    ``sources``, every array read from Blender is appended to it, in one order (None for one not
+    read), and finally the world matrix: what mesh_fingerprint sums up."""
     obj_eval = obj.evaluated_get(depsgraph)
     mesh = obj_eval.data  # the evaluated mesh: modifiers applied, nothing copied
     vertex_count, loop_count, face_count = len(mesh.vertices), len(mesh.loops), len(mesh.polygons)
@@ -91,6 +94,8 @@ def mesh_reading(obj, depsgraph, *, uvs=True, normals=True, tangents=False):
     if normals:
         extra.update(_normal_arrays(obj_eval, mesh))
     matrix = matrix_rows(obj_eval.matrix_world)
+    if sources is not None:
+        sources.extend((positions, loop_vertices, starts, totals, face_materials, *extra.values()))
 
     def prepare():
         return _strata.prepare_mesh(positions, loop_vertices, starts, totals, matrix=matrix,
@@ -106,9 +111,31 @@ def mesh_reading(obj, depsgraph, *, uvs=True, normals=True, tangents=False):
             packed = _world_tangents(obj_eval, uv_layer.name, loop_count)
             if packed is not None:
                 out["loop_tangents"] = packed
+        if sources is not None:
+            sources.extend((out.get("loop_uvs"), matrix))
         return out
 
     return prepare, finish
+
+
+def fingerprint_of(sources):
+    """One number for mesh_reading's ``sources``: equal numbers, equal arrays read (CRC-32 of
+    each, chained; about 5 ms for 250,000 triangles)."""
+    crc = 0
+    for values in sources:
+        crc = zlib.crc32(b"-" if values is None else b"+%d" % len(values), crc)
+        if values is not None:
+            crc = zlib.crc32(memoryview(values).cast("B"), crc)
+    return crc
+
+
+def mesh_fingerprint(obj, depsgraph, *, uvs=True, normals=True):
+    """fingerprint_of what mesh_arrays would read from Blender for ``obj`` now, without the native
+    work: whether a mesh read before still holds (the live view's check after a tagged update)."""
+    sources = []
+    _prepare, finish = mesh_reading(obj, depsgraph, uvs=uvs, normals=normals, sources=sources)
+    finish({})
+    return fingerprint_of(sources)
 
 
 def _normal_arrays(obj_eval, mesh):

@@ -296,16 +296,17 @@ class Gatherer:
             self._refuse_or_note(obj, str(error).removeprefix(f"'{obj.name}': "), "shaded without its RTI")
             return None
 
-    def mesh(self, obj, *, uvs=True, normals=True):
-        return self.start_mesh(obj, None, uvs=uvs, normals=normals)()
+    def mesh(self, obj, *, uvs=True, normals=True, sources=None):
+        return self.start_mesh(obj, None, uvs=uvs, normals=normals, sources=sources)()
 
-    def start_mesh(self, obj, pool, *, uvs=True, normals=True):
+    def start_mesh(self, obj, pool, *, uvs=True, normals=True, sources=None):
         """Reads the layer's mesh from Blender now and returns a function that gives its dict
-        (bridge.mesh_arrays'); with a ``pool``, the native half runs there meanwhile."""
+        (bridge.mesh_arrays'); with a ``pool``, the native half runs there meanwhile. ``sources``:
+        bridge.mesh_reading's (left empty for a mesh kept from before)."""
         kept = store.kept_mesh(obj, uvs, normals) if self.keep else None
         if kept is not None:
             return lambda: kept
-        prepare, finish = bridge.mesh_reading(obj, self.depsgraph, uvs=uvs, normals=normals)
+        prepare, finish = bridge.mesh_reading(obj, self.depsgraph, uvs=uvs, normals=normals, sources=sources)
         prepared = pool.submit(prepare) if pool is not None else None
 
         def get():

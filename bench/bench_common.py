@@ -95,11 +95,14 @@ def painted_image(name, texels, size, folder):
     return image
 
 
-def nested_spheres(texture_size, textures):
+def nested_spheres(texture_size, textures, segments=352, count=3, smooth=False):
     """Issue 18's scene in an emptied file: three nested UV spheres of 247,808 triangles each
-    (743,424 in all) made layers, the outer one with a ``texture_size``² base-colour image
-    (painted_image: a PNG file in ``textures``), the middle one tinted at 0.4, PBR shading, a
-    camera looking at them; returns the spheres, outermost first."""
+    (743,424 in all; ``segments`` around and ``segments`` + 1 rings: 2 x segments² triangles per
+    sphere) made layers, radii 1.0 down to 0.6 (``count`` spheres evenly between them), the
+    outer one with a ``texture_size``² base-colour image (painted_image: a PNG file in
+    ``textures``), the second one tinted at 0.4, PBR shading, a camera looking at them; flat
+    shaded as Blender makes them, or ``smooth`` (as scans are); returns the spheres, outermost
+    first."""
     import bpy
     from strata import _strata
 
@@ -108,9 +111,12 @@ def nested_spheres(texture_size, textures):
             collection.remove(item)
     scene = bpy.context.scene
     spheres = []
-    for index, radius in enumerate((1.0, 0.8, 0.6)):
-        bpy.ops.mesh.primitive_uv_sphere_add(segments=352, ring_count=353, radius=radius)
+    for index in range(count):
+        radius = 1.0 - 0.4 * index / max(count - 1, 1)
+        bpy.ops.mesh.primitive_uv_sphere_add(segments=segments, ring_count=segments + 1, radius=radius)
         obj = bpy.context.active_object
+        if smooth:
+            obj.data.polygons.foreach_set("use_smooth", [True] * len(obj.data.polygons))
         obj.name = f"Sphere {index}"
         obj.strata.is_layer = True
         obj.strata.layer_index = index

@@ -2,7 +2,7 @@
 
     xvfb-run -a -s "-screen 0 1280x1100x24" blender --factory-startup --window-geometry 0 0 1024 1024 \\
         --python bench/bench_viewport.py -- [--build build] [--frames 3] [--out results.json] [--quick]
-        [--section] [--interactivity]
+        [--section] [--interactivity] [--spheres]
 
 With --section only the section's cost is measured: the 744,480-triangle plates at 75 %
 coverage, the layer view with an upright section through their centre on vs off (Section View,
@@ -14,6 +14,12 @@ texture): turning the view on for the first time in the session (the operator, t
 frame, which builds the GPU batches and uploads the texture), then changing v_alpha, a layer's
 highlight and a layer's tint: each one redraw, timed, against a redraw with nothing changed, and
 what each re-uploaded (the renderer's batch builds and texture uploads).
+
+With --spheres only issue 18, item 1: its scene of three nested spheres (743,424 triangles), the
+same at 46,464 and 185,856 triangles, 6 and 9 spheres of 61,952 triangles each, and the first
+smooth shaded: per scene
+the layer view (PBR) and the alpha blend against Blender's Solid and X-ray drawing of the same
+spheres, interleaved, and the bytes the view holds on the GPU (Renderer.gpu_memory).
 
 One Blender session, one 3D View made full-window (no panels) so the region is about
 1024 x 1024, the paper's three plates (levels of detail 0/1/2: 46,530 / 186,120 / 744,480
@@ -56,6 +62,8 @@ def parse_args():
                         help="only the section: the layer view of the 744,480-triangle plates with the section on vs off")
     parser.add_argument("--interactivity", action="store_true",
                         help="only the first toggle and the redraws after changing v_alpha, a highlight or a tint")
+    parser.add_argument("--spheres", action="store_true",
+                        help="only issue 18's spheres (46K to 743K triangles, 3 to 9 layers) against Blender's Solid and X-ray")
     return parser.parse_args(argv)
 
 
@@ -139,7 +147,9 @@ def add_plates(detail, sets=1):
 def _mode(name):
     import bpy
 
-    if name == "solid":
+    _w, area, _r = blender_window.largest_view3d()
+    area.spaces.active.shading.show_xray = name == "xray"
+    if name in ("solid", "xray"):
         set_view(False)
     else:
         bpy.context.scene.strata.view_mode = "LAYERS" if name == "layers" else "ALPHA_BLEND"
@@ -151,15 +161,15 @@ def _median(values):
     return values[len(values) // 2]
 
 
-def measure_modes(rounds):
-    """(a) layer view, (b) alpha blend, (c) Blender's solid drawing: medians over `rounds`
-    interleaved rounds of one frame each (the machine is shared: interleaving spreads the
-    load over the three), in ms per frame."""
+def measure_modes(rounds, names=("layers", "blend", "solid")):
+    """(a) layer view, (b) alpha blend, (c) Blender's solid drawing (and with "xray" in `names`,
+    Blender's X-ray): medians over `rounds` interleaved rounds of one frame each (the machine is
+    shared: interleaving spreads the load over them), in ms per frame."""
     import bpy
 
     viewport = sys.modules["strata.viewport"]
     _w, area, _r = blender_window.largest_view3d()
-    times = {"layers": [], "blend": [], "solid": []}
+    times = {name: [] for name in names}
     inner = {"layers": [], "blend": []}
     for name in times:  # warm: batches and targets are built on the first frame
         _mode(name)
@@ -171,13 +181,54 @@ def measure_modes(rounds):
             if name in inner:
                 inner[name].append(viewport.frame_time_ms(area.spaces.active))
     bpy.context.scene.strata.view_mode = "LAYERS"
-    set_view(False)
+    _mode("solid")
     a, b, c = (_median(times[n]) for n in ("layers", "blend", "solid"))
-    return {
+    result = {
         "layers_ms": a, "blend_ms": b, "solid_ms": c,
         "layers_draw_ms": _median(inner["layers"]), "blend_draw_ms": _median(inner["blend"]),
-        "layers_vs_blend": a / b, "layers_vs_solid": a / c,
+        "layers_vs_blend": a / b, "layers_vs_solid": a / c, "times_ms": times,
     }
+    if "xray" in times:
+        x = _median(times["xray"])
+        result.update(xray_ms=x, layers_vs_xray=a / x, blend_vs_xray=b / x)
+    return result
+
+
+# issue 18, item 1: (segments, spheres, smooth) of bench_common.nested_spheres: 46K, 186K and 743K
+# triangles in 3 layers, then 6 and 9 layers of 62K triangles each, flat shaded as Blender makes
+# them; last the 743K scene smooth shaded, as scans are
+SPHERE_SCENES = ((88, 3, False), (176, 3, False), (352, 3, False), (176, 6, False), (176, 9, False), (352, 3, True))
+
+
+def measure_spheres(rounds):
+    """Issue 18, item 1: on issue 18's scene and its smaller and deeper variants, the layer view
+    (PBR) and the alpha blend against Blender's Solid and X-ray drawing of the same spheres, and
+    what the view holds on the GPU."""
+    import shutil
+    import tempfile
+
+    viewport = sys.modules["strata.viewport"]
+    textures = tempfile.mkdtemp(prefix="strata_bench_textures_")
+    _w, area, _r = blender_window.largest_view3d()
+    r3d = area.spaces.active.region_3d
+    r3d.view_location, r3d.view_distance = (0.0, 0.0, 0.0), 4.0
+    rows = []
+    try:
+        for segments, count, smooth in SPHERE_SCENES:
+            nested_spheres(4096, textures, segments, count, smooth)
+            row = {"segments": segments, "layers": count, "smooth": smooth, "triangles": 2 * segments * segments * count}
+            row.update(measure_modes(rounds, ("layers", "blend", "solid", "xray")))
+            _mode("layers")
+            frame_ms(1)
+            memory = viewport.renderer().gpu_memory()
+            _mode("solid")
+            row["gpu_memory"] = memory
+            row["geometry_bytes_per_triangle"] = memory["geometry"] / row["triangles"]
+            rows.append(row)
+            print("bench_viewport: spheres", json.dumps({k: v for k, v in row.items() if k != "times_ms"}))
+    finally:
+        shutil.rmtree(textures, ignore_errors=True)
+    return rows
 
 
 def measure_section(rounds):
@@ -315,9 +366,12 @@ def run():
         results["region"] = [region.width, region.height]
         print(f"bench_viewport: region {region.width} x {region.height}, {results['gpu']}")
 
-        if ARGS.interactivity:
-            results["interactivity"] = measure_interactivity(ARGS.frames)
-            print("bench_viewport: interactivity", json.dumps(results["interactivity"]))
+        if ARGS.interactivity or ARGS.spheres:
+            if ARGS.interactivity:
+                results["interactivity"] = measure_interactivity(ARGS.frames)
+                print("bench_viewport: interactivity", json.dumps(results["interactivity"]))
+            else:
+                results["spheres"] = measure_spheres(ARGS.frames)
             if ARGS.out:
                 with open(ARGS.out, "w", encoding="utf-8") as handle:
                     json.dump(results, handle, indent=1)

@@ -17,7 +17,6 @@ per layer and per material, never per triangle. Nothing here touches ``gpu`` in 
 mode: ``gpu`` is imported when the first Renderer is made.
 """
 
-import zlib
 from array import array
 
 import bpy
@@ -58,12 +57,6 @@ class _LayerGPU:
         self.notes = []  # what the gatherer left out of this layer (an unreadable map or RTI), for the panel
 
 
-def _crc_of(collection, attribute, kind, count):
-    values = array(kind, [0]) * count
-    collection.foreach_get(attribute, values)
-    return zlib.crc32(values)
-
-
 def shaped_by_mesh_alone(obj):
     """True for a mesh object whose mesh and matrix alone shape its layer (no modifiers, shape keys
     or custom normals): the one kind geometry_fingerprint describes."""
@@ -72,24 +65,15 @@ def shaped_by_mesh_alone(obj):
     return obj.data.shape_keys is None and not obj.data.has_custom_normals
 
 
-def geometry_fingerprint(obj):
-    """What a layer's batches are built from, in a few numbers, for an object shaped_by_mesh_alone
-    (None for any other): its mesh, world matrix, vertex positions, corners, faces, their
-    materials and smoothing, and its UVs. Reading it costs about 45 ms for 250,000 triangles in
-    Blender 3.4 (90-115 ms in 4.5 and 5.3), where rebuilding the layer's batches and drawing them
-    anew costs 300-500 ms."""
+def geometry_fingerprint(obj, depsgraph):
+    """What a layer's batches are built from, in one number, for an object shaped_by_mesh_alone
+    (None for any other): the mesh, and bridge.mesh_fingerprint of every array the gatherer reads
+    from it (positions, corners, faces, materials, normals or smoothing, UVs) and its matrix.
+    Reading it costs about 45 ms for 250,000 triangles in Blender 3.4, where rebuilding the
+    layer's batches and drawing them anew costs 300-500 ms."""
     if not shaped_by_mesh_alone(obj):
         return None
-    mesh = obj.data
-    uv = mesh.uv_layers.active
-    smoothing = (getattr(mesh, "use_auto_smooth", None), getattr(mesh, "auto_smooth_angle", None))  # (Blender < 4.1)
-    return (mesh.as_pointer(), tuple(bridge.matrix_rows(obj.matrix_world)), smoothing, len(mesh.vertices), len(mesh.loops),
-            len(mesh.polygons), _crc_of(mesh.vertices, "co", "f", len(mesh.vertices) * 3),
-            _crc_of(mesh.loops, "vertex_index", "i", len(mesh.loops)),
-            _crc_of(mesh.polygons, "loop_total", "i", len(mesh.polygons)),
-            _crc_of(mesh.polygons, "material_index", "i", len(mesh.polygons)),
-            _crc_of(mesh.polygons, "use_smooth", "b", len(mesh.polygons)),
-            _crc_of(uv.data, "uv", "f", len(mesh.loops) * 2) if uv is not None else None)
+    return (obj.data.as_pointer(), bridge.mesh_fingerprint(obj, depsgraph))
 
 
 _RTI_MODES = {"STANDARD": 0, "SPECULAR": 1, "DIFFUSE_GAIN": 2, "NORMALS": 3}
@@ -148,7 +132,8 @@ class Renderer:
         self.section_error = None  # why the view is drawn uncut although Section View is on
         self.section_array = array("f", [0.0]) * shaders.SECTION_FLOATS
         self.section_ubo = gpu.types.GPUUniformBuf(self.section_array)
-        self.stats = {"batch_builds": 0, "texture_uploads": 0, "frames": 0}
+        # texture_uploads counts every texture made, textures_from_blender those Blender had made
+        self.stats = {"batch_builds": 0, "texture_uploads": 0, "textures_from_blender": 0, "frames": 0}
 
     # resources --------------------------------------------------------------
 
@@ -195,22 +180,44 @@ class Renderer:
         tex = self.textures.get(key)
         if tex is not None:
             return tex
-        gpu = self.gpu
-        read = gatherer.image_pixels(obj, image)
-        if read is None:
-            return None  # unreadable: the layer is drawn without that map, and the panel says so
-        pixels, width, height = read
-        if materials.is_srgb(image):
-            fmt = "SRGB8_A8"  # texelFetch decodes to linear, exact for 8-bit texels
-        elif image.is_float:
-            fmt = "RGBA32F"
+        tex = self._blenders_texture(image)
+        if tex is not None:
+            self.stats["textures_from_blender"] += 1
+            fmt, width, height = tex.format, tex.width, tex.height
         else:
-            fmt = "RGBA8"
-        data = gpu.types.Buffer("FLOAT", len(pixels), pixels)
-        tex = gpu.types.GPUTexture((width, height), format=fmt, data=data)
+            gpu = self.gpu
+            read = gatherer.image_pixels(obj, image)
+            if read is None:
+                return None  # unreadable: the layer is drawn without that map, and the panel says so
+            pixels, width, height = read
+            if materials.is_srgb(image):
+                fmt = "SRGB8_A8"  # texelFetch decodes to linear, exact for 8-bit texels
+            elif image.is_float:
+                fmt = "RGBA32F"
+            else:
+                fmt = "RGBA8"
+            data = gpu.types.Buffer("FLOAT", len(pixels), pixels)
+            tex = gpu.types.GPUTexture((width, height), format=fmt, data=data)
         self.textures[key] = tex
         self.texture_bytes[key] = width * height * (16 if fmt == "RGBA32F" else 4)
         self.stats["texture_uploads"] += 1
+        return tex
+
+    def _blenders_texture(self, image):
+        """Blender's own GPU texture of an 8-bit image (gpu.texture.from_image: made from the bytes
+        Blender holds, with no float copy of the pixels: 256 MB and about half a second for a 4096²
+        image), where it is exactly the texture the view would make from Image.pixels: the bytes
+        are the file's (materials.byte_exact_file), Blender stores them unchanged (SRGB8_A8 for an
+        sRGB image, RGBA8 for a data image) and at full size; else None."""
+        expected = {"sRGB": "SRGB8_A8", "Non-Color": "RGBA8", "Raw": "RGBA8"}.get(image.colorspace_settings.name)
+        if expected is None or materials.byte_exact_file(image) is None:
+            return None
+        try:
+            tex = self.gpu.texture.from_image(image)
+        except Exception:  # Blender could not make it (its own message is in its log): the view makes its own
+            return None
+        if tex.format != expected or (tex.width, tex.height) != tuple(image.size):
+            return None  # converted or scaled by Blender (a texture size limit, say)
         return tex
 
     def _material_params(self, gatherer, obj):
@@ -247,7 +254,10 @@ class Renderer:
         from .. import _strata
 
         gpu = self.gpu
-        mesh = gatherer.mesh(obj)  # as the CPU renderer reads it
+        sources = []
+        mesh = gatherer.mesh(obj, sources=sources)  # as the CPU renderer reads it
+        # the fingerprint of the arrays just read, without reading them again
+        fingerprint = (obj.data.as_pointer(), bridge.fingerprint_of(sources)) if shaped_by_mesh_alone(obj) else None
         if measure_ops.shading_active(bpy.context.scene):
             mesh["loop_uvs"] = measure_ops.shaded_uvs(obj, depsgraph, bpy.context.scene)
         built = _strata.viewport_mesh(mesh, tangents=tangents)
@@ -270,7 +280,7 @@ class Renderer:
             draws.append(gpu.types.GPUBatch(type="TRIS", buf=vbo, elem=ibo))
         layer.draws = draws
         layer.mesh_pointer = obj.data.as_pointer()
-        layer.fingerprint = geometry_fingerprint(obj)
+        layer.fingerprint = fingerprint
         layer.verify_geometry = False
         layer.has_uvs = built["has_uvs"]
         layer.tangents = tangents
@@ -312,7 +322,7 @@ class Renderer:
         # the live view's rule; float pixels, what GPU textures are made from
         gatherer = gather.Gatherer(bpy.context.scene, depsgraph, lenient=True, float_pixels=True)
         if layer.verify_geometry and not layer.geometry_dirty:
-            layer.geometry_dirty = geometry_fingerprint(obj) != layer.fingerprint
+            layer.geometry_dirty = geometry_fingerprint(obj, depsgraph) != layer.fingerprint
             layer.verify_geometry = False
         if layer.geometry_dirty or layer.materials_dirty:
             # tangents for a normal map only: a material change that adds or removes one rebuilds

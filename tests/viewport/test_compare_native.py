@@ -284,6 +284,32 @@ class CompareWithNativeRendererTest(unittest.TestCase):
         self.assertIn(f"layer '{outer.name}': image '{image.name}' has no pixels", notes[0])
         self.assertIn("shown without that map", notes[0])
 
+    def test_vessel_with_its_maps_read_from_png_files_draws_blenders_own_textures_like_the_cpu_renderer(self):
+        import tempfile
+
+        self.new_scene("VESSEL")
+        self.set_view((math.radians(70), 0.0, math.radians(30)))
+        vh.redraw(1)  # the view's first frame, with the vessel's own (generated) maps
+        folder = tempfile.mkdtemp(prefix="strata_png_maps_")
+        nodes = [node for obj in self.layers for slot in obj.material_slots if slot.material and slot.material.node_tree
+                 for node in slot.material.node_tree.nodes if node.type == "TEX_IMAGE" and node.image is not None]
+        self.assertGreaterEqual(len({node.image.name for node in nodes}), 2, "the vessel has a colour and a data map")
+        loaded = {}
+        for node in nodes:  # each map as an 8-bit PNG file, as scans have them
+            if node.image.name not in loaded:
+                path = os.path.join(folder, f"{len(loaded)}.png")
+                node.image.save_render(path)
+                image = bpy.data.images.load(path, check_existing=False)
+                image.colorspace_settings.name = node.image.colorspace_settings.name
+                loaded[node.image.name] = image
+            node.image = loaded[node.image.name]
+        spaces = {image.colorspace_settings.name for image in loaded.values()}
+        stats = self.viewport.renderer().stats
+        before = stats["textures_from_blender"]
+        self.check("vessel_png_maps")  # Blender's texture of each map: the same image as the CPU renderer's
+        self.assertEqual(stats["textures_from_blender"] - before, len(loaded), spaces)
+        self.assertEqual(self.viewport.notes(), [])
+
     def test_vessel_alpha_blend_comparison_mode(self):
         self.new_scene("VESSEL")
         self.set_view((math.radians(70), 0.0, math.radians(30)))

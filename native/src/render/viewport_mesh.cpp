@@ -47,6 +47,13 @@ class Corners {
   Corners(const MeshView& mesh, const std::vector<uint32_t>& triangle_of_slot, bool with_tangents)
       : mesh_(mesh), triangle_of_slot_(triangle_of_slot), with_tangents_(with_tangents) {}
 
+  // the face normals, when the corners need them (no loop normals, or flat tangents): computed once
+  // per triangle rather than once per corner and comparison
+  bool needs_face_normals() const {
+    return !mesh_.loop_normals || (with_tangents_ && !mesh_.loop_tangents && mesh_.loop_uvs);
+  }
+  void set_face_normals(const std::vector<float>* normals) { face_normals_ = normals; }
+
   std::size_t triangle(std::size_t corner) const { return triangle_of_slot_[corner / 3]; }
   std::size_t vertex(std::size_t corner) const { return mesh_.vertex(triangle(corner), int(corner % 3)); }
 
@@ -55,13 +62,7 @@ class Corners {
     const int c = int(corner % 3);
     const std::size_t loops[3] = {mesh_.loop(t, 0), mesh_.loop(t, 1), mesh_.loop(t, 2)};
     CornerRecord r{};
-    const bool needs_face = !mesh_.loop_normals || (with_tangents_ && !mesh_.loop_tangents && mesh_.loop_uvs);
-    V3 p[3] = {};
-    V3 face_normal{0, 0, 1};
-    if (needs_face) {
-      for (int i = 0; i < 3; ++i) p[i] = load(mesh_.position(mesh_.vertex(t, i)));
-      face_normal = normalize(cross(sub(p[1], p[0]), sub(p[2], p[0])));
-    }
+    const V3 face_normal = face_normals_ ? load(face_normals_->data() + t * 3) : V3{0, 0, 1};
     store(r.values, mesh_.loop_normals ? load(mesh_.loop_normals + loops[c] * 3) : face_normal);
     if (mesh_.loop_uvs) {
       r.values[3] = mesh_.loop_uvs[loops[c] * 2];
@@ -78,6 +79,8 @@ class Corners {
       const float* u2 = mesh_.loop_uvs + loops[2] * 2;
       const float du1 = u1[0] - u0[0], dv1 = u1[1] - u0[1], du2 = u2[0] - u0[0], dv2 = u2[1] - u0[1];
       const float det = du1 * dv2 - du2 * dv1;
+      const V3 p[3] = {load(mesh_.position(mesh_.vertex(t, 0))), load(mesh_.position(mesh_.vertex(t, 1))),
+                       load(mesh_.position(mesh_.vertex(t, 2)))};
       const V3 e1 = sub(p[1], p[0]), e2 = sub(p[2], p[0]);
       const float s = det < 0 ? -1.0f : 1.0f;
       const V3 flat_tangent = scale(sub(scale(e1, dv2), scale(e2, dv1)), s);
@@ -94,6 +97,7 @@ class Corners {
   const MeshView& mesh_;
   const std::vector<uint32_t>& triangle_of_slot_;
   bool with_tangents_;
+  const std::vector<float>* face_normals_ = nullptr;  // per source triangle
 };
 
 }  // namespace
@@ -131,8 +135,25 @@ Status build_viewport_mesh(const MeshView& mesh, bool with_tangents, ViewportMes
       std::vector<uint32_t> next = out.material_first;
       for (std::size_t t = 0; t < tris; ++t) triangle_of_slot[next[material_of(t)]++] = uint32_t(t);
     }
-    const Corners corners(mesh, triangle_of_slot, with_tangents);
+    Corners corners(mesh, triangle_of_slot, with_tangents);
     const std::size_t corner_count = tris * 3;
+    constexpr std::size_t triangles_per_item = 1 << 16;
+    std::vector<float> face_normals;
+    if (corners.needs_face_normals()) {
+      resize_or_throw(face_normals, tris * 3);
+      STRATA_TRY(parallel_for("building the layer view's buffers", (tris + triangles_per_item - 1) / triangles_per_item,
+                              0, [&](std::size_t item, int) -> Status {
+                                const std::size_t end = std::min(tris, (item + 1) * triangles_per_item);
+                                for (std::size_t t = item * triangles_per_item; t < end; ++t) {
+                                  const V3 p0 = load(mesh.position(mesh.vertex(t, 0)));
+                                  const V3 p1 = load(mesh.position(mesh.vertex(t, 1)));
+                                  const V3 p2 = load(mesh.position(mesh.vertex(t, 2)));
+                                  store(face_normals.data() + t * 3, normalize(cross(sub(p1, p0), sub(p2, p0))));
+                                }
+                                return {};
+                              }));
+      corners.set_face_normals(&face_normals);
+    }
 
     // the corners of each vertex, in corner order (counting sort by vertex)
     std::vector<uint32_t> first_corner, corners_by_vertex;
