@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "strata/viewport_mesh.hpp"
+#include "test_clip_fixtures.hpp"
 
 namespace {
 
@@ -122,39 +123,31 @@ TEST(ViewportMesh, TrianglesAreGroupedByMaterialKeepingTheirOrder) {
 TEST(ViewportMesh, ASmoothClosedMeshNeedsAboutOneVertexPerTwoTriangles) {
   // a UV sphere's rings, smooth (loop normals = vertex normals), UVs per vertex except the seam
   const int segments = 64, rings = 32;
-  std::vector<float> positions, normals, uvs;
-  std::vector<int32_t> triangles;
+  fixtures::Mesh sphere;
   for (int r = 0; r <= rings; ++r)
     for (int s = 0; s <= segments; ++s) {  // s = segments repeats s = 0's position: the seam
       const double theta = M_PI * r / rings, phi = 2 * M_PI * (s % segments) / segments;
-      positions.insert(positions.end(), {float(std::sin(theta) * std::cos(phi)), float(std::sin(theta) * std::sin(phi)),
-                                         float(std::cos(theta))});
+      sphere.positions.insert(sphere.positions.end(), {float(std::sin(theta) * std::cos(phi)),
+                                                       float(std::sin(theta) * std::sin(phi)), float(std::cos(theta))});
     }
   const auto id = [&](int r, int s) { return int32_t(r * (segments + 1) + s); };
   for (int r = 0; r < rings; ++r)
     for (int s = 0; s < segments; ++s) {
       for (const int32_t k : {id(r, s), id(r + 1, s), id(r + 1, s + 1), id(r, s), id(r + 1, s + 1), id(r, s + 1)}) {
-        triangles.push_back(k);
-        normals.insert(normals.end(), positions.begin() + k * 3, positions.begin() + k * 3 + 3);
-        uvs.insert(uvs.end(), {float(k % (segments + 1)) / segments, float(k / (segments + 1)) / rings});
+        sphere.tris.push_back(k);
+        sphere.normals.insert(sphere.normals.end(), sphere.positions.begin() + k * 3, sphere.positions.begin() + k * 3 + 3);
+        sphere.uvs.insert(sphere.uvs.end(), {float(k % (segments + 1)) / segments, float(k / (segments + 1)) / rings});
       }
     }
-  strata::MeshView v;
-  v.positions = positions.data();
-  v.vertex_count = positions.size() / 3;
-  v.tri_vertices = triangles.data();
-  v.triangle_count = triangles.size() / 3;
-  v.loop_count = triangles.size();
-  v.loop_normals = normals.data();
-  v.loop_uvs = uvs.data();
+  const strata::MeshView v = sphere.view();
   strata::ViewportMesh out;
   ASSERT_TRUE(strata::build_viewport_mesh(v, false, out).ok());
   EXPECT_EQ(out.vertex_count(), v.vertex_count);  // every (vertex, normal, UV) once
   EXPECT_LT(double(out.vertex_count()) / double(v.triangle_count), 0.53);
   for (std::size_t k = 0; k < out.indices.size(); ++k) {  // each corner draws its own attributes
-    const std::size_t loop = k;  // one material: the corners keep the mesh's order
-    ASSERT_EQ(std::memcmp(at_corner(out, out.normals, 3, k).data(), normals.data() + loop * 3, 12), 0) << k;
-    ASSERT_EQ(std::memcmp(at_corner(out, out.uvs, 2, k).data(), uvs.data() + loop * 2, 8), 0) << k;
+    // (one material: the corners keep the mesh's order, corner k is loop k)
+    ASSERT_EQ(std::memcmp(at_corner(out, out.normals, 3, k).data(), sphere.normals.data() + k * 3, 12), 0) << k;
+    ASSERT_EQ(std::memcmp(at_corner(out, out.uvs, 2, k).data(), sphere.uvs.data() + k * 2, 8), 0) << k;
   }
 }
 
