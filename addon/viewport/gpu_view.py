@@ -65,15 +65,17 @@ def shaped_by_mesh_alone(obj):
     return obj.data.shape_keys is None and not obj.data.has_custom_normals
 
 
-def geometry_fingerprint(obj, depsgraph):
+def geometry_fingerprint(obj, depsgraph, sources=None):
     """What a layer's batches are built from, in one number, for an object shaped_by_mesh_alone
     (None for any other): the mesh, and bridge.mesh_fingerprint of every array the gatherer reads
     from it (positions, corners, faces, materials, normals or smoothing, UVs) and its matrix.
     Reading it costs about 45 ms for 250,000 triangles in Blender 3.4, where rebuilding the
-    layer's batches and drawing them anew costs 300-500 ms."""
+    layer's batches and drawing them anew costs 300-500 ms. ``sources``: the arrays a build has
+    just read (bridge.mesh_reading's), summed up instead of read again."""
     if not shaped_by_mesh_alone(obj):
         return None
-    return (obj.data.as_pointer(), bridge.mesh_fingerprint(obj, depsgraph))
+    crc = bridge.fingerprint_of(sources) if sources else bridge.mesh_fingerprint(obj, depsgraph)
+    return (obj.data.as_pointer(), crc)
 
 
 _RTI_MODES = {"STANDARD": 0, "SPECULAR": 1, "DIFFUSE_GAIN": 2, "NORMALS": 3}
@@ -256,8 +258,7 @@ class Renderer:
         gpu = self.gpu
         sources = []
         mesh = gatherer.mesh(obj, sources=sources)  # as the CPU renderer reads it
-        # the fingerprint of the arrays just read, without reading them again
-        fingerprint = (obj.data.as_pointer(), bridge.fingerprint_of(sources)) if shaped_by_mesh_alone(obj) else None
+        fingerprint = geometry_fingerprint(obj, depsgraph, sources)
         if measure_ops.shading_active(bpy.context.scene):
             mesh["loop_uvs"] = measure_ops.shaded_uvs(obj, depsgraph, bpy.context.scene)
         built = _strata.viewport_mesh(mesh, tangents=tangents)
@@ -348,7 +349,7 @@ class Renderer:
         'textures' (their maps and RTI planes) and 'targets' (every 3D View's passes); for the
         benchmarks and the tests."""
         geometry = sum(layer.vertices * VERTEX_BYTES + layer.triangles * 12 for layer in self.layers.values())
-        used = {id(layer.rti_texture) for layer in self.layers.values()}
+        used = {id(layer.rti_texture) for layer in self.layers.values() if layer.rti_texture is not None}
         used.update(id(tex) for layer in self.layers.values() for params in layer.material_params
                     for tex in params["textures"].values())
         textures = sum(self.texture_bytes[key] for key, tex in self.textures.items() if id(tex) in used)
