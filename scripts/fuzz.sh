@@ -4,15 +4,15 @@
 #   scripts/fuzz.sh [SECONDS] [TARGET ...]   a campaign: each target for SECONDS (default 60)
 #   scripts/fuzz.sh --smoke [SECONDS]        make test's smoke: each target SECONDS (default 30)
 #                                            over its committed corpus; exit 1 on any finding
-#   scripts/fuzz.sh --merge [TARGET ...]     minimise the committed corpus with what the
-#                                            campaigns found (libFuzzer -merge=1)
+#   scripts/fuzz.sh --merge [TARGET ...]     add to the committed corpus what the campaigns
+#                                            found that reaches new coverage (libFuzzer -merge=1)
 #   e.g. scripts/fuzz.sh 30 fuzz_clip fuzz_render
 #        STRATA_FUZZ_RUNS=1000000 scripts/fuzz.sh 7200 fuzz_clip   (stop at 10^6 executions)
 #
 # Targets run one after another, one process each (-rss_limit_mb=4096, -timeout=10 s per input,
 # -max_len per target, see max_len_of). The committed corpus of a target is
-# tests/fuzz/corpus/<target>/ (its inputs, and every input that ever crashed it, minimised with
-# -merge=1; tests/fuzz/make_corpus.py made its first seeds from the test fixtures). A campaign
+# tests/fuzz/corpus/<target>/ (its inputs, and every input that ever crashed it; a merge only
+# adds, so a committed input is never dropped; tests/fuzz/make_corpus.py made its first seeds from the test fixtures). A campaign
 # reads it and writes what it finds to build-fuzz/corpus/<target>/; --merge folds that back in.
 # Findings (crash-*, leak-*, timeout-*, oom-*) land in build-fuzz/findings/<target>/. The summary
 # (target, seconds, executions, exec/s, libFuzzer's final cov and ft, findings, corpus size) is
@@ -68,13 +68,15 @@ export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 
 if [ "$MODE" = merge ]; then
   for target in "${targets[@]}"; do
-    merged="$BUILD/merged/$target"
-    rm -rf "$merged" && mkdir -p "$merged" "$COMMITTED/$target" "$BUILD/corpus/$target"
+    mkdir -p "$COMMITTED/$target" "$BUILD/corpus/$target" "$BUILD/merged"
+    before=$(ls "$COMMITTED/$target" | wc -l)
+    # into the committed folder itself: libFuzzer copies there only the inputs of the other folder
+    # that reach features the committed ones do not, and never removes one (the inputs of old
+    # findings stay, whatever their coverage today)
     "$BUILD/$target" -merge=1 -rss_limit_mb=4096 -timeout=30 -max_len="$(max_len_of "$target")" \
-      "$merged" "$COMMITTED/$target" "$BUILD/corpus/$target" >"$BUILD/merged/$target.log" 2>&1
-    rm -rf "$COMMITTED/$target" && mv "$merged" "$COMMITTED/$target"
-    printf '%-24s %6s files %8s\n' "$target" "$(ls "$COMMITTED/$target" | wc -l)" \
-      "$(du -sh "$COMMITTED/$target" | cut -f1)"
+      "$COMMITTED/$target" "$BUILD/corpus/$target" >"$BUILD/merged/$target.log" 2>&1
+    printf '%-24s %6s files (+%s) %8s\n' "$target" "$(ls "$COMMITTED/$target" | wc -l)" \
+      "$(( $(ls "$COMMITTED/$target" | wc -l) - before ))" "$(du -sh --apparent-size "$COMMITTED/$target" | cut -f1)"
   done
   exit 0
 fi

@@ -4,8 +4,8 @@
     python3 tests/fuzz/make_corpus.py OUT_DIR
 
 The committed corpora, tests/fuzz/corpus/<target>/, started from these seeds and hold what the
-campaigns found since, minimised (scripts/fuzz.sh --merge, docs/hardening.md). Run this again
-only for a new target or new fixtures: write into build-fuzz/corpus/ and merge.
+campaigns found since that reaches new coverage (scripts/fuzz.sh --merge, docs/hardening.md).
+Run this again only for a new target or new fixtures: write into build-fuzz/corpus/ and merge.
 
 Writes OUT_DIR/<target>/seed-*: the fixture textures of tests/data converted by oiiotool (when
 installed) to every format fuzz_image_read opens, tiny valid PTM / HSH / relight files for
