@@ -5,7 +5,7 @@ import bpy
 from bpy.props import EnumProperty, StringProperty
 from mathutils import Vector
 
-from . import bridge, validation
+from . import _strata, bridge, jobs, validation
 from .pure import layers
 from .registration import class_registration, poll_failed
 
@@ -20,31 +20,54 @@ def selected_objects(context):
     return list(view_layer.objects.selected) if view_layer is not None else []
 
 
-class STRATA_OT_make_layers(bpy.types.Operator):
+class NoLayersToMake(Exception):
+    """The selection cannot be made layers (none, or too many meshes): nothing was changed."""
+
+
+class STRATA_OT_make_layers(jobs.NativeJobOperator, bpy.types.Operator):
     """Make the selected meshes the layers of one artifact, ordered outermost first"""
 
     bl_idname = "strata.make_layers"
     bl_label = "Make Layers from Selection"
     bl_options = {"REGISTER", "UNDO"}
 
+    # the nesting tests build each mesh's halfedge mesh: seconds for a scan of millions of
+    # triangles, so from the UI they run on a worker with a progress bar (Esc cancels)
+    job_title = "Make Layers"
+    job_cancelled_message = "Make Layers cancelled: the layers are as they were"
+    job_errors = (_strata.Error, ValueError, NoLayersToMake)
+    job_thread_name = "strata-make-layers"
+
+    _selected = ()
+
     @classmethod
     def poll(cls, context):
         return any(o.type == "MESH" for o in selected_objects(context)) or poll_failed(cls, NO_MESH_SELECTED)
 
-    def execute(self, context):
+    def _select(self, context):
+        """The selected meshes; NoLayersToMake (reported, nothing changed) when none or too many."""
         selected = [o for o in selected_objects(context) if o.type == "MESH"]
         if not selected:
-            self.report({"ERROR"}, NO_MESH_SELECTED)
-            return {"CANCELLED"}
+            raise NoLayersToMake(NO_MESH_SELECTED)
         if len(selected) > layers.MAX_LAYERS:
-            self.report({"ERROR"}, f"{len(selected)} meshes selected; Strata supports up to {layers.MAX_LAYERS} layers")
-            return {"CANCELLED"}
+            raise NoLayersToMake(f"{len(selected)} meshes selected; Strata supports up to {layers.MAX_LAYERS} layers")
+        self._selected = selected
+        return selected
+
+    def run_now(self, context):
+        return self.job_done(context, _strata.nesting_order(validation.nesting_meshes(context, self._select(context))))
+
+    def job_call(self, context):
+        return _strata.nesting_order, {"meshes": validation.nesting_meshes(context, self._select(context))}
+
+    def job_done(self, context, result):
+        selected = self._selected
+        order, warning = validation.order_of(selected, result)
+        if warning:
+            self.report({"WARNING"}, warning)
         released = [o for o in bridge.layer_objects(context.scene) if o not in selected]
         for obj in released:
             obj.strata.is_layer = False
-        order, warning = validation.nesting_order(context, selected)
-        if warning:
-            self.report({"WARNING"}, warning)
         for index, position in enumerate(order):
             settings = selected[position].strata
             settings.is_layer = True
@@ -55,6 +78,12 @@ class STRATA_OT_make_layers(bpy.types.Operator):
         note = f"; {len(released)} earlier layer(s) released" if released else ""
         self.report({"INFO"}, f"{len(selected)} layers, outermost first: {names}{note}")
         return {"FINISHED"}
+
+    def report_failure(self, error):
+        if isinstance(error, NoLayersToMake):  # the selection: its message is the whole story
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        return super().report_failure(error)
 
 
 class STRATA_OT_move_layer(bpy.types.Operator):

@@ -94,10 +94,19 @@ def validate_scene(scene, depsgraph, progress=None, threads=0):
 
 def nesting_order(context, objects):
     """(order, warning) for Make Layers: indices of ``objects`` outermost first by CGAL nesting
-    tests; where a mesh is open the order falls back to bounding volume and ``warning`` says so."""
+    tests; where a mesh is open the order falls back to bounding volume and ``warning`` says so.
+    On this thread; Make Layers from the UI runs the same two halves around a worker."""
+    return order_of(objects, _strata.nesting_order(nesting_meshes(context, objects)))
+
+
+def nesting_meshes(context, objects):
+    """The meshes of ``objects`` as _strata.nesting_order reads them (world space, evaluated)."""
     depsgraph = context.evaluated_depsgraph_get()
-    meshes = [_geometry([o], depsgraph) for o in objects]
-    result = _strata.nesting_order(meshes)
+    return [_geometry([o], depsgraph) for o in objects]
+
+
+def order_of(objects, result):
+    """(order, warning) from _strata.nesting_order's ``result`` for ``objects`` (nesting_order)."""
     if not result["open"]:
         return result["order"], None
     open_names = ", ".join(f"'{objects[i].name}'" for i in result["open"])

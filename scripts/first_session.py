@@ -19,6 +19,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 import traceback
 
@@ -359,6 +360,9 @@ def session():
     # 2. Make Layers: exactly the three layers of the sample
     point = yield from find("bpy.ops.strata.make_layers(")
     yield from click(point)
+    # from a click its nesting tests run on a worker thread, behind Blender's progress bar
+    yield from wait_for(lambda: not any(t.name == "strata-make-layers" for t in threading.enumerate()), 20,
+                        "Make Layers' worker ends")
     yield from wait_for(lambda: bpy.ops.strata.make_layers.poll(), 5, "Make Layers stays available")
     check([o.name for o in layers()] == ["Painted Surface", "Coating", "Clay Core"],
           f"three layers, outermost first: {[o.name for o in layers()]}")

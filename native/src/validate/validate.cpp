@@ -555,11 +555,17 @@ Status nesting_order(const MeshView* meshes, std::size_t count, std::vector<std:
   order_out.clear();
   open_out.clear();
   std::vector<Analysed> analysed(count);
-  for (std::size_t i = 0; i < count; ++i) {
-    STRATA_TRY(analyse(meshes[i], "mesh " + std::to_string(i), analysed[i]));
+  // each mesh's weld, then its halfedge mesh, on the worker pool (a layer of 4 M triangles takes
+  // seconds for each); the first half of the progress
+  STRATA_TRY(parallel_for("ordering the layers", count, 0, [&](std::size_t i, int) -> Status {
+    return weld_layer(meshes[i], "mesh " + std::to_string(i), analysed[i]);
+  }, progress, 0.0, 0.25));
+  STRATA_TRY(parallel_for("ordering the layers", count, 0, [&](std::size_t i, int) -> Status {
+    finish_analysis(analysed[i]);
+    return {};
+  }, progress, 0.25, 0.5));
+  for (std::size_t i = 0; i < count; ++i)
     if (!analysed[i].mesh) open_out.push_back(i);
-    if (!Progress::step(progress, 0.5 * double(i + 1) / double(count))) return Status::cancelled();
-  }
   constexpr std::size_t samples = 7;
   std::vector<std::unique_ptr<InsideTest>> sides(count);
   for (std::size_t i = 0; i < count; ++i)
