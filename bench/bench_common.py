@@ -95,14 +95,71 @@ def painted_image(name, texels, size, folder):
     return image
 
 
-def nested_spheres(texture_size, textures, segments=352, count=3, smooth=False):
+def uv_sphere(name, segments, rings, radius, smooth):
+    """A UV sphere object, linked to the scene, with the faces of Blender's (``segments`` around,
+    ``rings`` from pole to pole: a triangle fan at each pole, quads between, 2 x segments x
+    (rings - 1) triangles) and a UV map that unrolls it (u around, v pole to pole). Built from
+    arrays: ``mesh.primitive_uv_sphere_add`` takes 19 s for 248K triangles in Blender 3.4 and
+    grows faster than its size, too slow for a 4M-triangle layer."""
+    import bpy
+    import numpy as np
+
+    s, r = segments, rings
+    theta = np.pi * np.arange(1, r) / r  # the rings between the poles
+    phi = 2.0 * np.pi * np.arange(s) / s
+    ring = np.stack([np.outer(np.sin(theta), np.cos(phi)), np.outer(np.sin(theta), np.sin(phi)),
+                     np.repeat(np.cos(theta), s).reshape(r - 1, s)], axis=-1).reshape(-1, 3)
+    positions = np.concatenate([[[0.0, 0.0, 1.0]], ring, [[0.0, 0.0, -1.0]]]) * radius
+    bottom = 1 + (r - 1) * s
+    i = np.arange(s)
+    nxt = (i + 1) % s
+
+    def at(j, k):  # vertex of ring j (1 .. r - 1) and segment k
+        return 1 + (j - 1) * s + k
+
+    # corners outward (counter-clockwise seen from outside), with their (u, v)
+    top = np.stack([np.zeros(s, dtype=np.int64), at(1, i), at(1, nxt)], axis=1)
+    top_uv = np.stack([np.stack([(i + 0.5) / s, np.ones(s)], 1), np.stack([i / s, np.full(s, 1 - 1 / r)], 1),
+                       np.stack([(i + 1) / s, np.full(s, 1 - 1 / r)], 1)], axis=1)
+    j = np.arange(1, r - 1).repeat(s)
+    k = np.tile(i, r - 2)
+    kn = (k + 1) % s
+    quads = np.stack([at(j, k), at(j + 1, k), at(j + 1, kn), at(j, kn)], axis=1)
+    u0, u1, v0, v1 = k / s, (k + 1) / s, 1 - j / r, 1 - (j + 1) / r
+    quad_uv = np.stack([np.stack([u0, v0], 1), np.stack([u0, v1], 1), np.stack([u1, v1], 1),
+                        np.stack([u1, v0], 1)], axis=1)
+    low = np.stack([at(r - 1, i), np.full(s, bottom), at(r - 1, nxt)], axis=1)
+    low_uv = np.stack([np.stack([i / s, np.full(s, 1 / r)], 1), np.stack([(i + 0.5) / s, np.zeros(s)], 1),
+                       np.stack([(i + 1) / s, np.full(s, 1 / r)], 1)], axis=1)
+    corners = np.concatenate([top.ravel(), quads.ravel(), low.ravel()])
+    uvs = np.concatenate([top_uv.reshape(-1, 2), quad_uv.reshape(-1, 2), low_uv.reshape(-1, 2)])
+    sizes = np.concatenate([np.full(s, 3), np.full(len(quads), 4), np.full(s, 3)])
+
+    mesh = bpy.data.meshes.new(name)
+    mesh.vertices.add(len(positions))
+    mesh.vertices.foreach_set("co", positions.astype(np.float32).ravel())
+    mesh.loops.add(len(corners))
+    mesh.loops.foreach_set("vertex_index", corners.astype(np.int32))
+    mesh.polygons.add(len(sizes))
+    mesh.polygons.foreach_set("loop_start", (np.cumsum(sizes) - sizes).astype(np.int32))
+    mesh.polygons.foreach_set("loop_total", sizes.astype(np.int32))
+    mesh.polygons.foreach_set("use_smooth", np.full(len(sizes), smooth))
+    mesh.uv_layers.new(name="UVMap").data.foreach_set("uv", uvs.astype(np.float32).ravel())
+    mesh.update(calc_edges=True)
+    obj = bpy.data.objects.new(name, mesh)
+    bpy.context.scene.collection.objects.link(obj)
+    return obj
+
+
+def nested_spheres(texture_size, textures, segments=352, count=3, smooth=False, as_layers=True):
     """Issue 18's scene in an emptied file: three nested UV spheres of 247,808 triangles each
     (743,424 in all; ``segments`` around and ``segments`` + 1 rings: 2 x segments² triangles per
-    sphere) made layers, radii 1.0 down to 0.6 (``count`` spheres evenly between them), the
+    sphere; uv_sphere), radii 1.0 down to 0.6 (``count`` spheres evenly between them), the
     outer one with a ``texture_size``² base-colour image (painted_image: a PNG file in
     ``textures``), the second one tinted at 0.4, PBR shading, a camera looking at them; flat
-    shaded as Blender makes them, or ``smooth`` (as scans are); returns the spheres, outermost
-    first."""
+    shaded as Blender makes them, or ``smooth`` (as scans are); made layers in that order unless
+    ``as_layers`` is False (then the caller makes them, as a user would); returns the spheres,
+    outermost first."""
     import bpy
     from strata import _strata
 
@@ -113,12 +170,8 @@ def nested_spheres(texture_size, textures, segments=352, count=3, smooth=False):
     spheres = []
     for index in range(count):
         radius = 1.0 - 0.4 * index / max(count - 1, 1)
-        bpy.ops.mesh.primitive_uv_sphere_add(segments=segments, ring_count=segments + 1, radius=radius)
-        obj = bpy.context.active_object
-        if smooth:
-            obj.data.polygons.foreach_set("use_smooth", [True] * len(obj.data.polygons))
-        obj.name = f"Sphere {index}"
-        obj.strata.is_layer = True
+        obj = uv_sphere(f"Sphere {index}", segments, segments + 1, radius, smooth)
+        obj.strata.is_layer = as_layers
         obj.strata.layer_index = index
         material = bpy.data.materials.new(f"Layer {index}")
         material.use_nodes = True

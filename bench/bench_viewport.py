@@ -70,27 +70,6 @@ def parse_args():
 ARGS = parse_args()
 
 
-def frame_ms(frames):
-    """Mean wall time of `frames` region redraws with buffer swap, in ms."""
-    import bpy
-
-    window, area, region = blender_window.largest_view3d()
-    with bpy.context.temp_override(window=window, area=area, region=region):
-        start = time.perf_counter()
-        bpy.ops.wm.redraw_timer(type="DRAW_SWAP", iterations=frames)
-    return (time.perf_counter() - start) * 1000.0 / frames
-
-
-def set_view(on):
-    import bpy
-
-    viewport = sys.modules["strata.viewport"]
-    window, area, region = blender_window.largest_view3d()
-    if viewport.is_enabled(area.spaces.active) != on:
-        with bpy.context.temp_override(window=window, area=area, region=region):
-            bpy.ops.strata.layer_view_toggle()
-
-
 def coverage():
     """Fraction of the region that the layer view's composite covers (all layers present)."""
     import bpy
@@ -150,10 +129,10 @@ def _mode(name):
     _w, area, _r = blender_window.largest_view3d()
     area.spaces.active.shading.show_xray = name == "xray"
     if name in ("solid", "xray"):
-        set_view(False)
+        blender_window.set_layer_view(False)
     else:
         bpy.context.scene.strata.view_mode = "LAYERS" if name == "layers" else "ALPHA_BLEND"
-        set_view(True)
+        blender_window.set_layer_view(True)
 
 
 def _median(values):
@@ -173,11 +152,11 @@ def measure_modes(rounds, names=("layers", "blend", "solid")):
     inner = {"layers": [], "blend": []}
     for name in times:  # warm: batches and targets are built on the first frame
         _mode(name)
-        frame_ms(1)
+        blender_window.redraw_ms(1)
     for _ in range(rounds):
         for name in times:
             _mode(name)
-            times[name].append(frame_ms(1))
+            times[name].append(blender_window.redraw_ms(1))
             if name in inner:
                 inner[name].append(viewport.frame_time_ms(area.spaces.active))
     bpy.context.scene.strata.view_mode = "LAYERS"
@@ -219,7 +198,7 @@ def measure_spheres(rounds):
             row = {"segments": segments, "layers": count, "smooth": smooth, "triangles": 2 * segments * segments * count}
             row.update(measure_modes(rounds, ("layers", "blend", "solid", "xray")))
             _mode("layers")
-            frame_ms(1)
+            blender_window.redraw_ms(1)
             memory = viewport.renderer().gpu_memory()
             _mode("solid")
             row["gpu_memory"] = memory
@@ -245,19 +224,19 @@ def measure_section(rounds):
     bpy.context.view_layer.objects.active.rotation_euler = (math.radians(90.0), 0.0, math.radians(20.0))
     settings = bpy.context.scene.strata
     settings.view_mode = "LAYERS"
-    set_view(True)
+    blender_window.set_layer_view(True)
     times = {"off": [], "on": []}
     inner = {"off": [], "on": []}
     for name in times:  # warm
         settings.use_section = name == "on"
-        frame_ms(1)
+        blender_window.redraw_ms(1)
     for _ in range(rounds):
         for name in times:
             settings.use_section = name == "on"
-            times[name].append(frame_ms(1))
+            times[name].append(blender_window.redraw_ms(1))
             inner[name].append(viewport.frame_time_ms(area.spaces.active))
     settings.use_section = False
-    set_view(False)
+    blender_window.set_layer_view(False)
     off, on = _median(times["off"]), _median(times["on"])
     return {"off_ms": off, "on_ms": on, "off_draw_ms": _median(inner["off"]), "on_draw_ms": _median(inner["on"]),
             "on_vs_off": on / off, "times_ms": times}
@@ -279,11 +258,11 @@ def measure_interactivity(rounds):
     r3d.view_location, r3d.view_distance = (0.0, 0.0, 0.0), 4.0
     settings = bpy.context.scene.strata
     settings.view_mode = "LAYERS"
-    frame_ms(1)  # Blender's own drawing of the new scene first (its batches, the texture's first load)
+    blender_window.redraw_ms(1)  # Blender's own drawing of the new scene first (its batches, the texture's first load)
     started = time.perf_counter()
-    set_view(True)
+    blender_window.set_layer_view(True)
     toggled = time.perf_counter()
-    first_frame = frame_ms(1)
+    first_frame = blender_window.redraw_ms(1)
     result = {"triangles": 743424, "texture": 4096, "toggle_operator_ms": (toggled - started) * 1000.0,
               "first_frame_ms": first_frame, "first_toggle_ms": (toggled - started) * 1000.0 + first_frame}
     stats = viewport.renderer().stats
@@ -299,14 +278,14 @@ def measure_interactivity(rounds):
     names = ("unchanged", "v_alpha", "highlight", "tint")
     times = {n: [] for n in names}
     uploads = {n: 0 for n in names}
-    frame_ms(1)
+    blender_window.redraw_ms(1)
     for _ in range(rounds):
         for name in names:
             change(name)
             before = (stats["batch_builds"], stats["texture_uploads"])
-            times[name].append(frame_ms(1))
+            times[name].append(blender_window.redraw_ms(1))
             uploads[name] += stats["batch_builds"] - before[0] + stats["texture_uploads"] - before[1]
-    set_view(False)
+    blender_window.set_layer_view(False)
     for name in names:
         result[f"{name}_ms"] = _median(times[name])
         result[f"{name}_uploads"] = uploads[name]
@@ -319,11 +298,11 @@ def measure_interactivity(rounds):
 
 def profile_frames(frames):
     """Python function calls per layer-view frame and the top entries of a cProfile."""
-    set_view(True)
-    frame_ms(1)  # warm
+    blender_window.set_layer_view(True)
+    blender_window.redraw_ms(1)  # warm
     profiler = cProfile.Profile()
     profiler.enable()
-    frame_ms(frames)
+    blender_window.redraw_ms(frames)
     profiler.disable()
     stats = pstats.Stats(profiler)
     calls = stats.total_calls / frames
@@ -335,7 +314,7 @@ def profile_frames(frames):
         {"function": f"{os.path.basename(k[0])}:{k[1]}({k[2]})", "calls": v[1], "cumulative_ms": v[3] * 1000.0}
         for k, v in rows
     ]
-    set_view(False)
+    blender_window.set_layer_view(False)
     return {"calls_per_frame": calls, "python_ms_per_frame": python_ms, "top": top}
 
 
@@ -380,12 +359,12 @@ def run():
 
         clear_scene()
         add_plates(0)
-        set_view(True)
+        blender_window.set_layer_view(True)
         distances = {}
         for target in (0.75,) if ARGS.profile_only or ARGS.section else (0.5, 0.75, 1.0):
             distances[target], got = distance_for(min(target, 0.9999))
             print(f"bench_viewport: coverage {target:.0%}: distance {distances[target]:.3f}, measured {got:.4f}")
-        set_view(False)
+        blender_window.set_layer_view(False)
         results["distances"] = {str(k): v for k, v in distances.items()}
 
         if ARGS.section:

@@ -9,6 +9,7 @@ Such a script puts this folder on sys.path, defines its work as a timer function
 
 import os
 import sys
+import time
 
 
 def start(name, step):
@@ -39,3 +40,27 @@ def largest_view3d():
     window = bpy.context.window_manager.windows[0]
     area = max((a for a in window.screen.areas if a.type == "VIEW_3D"), key=lambda a: a.width * a.height)
     return window, area, next(r for r in area.regions if r.type == "WINDOW")
+
+
+def redraw_ms(frames=1):
+    """Mean wall time of ``frames`` redraws of the largest 3D View with buffer swap
+    (wm.redraw_timer DRAW_SWAP), in ms; Mesa llvmpipe rasterizes inside the swap, so the time
+    holds the rasterizer's work."""
+    import bpy
+
+    window, area, region = largest_view3d()
+    with bpy.context.temp_override(window=window, area=area, region=region):
+        start = time.perf_counter()
+        bpy.ops.wm.redraw_timer(type="DRAW_SWAP", iterations=frames)
+    return (time.perf_counter() - start) * 1000.0 / frames
+
+
+def set_layer_view(on):
+    """Turns Strata's layer view on or off in the largest 3D View (its toggle operator)."""
+    import bpy
+
+    viewport = sys.modules["strata.viewport"]
+    window, area, region = largest_view3d()
+    if viewport.is_enabled(area.spaces.active) != on:
+        with bpy.context.temp_override(window=window, area=area, region=region):
+            bpy.ops.strata.layer_view_toggle()
