@@ -157,22 +157,7 @@ def one_scale(segments, folder):
 
 
 def work():
-    import bpy
-
-    results = {"blender": bpy.app.version_string}
-    sys.path.insert(0, os.path.abspath(ARGS.build))
-    import addon_utils
-
-    if addon_utils.enable("strata", default_set=True) is None:
-        raise RuntimeError("the strata add-on failed to enable")
-    import gpu
-
-    results["gpu"] = f"{gpu.platform.renderer_get()} / {gpu.platform.version_get()}"
-    window, area, region = blender_window.largest_view3d()
-    with bpy.context.temp_override(window=window, area=area, region=region):
-        bpy.ops.screen.screen_full_area(use_hide_panels=True)
-    _w, _area, region = blender_window.largest_view3d()
-    results["region"] = [region.width, region.height]
+    results = blender_window.strata_in_full_view(ARGS.build)
     folder = tempfile.mkdtemp(prefix="strata_bench_scale_")
     try:
         scales = []

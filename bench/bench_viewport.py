@@ -319,20 +319,9 @@ def profile_frames(frames):
 
 
 def run():
-    import addon_utils
-    import bpy
-
-    results = {"blender": bpy.app.version_string, "frames": ARGS.frames}
+    results = {"frames": ARGS.frames}
     try:
-        sys.path.insert(0, os.path.abspath(ARGS.build))
-        if addon_utils.enable("strata", default_set=True) is None:
-            raise RuntimeError("the strata add-on failed to enable")
-        import gpu
-
-        results["gpu"] = f"{gpu.platform.renderer_get()} / {gpu.platform.version_get()}"
-        window, area, region = blender_window.largest_view3d()
-        with bpy.context.temp_override(window=window, area=area, region=region):
-            bpy.ops.screen.screen_full_area(use_hide_panels=True)
+        results.update(blender_window.strata_in_full_view(ARGS.build))
         window, area, region = blender_window.largest_view3d()
         space = area.spaces.active
         space.overlay.show_overlays = True
@@ -342,7 +331,6 @@ def run():
         r3d.view_perspective = "PERSP"
         r3d.view_rotation = Euler((0.45, 0.0, 0.35)).to_quaternion()
         r3d.view_location = (0.0, 0.0, 0.0)
-        results["region"] = [region.width, region.height]
         print(f"bench_viewport: region {region.width} x {region.height}, {results['gpu']}")
 
         if ARGS.interactivity or ARGS.spheres:

@@ -64,3 +64,22 @@ def set_layer_view(on):
     if viewport.is_enabled(area.spaces.active) != on:
         with bpy.context.temp_override(window=window, area=area, region=region):
             bpy.ops.strata.layer_view_toggle()
+
+
+def strata_in_full_view(build_dir):
+    """Enables the Strata add-on staged in ``build_dir`` and makes the largest 3D View fill the
+    window without panels (about 1024 x 1024 with --window-geometry 0 0 1024 1024); returns
+    what a benchmark records of the run: Blender's version, the GPU and the region's size."""
+    import addon_utils
+    import bpy
+    import gpu
+
+    sys.path.insert(0, os.path.abspath(build_dir))
+    if addon_utils.enable("strata", default_set=True) is None:
+        raise RuntimeError("the strata add-on failed to enable")
+    window, area, region = largest_view3d()
+    with bpy.context.temp_override(window=window, area=area, region=region):
+        bpy.ops.screen.screen_full_area(use_hide_panels=True)
+    _window, _area, region = largest_view3d()
+    return {"blender": bpy.app.version_string, "gpu": f"{gpu.platform.renderer_get()} / {gpu.platform.version_get()}",
+            "region": [region.width, region.height]}
