@@ -59,6 +59,19 @@ void set_png_speed(OIIO::ImageSpec& spec, int level) {
   spec.attribute("png:filter", 32);  // PNG_FILTER_UP
 }
 
+// the rows of `image` (bottom row first in memory) top row first, one scanline call each: the
+// pixels are already the file's format, so OpenImageIO passes each row straight on. (Given the
+// whole image with a negative row stride, OpenImageIO 3 first copies it into a buffer of its
+// own, and its page faults made a 4096² PNG 2.5 times slower than with OpenImageIO 2.4.)
+bool write_rows_top_down(OIIO::ImageOutput& out, const ImageRGBA8& image) {
+  const std::size_t row = static_cast<std::size_t>(image.width) * 4;
+  for (int y = 0; y < image.height; ++y) {
+    const uint8_t* pixels = image.pixels.data() + static_cast<std::size_t>(image.height - 1 - y) * row;
+    if (!out.write_scanline(y, 0, OIIO::TypeDesc::UINT8, pixels)) return false;
+  }
+  return true;
+}
+
 Status finish(OIIO::ImageOutput& out, const std::string& path, bool wrote) {
   const bool closed = out.close();
   if (!wrote || !closed) {
@@ -154,11 +167,7 @@ Status write_image_rgba8(const std::string& path, const ImageRGBA8& image, const
   spec.attribute("oiio:ColorSpace", "sRGB");
   spec.attribute("oiio:UnassociatedAlpha", 1);  // our alpha is straight: write the bytes unchanged
   if (!out->open(path, spec)) return finish(*out, path, false);
-  // bottom row first in memory: write with a negative row stride, starting at the top row
-  const OIIO::stride_t row = static_cast<OIIO::stride_t>(image.width) * 4;
-  const uint8_t* top = image.pixels.data() + static_cast<std::size_t>(image.height - 1) * row;
-  const bool wrote = out->write_image(OIIO::TypeDesc::UINT8, top, 4, -row);
-  return finish(*out, path, wrote);
+  return finish(*out, path, write_rows_top_down(*out, image));
 }
 
 Status write_png_rgba8(const std::string& path, const ImageRGBA8& image, int compression_level) {
@@ -174,10 +183,7 @@ Status write_png_rgba8(const std::string& path, const ImageRGBA8& image, int com
   spec.attribute("oiio:UnassociatedAlpha", 1);
   set_png_speed(spec, level);
   if (!out->open(path, spec)) return finish(*out, path, false);
-  const OIIO::stride_t row = static_cast<OIIO::stride_t>(image.width) * 4;
-  const uint8_t* top = image.pixels.data() + static_cast<std::size_t>(image.height - 1) * row;
-  const bool wrote = out->write_image(OIIO::TypeDesc::UINT8, top, 4, -row);
-  return finish(*out, path, wrote);
+  return finish(*out, path, write_rows_top_down(*out, image));
 }
 
 Status write_image_float(const std::string& path, const float* rgba, int width, int height,
