@@ -55,7 +55,8 @@ class STRATA_OT_make_layers(jobs.NativeJobOperator, bpy.types.Operator):
         return selected
 
     def run_now(self, context):
-        return self.job_done(context, _strata.nesting_order(validation.nesting_meshes(context, self._select(context))))
+        function, arguments = self.job_call(context)
+        return self.job_done(context, function(**arguments))
 
     def job_call(self, context):
         return _strata.nesting_order, {"meshes": validation.nesting_meshes(context, self._select(context))}

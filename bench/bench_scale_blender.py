@@ -97,8 +97,9 @@ def timed(name, start, thread_name=None):
         wall = ended[0] - started
     else:
         assert result in ({"FINISHED"}, None), (name, result)
+    peak = peak_rss_mb()
     row = {"step": name, "seconds": wall, "ui_held_seconds": held, "progress_bar": thread_name is not None,
-           "peak_mb": peak_rss_mb(), "peak_over_before_mb": peak_rss_mb() - before, "kept_mb": rss_mb() - before}
+           "peak_mb": peak, "peak_over_before_mb": peak - before, "kept_mb": rss_mb() - before}
     bar = ", then a progress bar" if thread_name else ""
     print(f"bench_scale: {name:34s} {wall:7.2f} s (UI held {held:6.2f} s{bar})"
           f"  peak {row['peak_mb']:6.0f} MB (+{row['peak_over_before_mb']:5.0f})", flush=True)
@@ -114,7 +115,7 @@ def one_scale(segments, folder):
     rows = []
     scene_started, empty = time.perf_counter(), rss_mb()
     spheres = nested_spheres(4096, textures, segments=segments, smooth=True, as_layers=False)
-    triangles = sum(2 * segments * segments for _ in spheres)
+    triangles = 2 * segments * segments * len(spheres)
     print(f"bench_scale: {triangles:,} triangles, scene built in {time.perf_counter() - scene_started:.1f} s, "
           f"holds {rss_mb() - empty:.0f} MB", flush=True)
     for obj in bpy.context.view_layer.objects:
@@ -123,18 +124,22 @@ def one_scale(segments, folder):
     _w, area, _r = blender_window.largest_view3d()
     r3d = area.spaces.active.region_3d
     r3d.view_location, r3d.view_distance = (0.0, 0.0, 0.0), 4.0
-    blender_window.redraw_ms(1)  # Blender's own first drawing of the new scene (its batches)
-    rows.append((yield from timed("Blender Solid, one frame", lambda: blender_window.redraw_ms(1) and None)))
+
+    def one_frame():
+        blender_window.redraw_ms(1)
+
+    one_frame()  # Blender's own first drawing of the new scene (its batches)
+    rows.append((yield from timed("Blender Solid, one frame", one_frame)))
     rows.append((yield from timed("Make Layers", lambda: in_view3d(bpy.ops.strata.make_layers),
                                   "strata-make-layers")))
     bpy.context.scene.strata.view_mode = "LAYERS"
 
     def toggle_and_first_frame():
         blender_window.set_layer_view(True)
-        blender_window.redraw_ms(1)
+        one_frame()
 
     rows.append((yield from timed("Layer View on, first frame", toggle_and_first_frame)))
-    rows.append((yield from timed("Layer View, one frame", lambda: blender_window.redraw_ms(1) and None)))
+    rows.append((yield from timed("Layer View, one frame", one_frame)))
     for which in ("first", "second"):
         rows.append((yield from timed(
             f"Render Layer View {ARGS.size}², {which}",

@@ -12,8 +12,9 @@
 # Targets run one after another, one process each (-rss_limit_mb=4096, -timeout=10 s per input,
 # -max_len per target, see max_len_of). The committed corpus of a target is
 # tests/fuzz/corpus/<target>/ (its inputs, and every input that ever crashed it; a merge only
-# adds, so a committed input is never dropped; tests/fuzz/make_corpus.py made its first seeds from the test fixtures). A campaign
-# reads it and writes what it finds to build-fuzz/corpus/<target>/; --merge folds that back in.
+# adds, so a committed input is never dropped; tests/fuzz/make_corpus.py made its first seeds
+# from the test fixtures). A campaign reads it and writes what it finds to
+# build-fuzz/corpus/<target>/; --merge folds that back in.
 # Findings (crash-*, leak-*, timeout-*, oom-*) land in build-fuzz/findings/<target>/. The summary
 # (target, seconds, executions, exec/s, libFuzzer's final cov and ft, findings, corpus size) is
 # printed and written to build-fuzz/fuzz-summary.txt; a finding makes the script exit 1. With
@@ -75,8 +76,9 @@ if [ "$MODE" = merge ]; then
     # findings stay, whatever their coverage today)
     "$BUILD/$target" -merge=1 -rss_limit_mb=4096 -timeout=30 -max_len="$(max_len_of "$target")" \
       "$COMMITTED/$target" "$BUILD/corpus/$target" >"$BUILD/merged/$target.log" 2>&1
-    printf '%-24s %6s files (+%s) %8s\n' "$target" "$(ls "$COMMITTED/$target" | wc -l)" \
-      "$(( $(ls "$COMMITTED/$target" | wc -l) - before ))" "$(du -sh --apparent-size "$COMMITTED/$target" | cut -f1)"
+    after=$(ls "$COMMITTED/$target" | wc -l)
+    printf '%-24s %6s files (+%s) %8s\n' "$target" "$after" "$((after - before))" \
+      "$(du -sh --apparent-size "$COMMITTED/$target" | cut -f1)"
   done
   exit 0
 fi
